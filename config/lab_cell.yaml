@@ -1,7 +1,7 @@
 # The lab work cell (WPI RBE3001 setup) in the robot's base frame: the twin renders it, the
 # planner avoids it, registration and localization start from it. Lengths in mm, poses as 4x4
 # rows (p_base = base_T_x * p_x). Read by calib::ReadWorkCell (calib/work_cell.h).
-version: 1
+version: 2
 
 # The printed 7 x 10 board of 25 mm squares. Board frame (calib/board.h): origin at the first
 # inner corner of the FULL board, x along its 10-square side, y along its 7-square side, z into
@@ -54,16 +54,28 @@ table_z_mm: -6
 # Ball radius per colour class (the lab's balls are 10 mm; another team used 12.5 mm).
 ball_radius_mm: {default: 10, red: 10, orange: 10, yellow: 10, green: 10, blue: 10, purple: 10}
 
-# One bin per colour on the table, off the plate and within the arm's reach (a tool 45 mm above the
-# table reaches 195 mm from the base axis): three beside the board on base -y, three behind the
-# plate's top edge (base x < -45) on base +y.
+# One bin per colour, off the printed sheet and reachable for a vertical drop. What bounds the
+# layout: J1 stays within +-90 deg, so every bin lies at base x > 0; the arm reaches 200 mm from
+# the shoulder (base z = 95), so a ball released 20 mm above a 24 mm rim (centre at z = 54) can
+# be at most ~195 mm from the base axis; the plate covers base x -45 .. 185, y -150 .. 175, the
+# sheet (squares + 15 mm, the region the detector counts as board) base y -140 .. 140. Beyond the
+# plate only the -y side has table within reach (at +y the plate ends at 175 mm), so three bins
+# stand on the table against the plate's -y edge and three on the plate's white strip beyond the
+# sheet at +y. 32 mm bins with 2 mm walls leave a 28 mm opening for a 20 mm ball; they stand 1 mm
+# apart, the first of each row at ~80 deg bearing (10 deg inside J1's limit). The file format
+# stands bins on the table, so the +y bins, 24 mm tall on the 6 mm plate, are written as 30 mm
+# from the table: every rim is at base z = 24. Checked in tests/calib/work_cell_collision_test.cc:
+# a held ball released 20 mm above each rim is reached by the pick-and-place primitives with a
+# collision-free plan, the descent at least 9 deg inside every joint limit and 13 mm beyond the
+# clearance margin. The camera sees the board, not these strips: the bins lie just beyond the
+# image's left and right edges (the sorter knows where they are from this file).
 bins:
-  - {color: red, center_mm: [-60, -170], size_mm: [55, 55, 30], wall_mm: 3}
-  - {color: orange, center_mm: [0, -180], size_mm: [55, 55, 30], wall_mm: 3}
-  - {color: yellow, center_mm: [58, -172], size_mm: [55, 55, 30], wall_mm: 3}
-  - {color: green, center_mm: [-90, 150], size_mm: [55, 55, 30], wall_mm: 3}
-  - {color: blue, center_mm: [-95, 90], size_mm: [55, 55, 30], wall_mm: 3}
-  - {color: purple, center_mm: [-95, 30], size_mm: [55, 55, 30], wall_mm: 3}
+  - {color: red, center_mm: [30, -166], size_mm: [32, 32, 30], wall_mm: 2}
+  - {color: orange, center_mm: [63, -166], size_mm: [32, 32, 30], wall_mm: 2}
+  - {color: yellow, center_mm: [96, -166], size_mm: [32, 32, 30], wall_mm: 2}
+  - {color: green, center_mm: [33, 158], size_mm: [32, 32, 30], wall_mm: 2}
+  - {color: blue, center_mm: [66, 158], size_mm: [32, 32, 30], wall_mm: 2}
+  - {color: purple, center_mm: [99, 158], size_mm: [32, 32, 30], wall_mm: 2}
 
 # Fixed obstacles. The camera hangs from a boom on a mast standing on the table beyond the board's
 # far edge; the mast's clamp is the dark shape at the bottom of the real images.

@@ -36,7 +36,8 @@ echo "== registration and joint refinement (pickplace register), then pickplace 
 $pp synth scene --out "$twin_dir/board" --images 3 --balls 0 --seed 4
 $pp register --camera "$twin_dir/camera.yaml" --board-images "$twin_dir/board" \
   --balls "$twin_dir/grid" --balls "$twin_dir/gripper" --refine \
-  --out "$twin_dir/cell.yaml" --report "$twin_dir/register.json"
+  --calibration-report "$twin_dir/report.json" --out "$twin_dir/cell.yaml" \
+  --report "$twin_dir/register.json"
 $pp locate "$twin_dir/scene/scene_0.png" --cell "$twin_dir/cell.yaml"
 echo "   work cell in $twin_dir/cell.yaml, report in $twin_dir/register.json"
 

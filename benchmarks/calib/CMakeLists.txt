@@ -10,7 +10,8 @@ pickplace_add_benchmark(NAME calibration_table SOURCES calibration_table.cc
                         DEPS pickplace::sim nlohmann_json::nlohmann_json)
 # registration, localization and the joint refinement; registration_table prints issue 6's table
 pickplace_add_benchmark(NAME registration_table SOURCES registration_table.cc
-                        DEPS pickplace::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+                        DEPS pickplace::sim pickplace::vision CLI11::CLI11
+                        nlohmann_json::nlohmann_json)
 target_include_directories(registration_table PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)
 pickplace_add_benchmark(NAME registration_benchmark SOURCES registration_benchmark.cc
                         DEPS pickplace::sim benchmark::benchmark)

@@ -5,7 +5,7 @@
 //   3. the real lab set against MATLAB (skipped without ../shared/datasets): corners, the mean
 //      error of every model on MATLAB's corners and ours, and the odd/even cross-validation;
 //   4. speed against cv::fisheye::calibrate on the same corners at 25 and 100 images.
-// Usage: calibration_table [--seeds N] [--views N] [--runs N]
+// Usage: calibration_table [--seeds N] [--views N] [--runs N] [--only corners|twin|real|speed]
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -38,6 +38,7 @@ struct Args {
   int corner_views = 20;  // rendered views per corner-accuracy row
   int runs = 5;           // timing repetitions (median)
   double noise_px = 0.3;
+  std::string only;  // run one section: corners, twin, real or speed (empty: all)
 };
 
 double Median(std::vector<double> v) {
@@ -96,7 +97,7 @@ void CornerAccuracy(const Args& a) {
     std::vector<sim::SyntheticImage> shots;
     for (int v = 0; v < a.corner_views; ++v) {
       const uint64_t seed = 500 + v;
-      shots.push_back(twin.Render(sim::SampleCalibrationView(twin, {}, seed), render, seed));
+      shots.push_back(twin.Render(sim::SampleCalibrationView(twin, {}, seed, v), render, seed));
     }
     for (CornerRefinementMethod m :
          {CornerRefinementMethod::kSaddleModel, CornerRefinementMethod::kPointSymmetry,
@@ -141,25 +142,31 @@ void TwinCalibration(const Args& a) {
   fmt::print("\n## Calibration on the twin ({} views, {} px corner noise, {} seeds per model)\n\n",
              a.views, a.noise_px, a.seeds);
   fmt::print(
-      "True projection error: the calibrated model against the true lens on a 16x12 grid, "
-      "frames aligned by the best rotation over the board region (what any comparison of "
-      "two calibrations can see); `raw` without that rotation. Honesty: realised error "
-      "against the reported sigma, and parameters within 2 sigma of the truth.\n\n");
+      "Views: sim::SampleCalibrationView's defaults, view v of a set aimed at point v of its "
+      "low-discrepancy sequence. True projection error: the calibrated model against the true "
+      "lens on a 16x12 grid of cell centres, those where the true lens has a ray (its valid "
+      "field of view, where its radial map still increases), frames aligned by the best "
+      "rotation over the board region (what any comparison of two calibrations can see); `raw` "
+      "without it. Predicted: sqrt(mean trace) of the reported projection covariance, the RMS "
+      "the error should have. Twin odd/even: the cross-validation of each set's halves (no model "
+      "error here, so it tests the combined uncertainty).\n\n");
   fmt::print(
-      "| model | proj. error RMS, image [px] | board region [px] | raw [px] | reported sigma "
-      "RMS [px] | params within 2 sigma | mean Mahalanobis^2 / dof | solve median [ms] |\n"
-      "|---|---|---|---|---|---|---|---|\n");
+      "| model | proj. error RMS, image [px] | board region [px] | raw [px] | predicted RMS [px] "
+      "| params within 2 sigma | mean Mahalanobis^2 / dof | odd/even max ratio, median | "
+      "odd/even consistent | grid cells compared | corners per view (median, p10) | solve "
+      "median [ms] |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (CameraModelType type : AllCameraModelTypes()) {
     const Camera truth = LabCamera(type);
     const sim::Twin twin(LoadWorkCell(""), motion::RobotModel::Load(), datasets::TrueLens(truth));
-    std::vector<double> image_err2, region_err2, raw_err2, sigma2, solve_ms, maha_ratio;
-    int within = 0, total = 0;
+    std::vector<double> image_err2, region_err2, raw_err2, predicted2, solve_ms, maha_ratio;
+    std::vector<double> xval_max_ratio, corners_per_view;
+    int within = 0, total = 0, consistent = 0, cells = 0, cells_missing = 0, solved = 0;
     for (int s = 0; s < a.seeds; ++s) {
       std::mt19937_64 rng(1000 + s);
       std::normal_distribution<double> noise(0.0, a.noise_px);
       std::vector<CalibrationView> views;
       for (int v = 0; v < a.views; ++v) {
-        const sim::Scene scene = sim::SampleCalibrationView(twin, {}, 100000 * (s + 1) + v);
+        const sim::Scene scene = sim::SampleCalibrationView(twin, {}, 100000 * (s + 1) + v, v);
         const datasets::ImageTruth t = sim::ComputeTruth(scene, twin.lens());
         CalibrationView view{fmt::format("s{}v{}", s, v), {}};
         for (int id = 0; id < static_cast<int>(t.corners.size()); ++id) {
@@ -167,6 +174,7 @@ void TwinCalibration(const Args& a) {
           view.corners.push_back(
               {id, t.corners[id].pixel + Eigen::Vector2d(noise(rng), noise(rng))});
         }
+        corners_per_view.push_back(static_cast<double>(view.corners.size()));
         views.push_back(std::move(view));
       }
       CalibrationOptions o;
@@ -178,18 +186,27 @@ void TwinCalibration(const Args& a) {
         spdlog::warn("twin {} seed {}: {}", CameraModelName(type), s, sum.BriefReport());
         continue;
       }
+      ++solved;
       solve_ms.push_back(1e3 * sum.solve_time_s);
       const ProjectionUncertainty& u = *sum.uncertainty;
       const ProjectionDifference d =
           CompareCameras(truth, *cam, u.cols, u.rows, &u.in_board_region);
       const ProjectionDifference raw = CompareCameras(truth, *cam, u.cols, u.rows, nullptr, false);
-      double e_img = 0, e_reg = 0, e_raw = 0, sg = 0;
+      double e_img = 0, e_reg = 0, e_raw = 0, predicted = 0;
       int n_img = 0, n_reg = 0;
       for (size_t k = 0; k < d.difference_px.size(); ++k) {
-        if (std::isnan(d.difference_px[k]) || std::isnan(u.sigma_px[k])) continue;
+        Eigen::Vector3d ray;
+        if (!truth.Unproject(d.pixels[k], &ray)) continue;  // outside the lens's field of view
+        ++cells;
+        // A pixel the true lens sees but the calibrated model has no ray for is a failure of
+        // the model there: counted, not averaged.
+        if (std::isnan(d.difference_px[k]) || std::isnan(u.sigma_px[k])) {
+          ++cells_missing;
+          continue;
+        }
         e_img += d.difference_px[k] * d.difference_px[k];
         e_raw += raw.difference_px[k] * raw.difference_px[k];
-        sg += u.sigma_px[k] * u.sigma_px[k];
+        predicted += u.covariance_px2[k].trace();
         ++n_img;
         if (u.in_board_region[k]) {
           e_reg += d.difference_px[k] * d.difference_px[k];
@@ -199,7 +216,7 @@ void TwinCalibration(const Args& a) {
       image_err2.push_back(e_img / n_img);
       raw_err2.push_back(e_raw / n_img);
       region_err2.push_back(n_reg > 0 ? e_reg / n_reg : 0.0);
-      sigma2.push_back(sg / n_img);
+      predicted2.push_back(predicted / n_img);
       std::vector<int> free;
       for (int i = 0; i < sum.params.size(); ++i) {
         if (sum.param_sigmas(i) == 0.0) continue;
@@ -214,6 +231,12 @@ void TwinCalibration(const Args& a) {
         for (size_t j = 0; j < free.size(); ++j) C(i, j) = sum.param_covariance(free[i], free[j]);
       }
       maha_ratio.push_back(e.dot(C.ldlt().solve(e)) / free.size());
+      const CrossValidationResult x =
+          CrossValidate(twin.cell().board, bench::kWidth, bench::kHeight, views, o);
+      if (x.difference) {
+        xval_max_ratio.push_back(x.max_ratio_region);
+        consistent += x.consistent ? 1 : 0;
+      }
     }
     auto root_mean = [](const std::vector<double>& v) {
       double s = 0.0;
@@ -222,10 +245,14 @@ void TwinCalibration(const Args& a) {
     };
     double maha = 0.0;
     for (double m : maha_ratio) maha += m;
-    fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.1f}% ({}/{}) | {:.2f} | {:.1f} |\n",
-               CameraModelName(type), root_mean(image_err2), root_mean(region_err2),
-               root_mean(raw_err2), root_mean(sigma2), 100.0 * within / std::max(total, 1), within,
-               total, maha / std::max<size_t>(maha_ratio.size(), 1), Median(solve_ms));
+    fmt::print(
+        "| {} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.1f}% ({}/{}) | {:.2f} | {:.2f} | {}/{} | "
+        "{:.1f} / 192, {} without a ray | {:.0f}, {:.0f} | {:.1f} |\n",
+        CameraModelName(type), root_mean(image_err2), root_mean(region_err2), root_mean(raw_err2),
+        root_mean(predicted2), 100.0 * within / std::max(total, 1), within, total,
+        maha / std::max<size_t>(maha_ratio.size(), 1), Median(xval_max_ratio), consistent,
+        xval_max_ratio.size(), static_cast<double>(cells) / std::max(solved, 1), cells_missing,
+        Median(corners_per_view), Quantile(corners_per_view, 0.1), Median(solve_ms));
   }
 }
 
@@ -409,22 +436,38 @@ int Main(int argc, char** argv) {
       a.views = value();
     } else if (arg == "--runs") {
       a.runs = value();
+    } else if (arg == "--only") {
+      if (i + 1 >= argc) throw Error("--only needs a value");
+      a.only = argv[++i];
+      if (a.only != "corners" && a.only != "twin" && a.only != "real" && a.only != "speed") {
+        throw Error(
+            fmt::format("--only: unknown section '{}' (corners, twin, real, speed)", a.only));
+      }
     } else {
       throw Error(
           fmt::format("unknown argument '{}' (usage: calibration_table [--seeds N] "
-                      "[--views N] [--runs N])",
+                      "[--views N] [--runs N] [--only SECTION])",
                       arg));
     }
   }
+  auto run = [&a](const char* section) { return a.only.empty() || a.only == section; };
   fmt::print("# Calibration: accuracy and speed\n");
-  spdlog::info("corner accuracy ...");
-  CornerAccuracy(a);
-  spdlog::info("twin calibration ...");
-  TwinCalibration(a);
-  spdlog::info("real set ...");
-  RealSet(a);
-  spdlog::info("speed ...");
-  Speed(a);
+  if (run("corners")) {
+    spdlog::info("corner accuracy ...");
+    CornerAccuracy(a);
+  }
+  if (run("twin")) {
+    spdlog::info("twin calibration ...");
+    TwinCalibration(a);
+  }
+  if (run("real")) {
+    spdlog::info("real set ...");
+    RealSet(a);
+  }
+  if (run("speed")) {
+    spdlog::info("speed ...");
+    Speed(a);
+  }
   return 0;
 }
 

@@ -142,6 +142,7 @@ int Run(int argc, char** argv) {
   std::vector<double> times_ms;
   std::array<BiasRing, kRings> rings{};
   int on_board_required = 0;
+  std::vector<double> truth_check_px;
   std::map<std::string, std::vector<std::array<double, 3>>> hsv_samples;
   Stopwatch watch;
   for (int i = 0; i < scenes; ++i) {
@@ -184,6 +185,9 @@ int Run(int argc, char** argv) {
     for (const datasets::BallTruth& b : shot.truth.balls) {
       if (b.visible_fraction < testing::kRequiredVisibleFraction) continue;
       on_board_required += b.on_board;
+      if (b.visible_fraction >= testing::kCompleteVisibleFraction) {
+        truth_check_px.push_back((b.visible_silhouette_px - b.silhouette_px).norm());
+      }
       const Eigen::Vector2d bias = b.silhouette_px - b.center_px;
       const Eigen::Vector2d outward = (b.center_px - principal).normalized();
       const int ring =
@@ -213,14 +217,37 @@ int Run(int argc, char** argv) {
   fmt::print("colour     {} wrong of {} found\n", total.wrong_color, total.found);
   fmt::print("on/off     {} wrong of {} found{}\n", total.wrong_region, total.found,
              no_region ? " (no region: not judged)" : "");
-  auto stats = [](const char* name, const std::vector<double>& e) {
-    fmt::print("{:<22} n {:5d}  median {:.3f}  p90 {:.3f}  p99 {:.3f}  max {:.3f} px\n", name,
+  auto stats = [](const std::string& name, const std::vector<double>& e) {
+    fmt::print("{:<48} n {:5d}  median {:.3f}  p90 {:.3f}  p99 {:.3f}  max {:.3f} px\n", name,
                e.size(), testing::Percentile(e, 0.5), testing::Percentile(e, 0.9),
                testing::Percentile(e, 0.99), testing::Percentile(e, 1.0));
   };
   stats("centre error, all", total.errors_px);
   stats("  fully visible", total.complete_errors_px);
   stats("  partly hidden", total.partial_errors_px);
+  stats("  partly hidden, vs the visible part's centroid", total.partial_visible_errors_px);
+  stats("  (full silhouette centre - visible part's centroid)", total.partial_visible_offsets_px);
+  stats("truth: visible centroid - silhouette centre, fully visible balls", truth_check_px);
+  fmt::print(
+      "blob area / fitted circle's area of found balls: min {:.3f}  p99.5 {:.3f}  max {:.3f}\n",
+      testing::Percentile(total.fill_ratios, 0.0), testing::Percentile(total.fill_ratios, 0.995),
+      testing::Percentile(total.fill_ratios, 1.0));
+  fmt::print("outline fraction of found balls: min {:.3f}  p0.5 {:.3f}  p1 {:.3f}\n",
+             testing::Percentile(total.outline_fractions, 0.0),
+             testing::Percentile(total.outline_fractions, 0.005),
+             testing::Percentile(total.outline_fractions, 0.01));
+  fmt::print("median chroma of found balls: min {:.3f}  p0.5 {:.3f}  p1 {:.3f}\n",
+             testing::Percentile(total.chromas, 0.0), testing::Percentile(total.chromas, 0.005),
+             testing::Percentile(total.chromas, 0.01));
+  if (!total.radius_ratios.empty()) {
+    fmt::print(
+        "radius / expected radius of found balls: min {:.3f}  p0.5 {:.3f}  p99.5 {:.3f}  max "
+        "{:.3f}\n",
+        testing::Percentile(total.radius_ratios, 0.0),
+        testing::Percentile(total.radius_ratios, 0.005),
+        testing::Percentile(total.radius_ratios, 0.995),
+        testing::Percentile(total.radius_ratios, 1.0));
+  }
   fmt::print(
       "detect time per frame  median {:.3f} ms, p90 {:.3f} ms (single runs, see "
       "ball_detector_benchmark for the speed goal)\n",

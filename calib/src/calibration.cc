@@ -687,77 +687,108 @@ bool Calibrator<Model>::ComputeUncertainty() {
                     100.0 * options_.max_focal_relative_sigma));
   }
 
-  // Projection uncertainty up to the camera rotation, the freedom every comparison of two
-  // calibrations fits away (the boards fix the camera frame only up to it): a parameter change
-  // moves grid pixel k by J_k d, the best rotation over the board region takes out its K w part,
-  // and what remains, M_k d, has the covariance M_k Cov M_k^T. For a central camera it holds for
-  // points at any distance.
-  const Model model(Eigen::Map<const typename Model::Params>(intrinsics_.data()));
-  ProjectionUncertainty u;
-  u.cols = options_.uncertainty_grid_cols;
-  u.rows = options_.uncertainty_grid_rows;
-  const int n_grid = u.cols * u.rows;
-  const double cell_w = static_cast<double>(width_) / u.cols;
-  const double cell_h = static_cast<double>(height_) / u.rows;
-  u.in_board_region.assign(n_grid, 0);
+  // The projection uncertainty over the image, up to the rotation fitted over the board region.
+  const int cols = options_.uncertainty_grid_cols;
+  const int rows = options_.uncertainty_grid_rows;
+  const double cell_w = static_cast<double>(width_) / cols;
+  const double cell_h = static_cast<double>(height_) / rows;
+  std::vector<char> board_region(cols * rows, 0);
   for (const Observation& o : obs_) {
     if (!o.active) continue;
-    const int cx = std::clamp(static_cast<int>((o.pixel.x() + 0.5) / cell_w), 0, u.cols - 1);
-    const int cy = std::clamp(static_cast<int>((o.pixel.y() + 0.5) / cell_h), 0, u.rows - 1);
-    u.in_board_region[cy * u.cols + cx] = 1;
+    const int cx = std::clamp(static_cast<int>((o.pixel.x() + 0.5) / cell_w), 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>((o.pixel.y() + 0.5) / cell_h), 0, rows - 1);
+    board_region[cy * cols + cx] = 1;
   }
-  std::vector<Eigen::Matrix<double, 2, Eigen::Dynamic>> J(n_grid);
-  std::vector<Eigen::Matrix<double, 2, 3>> K(n_grid);
-  std::vector<char> valid(n_grid, 0);
-  Eigen::Matrix3d KtK = Eigen::Matrix3d::Zero();
-  Eigen::MatrixXd KtJ = Eigen::MatrixXd::Zero(3, n_free);
-  for (int k = 0; k < n_grid; ++k) {
-    const Eigen::Vector2d q(((k % u.cols) + 0.5) * cell_w - 0.5,
-                            ((k / u.cols) + 0.5) * cell_h - 0.5);
-    u.pixels.push_back(q);
-    Eigen::Vector3d ray;
-    Eigen::Vector2d uv;
-    Eigen::Matrix<double, 2, 3> J_p;
-    Eigen::Matrix<double, 2, kN> J_params;
-    if (!model.Unproject(q, &ray) || !model.Project(ray, &uv, &J_p, &J_params) ||
-        !J_params.allFinite() || !J_p.allFinite()) {
-      continue;
-    }
-    valid[k] = 1;
-    J[k].resize(2, n_free);
-    for (int a = 0; a < n_free; ++a) J[k].col(a) = J_params.col(free_index[a]);
-    Eigen::Matrix3d r_cross;
-    r_cross << 0, -ray.z(), ray.y(), ray.z(), 0, -ray.x(), -ray.y(), ray.x(), 0;
-    K[k] = -J_p * r_cross;  // d pixel / d (small rotation of the ray)
-    if (u.in_board_region[k]) {
-      KtK += K[k].transpose() * K[k];
-      KtJ += K[k].transpose() * J[k];
-    }
-  }
-  const Eigen::MatrixXd rotation_fit = KtK.ldlt().solve(KtJ);  // w = -rotation_fit d
-  const Eigen::MatrixXd cov_intrinsics = cov.topLeftCorner(n_free, n_free);
-  std::vector<double> valid_sigmas;
-  for (int k = 0; k < n_grid; ++k) {
-    if (!valid[k]) {
-      u.sigma_px.push_back(std::numeric_limits<double>::quiet_NaN());
-      continue;
-    }
-    const Eigen::Matrix<double, 2, Eigen::Dynamic> M = J[k] - K[k] * rotation_fit;
-    const Eigen::Matrix2d C = M * cov_intrinsics * M.transpose();
-    const double sigma = std::sqrt(
-        std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(C).eigenvalues()(1)));
-    u.sigma_px.push_back(sigma);
-    valid_sigmas.push_back(sigma);
-    u.max_sigma_px = std::max(u.max_sigma_px, sigma);
-    if (u.in_board_region[k])
-      u.max_sigma_board_region_px = std::max(u.max_sigma_board_region_px, sigma);
-  }
-  u.median_sigma_px = Median(valid_sigmas);
-  s_.uncertainty = std::move(u);
+  const Model model(Eigen::Map<const typename Model::Params>(intrinsics_.data()));
+  s_.uncertainty = ComputeProjectionUncertainty(Camera(model, width_, height_), s_.param_covariance,
+                                                cols, rows, board_region);
   return true;
 }
 
 }  // namespace
+
+ProjectionUncertainty ComputeProjectionUncertainty(const Camera& camera,
+                                                   const Eigen::MatrixXd& param_covariance,
+                                                   int cols, int rows,
+                                                   const std::vector<char>& rotation_region) {
+  const int n = camera.num_params();
+  if (param_covariance.rows() != n || param_covariance.cols() != n) {
+    throw Error(
+        fmt::format("projection uncertainty: {} camera has {} parameters, the covariance "
+                    "is {}x{}",
+                    camera.model_name(), n, param_covariance.rows(), param_covariance.cols()));
+  }
+  if (cols < 1 || rows < 1 || static_cast<int>(rotation_region.size()) != cols * rows) {
+    throw Error(fmt::format("projection uncertainty: {}x{} grid with a region of {} cells", cols,
+                            rows, rotation_region.size()));
+  }
+  // A parameter change d moves grid pixel k by J_k d; the best rotation w over the region (the
+  // freedom every comparison of two calibrations fits away: the boards fix the camera frame only
+  // up to it) takes out K_k w, and what remains, M_k d, has the covariance M_k Cov M_k^T. For a
+  // central camera it holds for points at any distance.
+  ProjectionUncertainty u;
+  u.cols = cols;
+  u.rows = rows;
+  u.in_board_region = rotation_region;
+  const int n_grid = cols * rows;
+  const double cell_w = static_cast<double>(camera.width()) / cols;
+  const double cell_h = static_cast<double>(camera.height()) / rows;
+  std::vector<Eigen::Matrix<double, 2, Eigen::Dynamic>> J(n_grid);
+  std::vector<Eigen::Matrix<double, 2, 3>> K(n_grid);
+  std::vector<char> valid(n_grid, 0);
+  Eigen::Matrix3d KtK = Eigen::Matrix3d::Zero();
+  Eigen::MatrixXd KtJ = Eigen::MatrixXd::Zero(3, n);
+  camera.Visit([&](const auto& model) {
+    using Model = std::decay_t<decltype(model)>;
+    for (int k = 0; k < n_grid; ++k) {
+      const Eigen::Vector2d q(((k % cols) + 0.5) * cell_w - 0.5, ((k / cols) + 0.5) * cell_h - 0.5);
+      u.pixels.push_back(q);
+      Eigen::Vector3d ray;
+      Eigen::Vector2d uv;
+      Eigen::Matrix<double, 2, 3> J_p;
+      Eigen::Matrix<double, 2, Model::kNumParams> J_params;
+      if (!model.Unproject(q, &ray) || !model.Project(ray, &uv, &J_p, &J_params) ||
+          !J_params.allFinite() || !J_p.allFinite()) {
+        continue;
+      }
+      valid[k] = 1;
+      J[k] = J_params;
+      Eigen::Matrix3d r_cross;
+      r_cross << 0, -ray.z(), ray.y(), ray.z(), 0, -ray.x(), -ray.y(), ray.x(), 0;
+      K[k] = -J_p * r_cross;  // d pixel / d (small rotation of the ray)
+      if (rotation_region[k]) {
+        KtK += K[k].transpose() * K[k];
+        KtJ += K[k].transpose() * J[k];
+      }
+    }
+  });
+  const Eigen::MatrixXd rotation_fit = KtK.ldlt().solve(KtJ);  // w = -rotation_fit d
+  std::vector<double> valid_sigmas;
+  for (int k = 0; k < n_grid; ++k) {
+    if (!valid[k]) {
+      u.sigma_px.push_back(std::numeric_limits<double>::quiet_NaN());
+      u.covariance_px2.push_back(
+          Eigen::Matrix2d::Constant(std::numeric_limits<double>::quiet_NaN()));
+      continue;
+    }
+    const Eigen::Matrix<double, 2, Eigen::Dynamic> M = J[k] - K[k] * rotation_fit;
+    const Eigen::Matrix2d C = M * param_covariance * M.transpose();
+    u.covariance_px2.push_back(C);
+    const double sigma = LargestSigma(C);
+    u.sigma_px.push_back(sigma);
+    valid_sigmas.push_back(sigma);
+    u.max_sigma_px = std::max(u.max_sigma_px, sigma);
+    if (rotation_region[k])
+      u.max_sigma_board_region_px = std::max(u.max_sigma_board_region_px, sigma);
+  }
+  u.median_sigma_px = Median(valid_sigmas);
+  return u;
+}
+
+double LargestSigma(const Eigen::Matrix2d& covariance) {
+  return std::sqrt(
+      std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(covariance).eigenvalues()(1)));
+}
 
 std::string_view RobustLossName(RobustLoss loss) {
   switch (loss) {

@@ -169,10 +169,17 @@ CrossValidationResult CrossValidate(const Board& board, int width_px, int height
     region[k] = ua.in_board_region[k] || ub.in_board_region[k];
   }
   r.difference = CompareCameras(*r.first_camera, *r.second_camera, ua.cols, ua.rows, &region);
+  // The difference of two independent calibrations after one rotation fitted over the union: each
+  // half's projection covariance with the rotation taken out over that same region (not over its
+  // own boards, as its own map does), and the two covariances add.
+  const ProjectionUncertainty ca = ComputeProjectionUncertainty(
+      *r.first_camera, r.first.param_covariance, ua.cols, ua.rows, region);
+  const ProjectionUncertainty cb = ComputeProjectionUncertainty(
+      *r.second_camera, r.second.param_covariance, ua.cols, ua.rows, region);
   r.combined_sigma_px.resize(region.size());
   std::vector<double> ratios;
   for (size_t k = 0; k < region.size(); ++k) {
-    r.combined_sigma_px[k] = std::hypot(ua.sigma_px[k], ub.sigma_px[k]);
+    r.combined_sigma_px[k] = LargestSigma(ca.covariance_px2[k] + cb.covariance_px2[k]);
     const double diff = r.difference->difference_px[k];
     if (!region[k] || std::isnan(diff) || !(r.combined_sigma_px[k] > 0.0)) continue;
     ratios.push_back(diff / r.combined_sigma_px[k]);

@@ -24,6 +24,10 @@ using PoseManifold =
 
 // Covariance: relative eigenvalues below this make the problem degenerate.
 constexpr double kMinReciprocalCondition = 1e-14;
+// Spline segments of the radial correction beyond the farthest observation, where it falls to
+// zero (radial_correction.h): two keep the last data radius clear of the fall, whose first
+// segment can only reach 1/6 of a coefficient.
+constexpr int kTaperSegments = 2;
 
 std::array<double, 7> PoseBlock(const Eigen::Isometry3d& T) {
   const Eigen::Quaterniond q(T.linear());
@@ -115,7 +119,8 @@ class ObservationResidual final : public ceres::CostFunction {
       int first = -1;
       Eigen::Matrix<double, 2, 4> J4;
       correction.CoefficientJacobian(model_px, &first, &J4);
-      if (first >= 0) J.middleCols<4>(first) = inv_sigma_ * J4;
+      for (int k = 0; k < 4 && first >= 0 && first + k < num_radial_; ++k)
+        J.col(first + k) = inv_sigma_ * J4.col(k);
     }
     if (in_board_ && jacobians[board_block] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(jacobians[board_block]);
@@ -190,10 +195,17 @@ class JointRefiner {
               : cell.radial_correction.centre_px();
       double R = options.radial_max_radius_px;
       if (R == 0.0) {
-        // Farthest image corner from the centre.
-        for (double x : {-0.5, cam.width() - 0.5})
-          for (double y : {-0.5, cam.height() - 0.5})
-            R = std::max(R, (Eigen::Vector2d(x, y) - centre).norm());
+        // Just beyond the farthest observation, so the spline's fall to zero (its last
+        // kTaperSegments segments) happens where there is no data: the correction is what the
+        // observations say up to their radius and the bare model beyond.
+        double r_data = 0.0;
+        for (const CalibrationView& v : data.board_views)
+          for (const CornerObservation& c : v.corners)
+            r_data = std::max(r_data, (c.pixel - centre).norm());
+        for (const BallObservation& b : data.balls)
+          r_data = std::max(r_data, (b.pixel - centre).norm());
+        const int n = options.radial_coefficients;
+        R = r_data * n / std::max(1, n - kTaperSegments);
       }
       const bool reuse = !cell.radial_correction.empty() &&
                          cell.radial_correction.num_coefficients() == options.radial_coefficients &&
@@ -242,12 +254,10 @@ class JointRefiner {
     for (int solve = 0; solve < std::max(1, options_.silhouette_updates); ++solve) {
       if (solve > 0) UpdateOffsets();
       if (!Solve(options_.robust_loss != RobustLoss::kNone, &converged)) return std::nullopt;
-      if (solve == 0) s_->initial_cost = last_initial_cost_;
     }
     // Final solve with the plain squared loss, for the covariance.
     UpdateOffsets();
     if (!Solve(false, &converged)) return std::nullopt;
-    s_->final_cost = last_final_cost_;
     s_->corner_rms_px = Rms(false);
     s_->ball_rms_px = Rms(true);
     if (options_.compute_covariance && !ComputeCovariance()) return std::nullopt;
@@ -453,8 +463,8 @@ class JointRefiner {
     for (int i = 0; i < kN; ++i) intrinsics0_[i] = scaled_[i] * scale_[i];
     ++s_->solves;
     s_->iterations += static_cast<int>(summary.iterations.size());
-    last_initial_cost_ = summary.initial_cost;
-    last_final_cost_ = summary.final_cost;
+    s_->solve_costs.push_back({robust, summary.initial_cost, summary.final_cost,
+                               static_cast<int>(summary.iterations.size())});
     spdlog::debug("joint refinement: solve {} ({}): {} iterations, cost {:.6g} -> {:.6g}",
                   s_->solves, robust ? "robust" : "squared", summary.iterations.size(),
                   summary.initial_cost, summary.final_cost);
@@ -534,8 +544,6 @@ class JointRefiner {
   std::unique_ptr<ceres::SubsetManifold> subset_;
   std::unique_ptr<ceres::LossFunction> loss_;
   std::unique_ptr<ceres::Problem> problem_;
-  double last_initial_cost_ = 0.0;
-  double last_final_cost_ = 0.0;
 };
 
 void CheckData(const WorkCell& cell, const JointRefinementData& data) {
@@ -623,11 +631,15 @@ std::string JointRefinementSummary::BriefReport() const {
   if (!ok())
     return fmt::format("joint refinement failed ({}): {}",
                        JointRefinementTerminationName(termination), message);
-  return fmt::format(
-      "joint refinement {}: {}; cost {:.6g} -> {:.6g}, {} solves, {} iterations, "
-      "{:.3f} s",
-      JointRefinementTerminationName(termination), message, initial_cost, final_cost, solves,
-      iterations, time_s);
+  // Per solve: the offsets and the loss change between solves, so their costs do not chain.
+  std::string costs;
+  for (const JointRefinementSolve& s : solve_costs) {
+    costs +=
+        fmt::format("{}{} {:.6g} -> {:.6g} ({} it)", costs.empty() ? "" : ", ",
+                    s.robust ? "robust" : "squared", s.initial_cost, s.final_cost, s.iterations);
+  }
+  return fmt::format("joint refinement {}: {}; {} solves: {}; {:.3f} s",
+                     JointRefinementTerminationName(termination), message, solves, costs, time_s);
 }
 
 std::optional<WorkCell> RefineJointly(const WorkCell& initial, const JointRefinementData& data,

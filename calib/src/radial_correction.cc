@@ -72,36 +72,33 @@ RadialCorrection RadialCorrection::Unchecked(const Eigen::Vector2d& centre_px, d
 }
 
 void RadialCorrection::Basis(double r_px, int* first, Eigen::Vector4d* weights) const {
-  if (empty()) {
+  if (empty() || !(r_px < max_radius_px_)) {
     *first = -1;
     weights->setZero();
     return;
   }
   const double h = KnotSpacing();
-  const int segments = num_coefficients() - 3;
-  const double rc = std::clamp(r_px, 0.0, max_radius_px_);
-  const int i = std::min(static_cast<int>(rc / h), segments - 1);
+  const double rc = std::max(r_px, 0.0);
+  const int i = std::min(static_cast<int>(rc / h), num_coefficients() - 1);
   *first = i;
   *weights = BasisAt(rc / h - i) * (r_px / max_radius_px_);
 }
 
 double RadialCorrection::Delta(double r_px, double* slope) const {
-  if (empty()) {
+  // Beyond R the spline has reached its implicit zero coefficients: no displacement.
+  if (empty() || !(r_px < max_radius_px_)) {
     if (slope != nullptr) *slope = 0.0;
     return 0.0;
   }
   const double h = KnotSpacing();
-  const int segments = num_coefficients() - 3;
-  const double rc = std::clamp(r_px, 0.0, max_radius_px_);
-  const int i = std::min(static_cast<int>(rc / h), segments - 1);
+  const double rc = std::max(r_px, 0.0);
+  const int i = std::min(static_cast<int>(rc / h), num_coefficients() - 1);
   const double u = rc / h - i;
-  const Eigen::Vector4d c = coefficients_.segment<4>(i);
+  const Eigen::Vector4d c(Coefficient(i), Coefficient(i + 1), Coefficient(i + 2),
+                          Coefficient(i + 3));
   const double s = BasisAt(u).dot(c);
-  // delta = r s(r) / R; s is constant beyond R.
-  if (slope != nullptr) {
-    const double ds = r_px < max_radius_px_ ? BasisSlopeAt(u).dot(c) / h : 0.0;
-    *slope = (s + r_px * ds) / max_radius_px_;
-  }
+  // delta = r s(r) / R.
+  if (slope != nullptr) *slope = (s + r_px * BasisSlopeAt(u).dot(c) / h) / max_radius_px_;
   return r_px * s / max_radius_px_;
 }
 
@@ -137,7 +134,9 @@ void RadialCorrection::CoefficientJacobian(const Eigen::Vector2d& model_px, int*
     J->setZero();
     return;
   }
-  // observed = p + (delta / r) d and delta = w . c.
+  // observed = p + (delta / r) d and delta = w . c; the implicit zeros are not parameters.
+  for (int k = 0; k < 4; ++k)
+    if (*first + k >= num_coefficients()) w[k] = 0.0;
   *J = d * (w.transpose() / r);
 }
 
@@ -160,14 +159,13 @@ Eigen::Vector2d RadialCorrection::Remove(const Eigen::Vector2d& observed_px) con
 
 bool RadialCorrection::IsInvertible(std::string* why) const {
   if (empty()) return true;
-  const int samples = (num_coefficients() - 3) * kMonotonicitySamplesPerSegment;
+  // Beyond R the map is the identity; inside, it must not fold.
+  const int samples = num_coefficients() * kMonotonicitySamplesPerSegment;
   for (int k = 0; k <= samples; ++k) {
     const double r = max_radius_px_ * k / samples;
     double slope = 0.0;
     Delta(r, &slope);
-    // Beyond R the map scales by 1 + s(R) / R, covered by the last sample's delta term.
-    const double beyond = 1.0 + Delta(max_radius_px_) / max_radius_px_;
-    if (!(1.0 + slope > 0.0) || !(beyond > 0.0)) {
+    if (!(1.0 + slope > 0.0)) {
       if (why != nullptr)
         *why =
             fmt::format("the correction folds over near radius {:.1f} px (1 + d delta/dr = {:.3g})",

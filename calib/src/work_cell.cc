@@ -12,7 +12,11 @@
 namespace pickplace::calib {
 namespace {
 
-constexpr int kFormatVersion = 1;
+// Version 2: the radial correction's spline ends in implicit zero coefficients at
+// max_radius_px (version 1 held it constant beyond). Version-1 files without a correction read
+// the same, so they are still accepted.
+constexpr int kFormatVersion = 2;
+constexpr int kOldestReadableVersion = 1;
 constexpr std::string_view kBuiltinCell = "lab_cell.yaml";
 // Largest plausible length in a cell file [mm]; larger values are unit mistakes (m vs mm).
 constexpr double kMaxLengthMm = 1e5;
@@ -193,9 +197,13 @@ void EmitBoard(YAML::Emitter& out, const Board& board) {
 WorkCell ReadWorkCell(const YamlNode& node, const std::filesystem::path& base_dir) {
   CheckKeys(node, {"version", "board", "base_T_board", "plate", "camera", "base_T_camera",
                    "table_z_mm", "ball_radius_mm", "bins", "obstacles", "radial_correction"});
-  if (const auto v = node.Find("version"); v && v->AsInt() != kFormatVersion) {
-    v->Fail(fmt::format("unsupported work-cell format version {} (this program reads {})",
-                        v->AsInt(), kFormatVersion));
+  int version = kFormatVersion;
+  if (const auto v = node.Find("version")) {
+    version = v->AsInt();
+    if (version < kOldestReadableVersion || version > kFormatVersion) {
+      v->Fail(fmt::format("unsupported work-cell format version {} (this program reads {}..{})",
+                          version, kOldestReadableVersion, kFormatVersion));
+    }
   }
   WorkCell cell(ReadCameraEntry(node["camera"], base_dir));
   cell.board = ReadBoard(node["board"]);
@@ -259,6 +267,11 @@ WorkCell ReadWorkCell(const YamlNode& node, const std::filesystem::path& base_di
     }
   }
   if (const auto rc = node.Find("radial_correction")) {
+    if (version < 2) {
+      rc->Fail(
+          "a version-1 radial correction uses the old spline form; re-run `pickplace register "
+          "--refine` to write a version-2 cell");
+    }
     CheckKeys(*rc, {"center_px", "max_radius_px", "coefficients_px"});
     const std::vector<double> c = (*rc)["coefficients_px"].AsDoubles();
     cell.radial_correction = RadialCorrection(

@@ -129,7 +129,7 @@ ImageTruth ReadImageTruth(const YamlNode& node, const calib::Board& board,
     for (size_t i = 0; i < balls->SequenceSize(); ++i) {
       const YamlNode b = balls->At(i);
       CheckKeys(b, {"color", "radius_mm", "p_base_mm", "center_px", "silhouette_px",
-                    "visible_fraction", "on_board", "in_gripper"});
+                    "visible_fraction", "visible_silhouette_px", "on_board", "in_gripper"});
       BallTruth ball;
       ball.color = b["color"].AsString();
       ball.radius_mm = b["radius_mm"].AsDoubleInRange(0.0, 1e4);
@@ -137,6 +137,10 @@ ImageTruth ReadImageTruth(const YamlNode& node, const calib::Board& board,
       ball.center_px = b["center_px"].AsVector<2>();
       ball.silhouette_px = b["silhouette_px"].AsVector<2>();
       ball.visible_fraction = b["visible_fraction"].AsDoubleInRange(0.0, 1.0);
+      // Optional: manifests written before the field existed lack it.
+      ball.visible_silhouette_px = ball.silhouette_px;
+      if (const auto v = b.Find("visible_silhouette_px"))
+        ball.visible_silhouette_px = v->AsVector<2>();
       ball.on_board = b["on_board"].AsBool();
       if (const auto g = b.Find("in_gripper")) ball.in_gripper = g->AsBool();
       truth.balls.push_back(ball);
@@ -177,6 +181,7 @@ void EmitImageTruth(YAML::Emitter& out, const ImageTruth& t) {
     EmitVector(out, "center_px", b.center_px.data(), 2);
     EmitVector(out, "silhouette_px", b.silhouette_px.data(), 2);
     out << YAML::Key << "visible_fraction" << YAML::Value << b.visible_fraction;
+    EmitVector(out, "visible_silhouette_px", b.visible_silhouette_px.data(), 2);
     out << YAML::Key << "on_board" << YAML::Value << b.on_board;
     out << YAML::Key << "in_gripper" << YAML::Value << b.in_gripper;
     out << YAML::EndMap;

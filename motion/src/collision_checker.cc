@@ -63,6 +63,40 @@ double SphereGap(const Sphere& a, const Sphere& b) {
   return (a.center - b.center).norm() - a.radius - b.radius;
 }
 
+// The axis-aligned box around a bounded shape. Tall and flat objects (the mast, the plate) have
+// bounding spheres far larger than themselves; their boxes are tight.
+Eigen::AlignedBox3d BoundingBox(const Shape& shape) {
+  struct Visitor {
+    Eigen::AlignedBox3d operator()(const Sphere& s) const {
+      return {s.center.array() - s.radius, s.center.array() + s.radius};
+    }
+    Eigen::AlignedBox3d operator()(const Capsule& c) const {
+      return {c.a.cwiseMin(c.b).array() - c.radius, c.a.cwiseMax(c.b).array() + c.radius};
+    }
+    Eigen::AlignedBox3d operator()(const Box& b) const {
+      const Vector3d extent = b.base_T_box.linear().cwiseAbs() * b.half_size;
+      return {b.base_T_box.translation() - extent, b.base_T_box.translation() + extent};
+    }
+    Eigen::AlignedBox3d operator()(const Cylinder& c) const {
+      // Along base axis i the axis contributes |z_i| h, the disc r sqrt(1 - z_i^2).
+      const Vector3d z = c.base_T_cylinder.linear().col(2);
+      const Vector3d disc = (Vector3d::Ones() - z.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+      const Vector3d extent = c.half_length * z.cwiseAbs() + c.radius * disc;
+      return {c.base_T_cylinder.translation() - extent, c.base_T_cylinder.translation() + extent};
+    }
+    Eigen::AlignedBox3d operator()(const HalfSpace&) const {
+      return {Vector3d::Constant(-kInf), Vector3d::Constant(kInf)};
+    }
+  };
+  return std::visit(Visitor{}, shape);
+}
+
+// Distance of point p from the line through o along unit direction z [mm].
+double AxisDistance(const Vector3d& p, const Vector3d& o, const Vector3d& z) {
+  const Vector3d d = p - o;
+  return (d - d.dot(z) * z).norm();
+}
+
 }  // namespace
 
 const char* ToString(DistanceBackend backend) {
@@ -86,6 +120,7 @@ CollisionChecker::CollisionChecker(const RobotModel& model, CollisionWorld world
   for (int i = 0; i < world_.size(); ++i) {
     ValidateShape(world_.objects[i], i);
     object_bounds_.push_back(BoundingSphere(world_.objects[i].shape));
+    object_boxes_.push_back(BoundingBox(world_.objects[i].shape));
     object_unbounded_.push_back(std::holds_alternative<HalfSpace>(world_.objects[i].shape));
   }
   active_.assign(world_.size(), true);
@@ -99,9 +134,11 @@ CollisionChecker::CollisionChecker(const CollisionChecker& other)
       options_(other.options_),
       grasp_(other.grasp_),
       object_bounds_(other.object_bounds_),
+      object_boxes_(other.object_boxes_),
       object_unbounded_(other.object_unbounded_),
       active_(other.active_),
-      groups_(other.groups_) {
+      groups_(other.groups_),
+      body_rate_(other.body_rate_) {
   if (options_.backend == DistanceBackend::kFcl) fcl_ = std::make_unique<FclBackend>(world_);
 }
 
@@ -132,13 +169,13 @@ void CollisionChecker::BuildGroups() {
   const ArmCollisionSpec& spec = arm_.spec();
   const double held = grasp_.held_radius;
   const bool holding = held > 0.0;
+  for (int b = 0; b < kNumArmBodies; ++b) body_rate_[b] = arm_.SweepRate(ArmBody(b), held);
   const auto world_group = [&](ArmBody body) {
-    groups_.push_back(Group{body, false, body, spec.clearance, arm_.SweepRate(body, held)});
+    groups_.push_back(Group{body, false, body, spec.clearance});
   };
-  // Arm-arm pairs: both bodies may move, so their sweep rates add up.
+  // Arm-arm pairs: both bodies may move, so their sweeps add up (SweepLengths).
   const auto self_group = [&](ArmBody a, ArmBody b) {
-    groups_.push_back(
-        Group{a, true, b, spec.self_clearance, arm_.SweepRate(a, held) + arm_.SweepRate(b, held)});
+    groups_.push_back(Group{a, true, b, spec.self_clearance});
   };
   world_group(ArmBody::kUpperArm);
   world_group(ArmBody::kForearm);
@@ -182,22 +219,35 @@ bool CollisionChecker::IsValid(const JointVector& q) const {
     }
     for (int o = 0; o < world_.size(); ++o) {
       if (Ignored(o)) continue;
-      if (!object_unbounded_[o] && SphereGap(bound, object_bounds_[o]) > g.margin) continue;
+      if (BoundBeyond(bound, o, g.margin)) continue;
       if (ExactPair(g.body, shape, o).distance <= g.margin) return false;
     }
   }
   return true;
 }
 
+bool CollisionChecker::BoundBeyond(const Sphere& bound, int o, double threshold) const {
+  if (object_unbounded_[o]) return false;
+  // gap > threshold  <=>  |d| > threshold + radius, compared squared (no square roots).
+  const double reach = threshold + bound.radius;
+  if (reach < 0.0) return true;
+  const double reach_sq = reach * reach;
+  const Eigen::AlignedBox3d& box = object_boxes_[o];
+  const Vector3d outside = bound.center - bound.center.cwiseMax(box.min()).cwiseMin(box.max());
+  if (outside.squaredNorm() > reach_sq) return true;
+  const double sphere_reach = reach + object_bounds_[o].radius;
+  return (bound.center - object_bounds_[o].center).squaredNorm() > sphere_reach * sphere_reach;
+}
+
 void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& cap,
-                                       GroupValues* out) const {
+                                       GroupValues* out, Levers* levers) const {
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   for (size_t gi = 0; gi < groups_.size(); ++gi) {
     const Group& g = groups_[gi];
     const Shape shape = arm.Body(g.body);
     const Sphere bound = arm.Bound(g.body);
     // The gripper box's exact distances need GJK: its bounding sphere's closed-form distance to
-    // the object is a tighter lower bound than the sphere gap, and far cheaper.
+    // the object is a tighter lower bound than the bounding-volume gap, and far cheaper.
     const bool refine_bound = g.body == ArmBody::kGripper;
     double best = cap[gi];
     if (g.self) {
@@ -207,9 +257,7 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
     } else {
       for (int o = 0; o < world_.size(); ++o) {
         if (Ignored(o)) continue;
-        if (!object_unbounded_[o] && SphereGap(bound, object_bounds_[o]) - g.margin >= best) {
-          continue;
-        }
+        if (BoundBeyond(bound, o, best + g.margin)) continue;
         if (refine_bound &&
             ShapeDistance(bound, world_.objects[o].shape).distance - g.margin >= best) {
           continue;
@@ -218,6 +266,42 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
       }
     }
     (*out)[gi] = best;
+  }
+  // Every point of a body lies within its bounding sphere: the sphere's centre's distance from
+  // an axis plus its radius bounds the points' distances from it.
+  const Isometry3<double>& j1 = arm.frames[1];  // J1 turns about T1's z, J2 about T2's
+  const Isometry3<double>& j2 = arm.frames[2];
+  for (int b = 0; b < kNumArmBodies; ++b) {
+    const Sphere s = arm.Bound(ArmBody(b));
+    (*levers)[b] = {AxisDistance(s.center, j1.translation(), j1.linear().col(2)) + s.radius,
+                    AxisDistance(s.center, j2.translation(), j2.linear().col(2)) + s.radius};
+  }
+}
+
+void CollisionChecker::SweepLengths(const JointVector& travel, const Levers& a, const Levers* b,
+                                    GroupValues* lengths) const {
+  // A point's distance from the J2 axis changes only when J3 moves it (J1 and J2 turn the axis
+  // with it or about it), its distance from the J1 axis only when J2 or J3 do; so over the motion
+  // the lever arms stay within their values at an end plus what the later joints can add. The
+  // configuration-independent rates (SweepRate) bound them as well.
+  std::array<double, kNumArmBodies> body_length{};
+  for (int k = 0; k < kNumArmBodies; ++k) {
+    const JointVector& rate = body_rate_[k];
+    double lever1 = a[k][0], lever2 = a[k][1];
+    if (b != nullptr) {
+      lever1 = std::min(lever1, (*b)[k][0]);
+      lever2 = std::min(lever2, (*b)[k][1]);
+    }
+    const double r3 = rate[2];
+    const double r2 = std::min(rate[1], lever2 + r3 * travel[2]);
+    const double r1 = std::min(rate[0], lever1 + r2 * travel[1] + r3 * travel[2]);
+    body_length[k] = r1 * travel[0] + r2 * travel[1] + r3 * travel[2];
+  }
+  for (size_t g = 0; g < groups_.size(); ++g) {
+    const Group& group = groups_[g];
+    double length = body_length[static_cast<int>(group.body)];
+    if (group.self) length += body_length[static_cast<int>(group.other)];
+    (*lengths)[g] = std::max(length, kMinCap);
   }
 }
 
@@ -249,10 +333,7 @@ ClearanceReport CollisionChecker::Clearance(const JointVector& q) const {
     for (int o = 0; o < world_.size(); ++o) {
       if (Ignored(o)) continue;
       // A pair whose bounding spheres are farther apart than the best so far cannot decide.
-      if (!object_unbounded_[o] &&
-          SphereGap(bound, object_bounds_[o]) - g.margin >= report.clearance) {
-        continue;
-      }
+      if (BoundBeyond(bound, o, report.clearance + g.margin)) continue;
       ShapeDistanceResult r = ShapeDistance(shape, world_.objects[o].shape);
       if (fcl_ != nullptr && !object_unbounded_[o]) r.distance = fcl_->Distance(shape, o);
       consider(g, o, r);
@@ -303,12 +384,12 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   struct Piece {
     double t0, t1;
     GroupValues c0, c1;  // clearance lower bounds at the ends
+    Levers l0, l1;       // lever arms at the ends
     int depth;
   };
   const int n = static_cast<int>(groups_.size());
-  const auto sweep = [&](double a, double b, GroupValues* lengths) {
-    const JointVector v = speed_bound(a, b);
-    for (int g = 0; g < n; ++g) (*lengths)[g] = std::max(groups_[g].rate.dot(v) * (b - a), kMinCap);
+  const auto travel = [&](double a, double b) -> JointVector {
+    return speed_bound(a, b) * (b - a);
   };
   const auto any_in_collision = [&](const GroupValues& c) {
     for (int g = 0; g < n; ++g) {
@@ -318,12 +399,15 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   };
   if (last_valid != nullptr) *last_valid = t0;
 
+  // The caps only limit where clearances must be exact: any bound of the sweep will do.
   GroupValues lengths{};
-  sweep(t0, t1, &lengths);
-  Piece root{t0, t1, {}, {}, 0};
-  GroupClearances(position(t0), lengths, &root.c0);
+  Levers global{};
+  for (auto& lever : global) lever = {kInf, kInf};
+  SweepLengths(travel(t0, t1), global, nullptr, &lengths);
+  Piece root{t0, t1, {}, {}, {}, {}, 0};
+  GroupClearances(position(t0), lengths, &root.c0, &root.l0);
   if (any_in_collision(root.c0)) return false;
-  GroupClearances(position(t1), lengths, &root.c1);
+  GroupClearances(position(t1), lengths, &root.c1, &root.l1);
   if (any_in_collision(root.c1)) return false;
 
   // Depth-first, left half first, so pieces are certified in order along t.
@@ -332,7 +416,7 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   stack[top++] = root;
   while (top > 0) {
     const Piece piece = stack[--top];
-    sweep(piece.t0, piece.t1, &lengths);
+    SweepLengths(travel(piece.t0, piece.t1), piece.l0, &piece.l1, &lengths);
     bool certified = true;
     for (int g = 0; g < n && certified; ++g) {
       certified = lengths[g] < piece.c0[g] + piece.c1[g];
@@ -345,13 +429,13 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     const double tm = 0.5 * (piece.t0 + piece.t1);
     // A clearance at tm as large as both halves' sweeps certifies them whatever the ends give.
     GroupValues left_sweep{}, right_sweep{};
-    sweep(piece.t0, tm, &left_sweep);
-    sweep(tm, piece.t1, &right_sweep);
+    SweepLengths(travel(piece.t0, tm), piece.l0, nullptr, &left_sweep);
+    SweepLengths(travel(tm, piece.t1), piece.l1, nullptr, &right_sweep);
     for (int g = 0; g < n; ++g) lengths[g] = std::max(left_sweep[g], right_sweep[g]);
-    Piece left{piece.t0, tm, piece.c0, {}, piece.depth + 1};
-    GroupClearances(position(tm), lengths, &left.c1);
+    Piece left{piece.t0, tm, piece.c0, {}, piece.l0, {}, piece.depth + 1};
+    GroupClearances(position(tm), lengths, &left.c1, &left.l1);
     if (any_in_collision(left.c1)) return false;
-    const Piece right{tm, piece.t1, left.c1, piece.c1, piece.depth + 1};
+    const Piece right{tm, piece.t1, left.c1, piece.c1, left.l1, piece.l1, piece.depth + 1};
     stack[top++] = right;
     stack[top++] = left;
   }

@@ -67,7 +67,7 @@ datasets::BallTruth BallAt(const Scene& scene, const SceneGeometry& geometry,
   const Eigen::Vector3d c = geometry.base_T_camera().inverse() * ball.p_base;
   const double d = c.norm();
   if (!lens.Project(c, &t.center_px) || d <= ball.radius_mm) {
-    t.silhouette_px = t.center_px;
+    t.silhouette_px = t.visible_silhouette_px = t.center_px;
     return t;
   }
   // The silhouette is the image of the cone of rays tangent to the sphere.
@@ -83,7 +83,8 @@ datasets::BallTruth BallAt(const Scene& scene, const SceneGeometry& geometry,
     const Eigen::Vector3d ray = cos_a * axis + sin_a * (std::cos(phi) * e1 + std::sin(phi) * e2);
     Eigen::Vector2d px;
     if (!lens.Project(ray, &px)) {
-      t.silhouette_px = t.center_px;  // outside the lens's field: no silhouette to speak of
+      // Outside the lens's field: no silhouette to speak of.
+      t.silhouette_px = t.visible_silhouette_px = t.center_px;
       return t;
     }
     outline.push_back(px);
@@ -102,6 +103,7 @@ datasets::BallTruth BallAt(const Scene& scene, const SceneGeometry& geometry,
     hi = hi.cwiseMax(a);
   }
   t.silhouette_px = moment / (3.0 * area2);
+  t.visible_silhouette_px = t.silhouette_px;
 
   // Visible fraction: grid samples inside the silhouette that are in the image and see this ball
   // first.
@@ -123,7 +125,9 @@ datasets::BallTruth BallAt(const Scene& scene, const SceneGeometry& geometry,
     const double angle = std::acos(std::clamp(axis.dot(bound.center) / dist, -1.0, 1.0));
     if (angle <= std::asin(sin_a) + std::asin(bound.radius / dist)) candidates.push_back(i);
   }
+  // The visible part's centroid is the mean of the seen samples (midpoint rule on the grid).
   int inside = 0, seen = 0;
+  Eigen::Vector2d seen_sum = Eigen::Vector2d::Zero();
   const double step = options.coverage_step_px;
   for (double y = lo.y() + 0.5 * step; y < hi.y(); y += step) {
     for (double x = lo.x() + 0.5 * step; x < hi.x(); x += step) {
@@ -135,10 +139,12 @@ datasets::BallTruth BallAt(const Scene& scene, const SceneGeometry& geometry,
       if (geometry.FirstHit({Eigen::Vector3d::Zero(), ray}, 0.0, kFarMm, candidates, &hit) &&
           hit.primitive == ball_primitive) {
         ++seen;
+        seen_sum += Eigen::Vector2d(x, y);
       }
     }
   }
   t.visible_fraction = inside > 0 ? static_cast<double>(seen) / inside : 0.0;
+  if (seen > 0) t.visible_silhouette_px = seen_sum / seen;
   return t;
 }
 

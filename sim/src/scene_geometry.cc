@@ -14,6 +14,15 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kBallShadowReachRadii = 3.0;
 // Number of arm frames the kinematics gives (T0..T4).
 constexpr size_t kArmFrames = 5;
+// Bins are neutral plastic with a coloured label strip on the outer face of the wall facing the
+// camera (a bin of the balls' own colour would hide them from a colour detector, in a lab as
+// here). The strip spans this share of the wall's width, is this tall, sits this far below the
+// rim (a grey band separates it from balls seen over the rim) and stands this far off the wall
+// [mm].
+constexpr double kBinLabelWidthFraction = 0.8;
+constexpr double kBinLabelHeightMm = 6.0;
+constexpr double kBinLabelBelowRimMm = 6.0;
+constexpr double kBinLabelThicknessMm = 0.5;
 
 Eigen::Vector3d BallAlbedo(const Appearance& appearance, const std::string& color) {
   const auto it = appearance.balls.find(color);
@@ -122,10 +131,10 @@ SceneGeometry::SceneGeometry(const Scene& scene) : scene_(&scene) {
     Add(p);
   };
 
-  // Bins: a floor and four walls standing on the table.
+  // Bins: a floor and four walls standing on the table, and the label strip.
+  const Eigen::Vector3d camera_base = base_T_camera_.translation();
   for (const calib::Bin& bin : cell.bins) {
-    const auto it = look.balls.find(bin.color);
-    const Eigen::Vector3d albedo = it != look.balls.end() ? it->second : look.bin;
+    const Eigen::Vector3d albedo = look.bin;
     const double z0 = cell.table_z_mm;
     const Eigen::Vector3d s = bin.size_mm;
     const double w = bin.wall_mm;
@@ -141,6 +150,20 @@ SceneGeometry::SceneGeometry(const Scene& scene) : scene_(&scene) {
             albedo);
     add_box(at(0, -0.5 * (s.y() - w), 0.5 * s.z()), {s.x() - 2 * w, w, s.z()}, Surface::kBin,
             albedo);
+    if (const auto it = look.balls.find(bin.color); it != look.balls.end()) {
+      // The outer face whose normal points most towards the camera (in the table plane).
+      const Eigen::Vector2d to_camera = camera_base.head<2>() - bin.center_mm;
+      const bool along_x = std::abs(to_camera.x()) >= std::abs(to_camera.y());
+      const int axis = along_x ? 0 : 1;
+      const double side = to_camera[axis] >= 0.0 ? 1.0 : -1.0;
+      Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+      offset[axis] = side * (0.5 * s[axis] + 0.5 * kBinLabelThicknessMm);
+      offset.z() = s.z() - kBinLabelBelowRimMm - 0.5 * kBinLabelHeightMm;
+      Eigen::Vector3d size(0.0, 0.0, kBinLabelHeightMm);
+      size[axis] = kBinLabelThicknessMm;
+      size[1 - axis] = kBinLabelWidthFraction * s[1 - axis];
+      add_box(at(offset.x(), offset.y(), offset.z()), size, Surface::kBin, it->second);
+    }
   }
 
   for (const calib::Obstacle& obstacle : cell.obstacles) {

@@ -1,6 +1,7 @@
 #include "pickplace/sim/scene_sampling.h"
 
 #include <fmt/format.h>
+#include <algorithm>
 #include <cmath>
 
 #include "internal/hash_random.h"
@@ -27,6 +28,16 @@ constexpr double kHoverMaxLateralMm = 14.0;
 constexpr double kLampWanderMm = 120.0;
 // Plate corners of a hand-held board stay this far above the table [mm].
 constexpr double kTableClearanceMm = 2.0;
+// Calibration views: the R2 sequence's steps (1/g and 1/g^2 with g the plastic number, the
+// two-dimensional golden ratio: Roberts 2018, the most even additive recurrence in the square),
+// the golden ratio's step for the tilt directions, and the jitter of both (fraction of the aim
+// region, of a turn), small against the spacing of a few dozen views.
+constexpr double kPlasticNumber = 1.32471795724474602596;
+constexpr double kR2StepX = 1.0 / kPlasticNumber;
+constexpr double kR2StepY = 1.0 / (kPlasticNumber * kPlasticNumber);
+constexpr double kGoldenStep = 0.61803398874989484820;
+constexpr double kAimJitter = 0.04;
+constexpr double kTiltDirectionJitter = 0.05;
 
 bool Fail(std::string* why, std::string message) {
   if (why != nullptr) *why = std::move(message);
@@ -41,14 +52,15 @@ Eigen::Vector3d RandomJointAngles(const motion::RobotModel& robot, Rng& rng) {
   return q;
 }
 
-// A unit vector at angle `tilt` from `axis`, in a random direction around it.
-Eigen::Vector3d Tilted(const Eigen::Vector3d& axis, double tilt, Rng& rng) {
+// A unit vector at angle `tilt` from `axis`, towards direction `phi` around it [rad].
+Eigen::Vector3d Tilted(const Eigen::Vector3d& axis, double tilt, double phi) {
   const Eigen::Vector3d e1 = axis.unitOrthogonal();
   const Eigen::Vector3d e2 = axis.cross(e1);
-  const double phi = rng.Uniform(0.0, 2.0 * std::numbers::pi);
   return (std::cos(tilt) * axis + std::sin(tilt) * (std::cos(phi) * e1 + std::sin(phi) * e2))
       .normalized();
 }
+
+double Fraction(double x) { return x - std::floor(x); }
 
 bool OverlapsAny(const std::vector<Ball>& balls, const Eigen::Vector3d& p, double r) {
   for (const Ball& b : balls) {
@@ -64,14 +76,16 @@ bool CalibrationViewOptions::IsValid(std::string* why) const {
     return Fail(why, fmt::format("distances must satisfy 0 < min <= max, got {} and {}",
                                  min_distance_mm, max_distance_mm));
   }
-  if (!(max_tilt_deg >= 0.0 && max_tilt_deg < 85.0)) {
-    return Fail(why, fmt::format("max_tilt_deg must be in [0, 85), got {}", max_tilt_deg));
+  if (!(min_tilt_deg >= 0.0 && max_tilt_deg >= min_tilt_deg && max_tilt_deg < 85.0)) {
+    return Fail(why, fmt::format("tilts must satisfy 0 <= min_tilt_deg <= max_tilt_deg < 85, got "
+                                 "{} and {}",
+                                 min_tilt_deg, max_tilt_deg));
   }
   if (!(max_roll_deg >= 0.0 && max_roll_deg <= 180.0)) {
     return Fail(why, fmt::format("max_roll_deg must be in [0, 180], got {}", max_roll_deg));
   }
-  if (!(aim_overscan >= 0.0 && aim_overscan <= 0.5)) {
-    return Fail(why, fmt::format("aim_overscan must be in [0, 0.5], got {}", aim_overscan));
+  if (!(aim_margin >= 0.0 && aim_margin < 0.5)) {
+    return Fail(why, fmt::format("aim_margin must be in [0, 0.5), got {}", aim_margin));
   }
   if (!IsFraction(arm_probability)) return Fail(why, "arm_probability must be in [0, 1]");
   if (min_visible_corners < 0 || max_attempts < 1) {
@@ -106,8 +120,8 @@ bool GripperSequenceOptions::IsValid(std::string* why) const {
   return true;
 }
 
-Scene SampleCalibrationView(const Twin& twin, const CalibrationViewOptions& options,
-                            uint64_t seed) {
+Scene SampleCalibrationView(const Twin& twin, const CalibrationViewOptions& options, uint64_t seed,
+                            int view_index) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("calibration view options: " + why);
   Rng rng(seed);
@@ -121,49 +135,89 @@ Scene SampleCalibrationView(const Twin& twin, const CalibrationViewOptions& opti
       Eigen::Vector3d(cell.plate.max_mm.x(), cell.plate.min_mm.y(), cell.plate.thickness_mm),
       Eigen::Vector3d(cell.plate.min_mm.x(), cell.plate.max_mm.y(), cell.plate.thickness_mm),
       Eigen::Vector3d(cell.plate.max_mm.x(), cell.plate.max_mm.y(), cell.plate.thickness_mm)};
+  // The view's place in the dance: an aim point in [0, 1]^2 of the aim region and a tilt
+  // direction as a fraction of a turn.
+  const bool stratified = view_index >= 0;
+  const Eigen::Vector2d aim_unit = stratified
+                                       ? Eigen::Vector2d(Fraction(0.5 + kR2StepX * view_index),
+                                                         Fraction(0.5 + kR2StepY * view_index))
+                                       : Eigen::Vector2d(rng.Uniform(), rng.Uniform());
+  const double tilt_turn = stratified ? Fraction(kGoldenStep * view_index) : rng.Uniform();
+  const double margin = options.aim_margin;
   TruthOptions corner_truth;
-  std::optional<Scene> last;
+  std::optional<Scene> best;
+  int best_visible = -1;
   for (int attempt = 0; attempt < options.max_attempts; ++attempt) {
-    const double overscan = options.aim_overscan;
-    const Eigen::Vector2d aim(rng.Uniform(-overscan, 1.0 + overscan) * lens.width() - 0.5,
-                              rng.Uniform(-overscan, 1.0 + overscan) * lens.height() - 0.5);
+    // Jittered around the view's aim; in the second half of the attempts pulled towards an
+    // untilted board at the image centre, where the corner count is easiest to reach, so a view
+    // rarely ends short.
+    Eigen::Vector2d unit =
+        aim_unit + kAimJitter * Eigen::Vector2d(rng.Uniform(-1.0, 1.0), rng.Uniform(-1.0, 1.0));
+    const double pull =
+        std::max(0.0, (2.0 * attempt - options.max_attempts) / options.max_attempts);
+    unit = (1.0 - pull) * unit.cwiseMax(0.0).cwiseMin(1.0) + pull * Eigen::Vector2d(0.5, 0.5);
+    const Eigen::Vector2d aim((margin + (1.0 - 2.0 * margin) * unit.x()) * lens.width() - 0.5,
+                              (margin + (1.0 - 2.0 * margin) * unit.y()) * lens.height() - 0.5);
     Eigen::Vector3d ray;
     if (!lens.Unproject(aim, &ray)) continue;
-    const double distance = rng.Uniform(options.min_distance_mm, options.max_distance_mm);
-    // Board z (into the board) points away from the camera, tilted from the viewing ray; the
-    // tilt is drawn uniformly over the spherical cap.
-    const double cos_max = std::cos(DegToRad(options.max_tilt_deg));
-    const double tilt = std::acos(rng.Uniform(cos_max, 1.0));
-    const Eigen::Vector3d z = Tilted(ray, tilt, rng);
+    // Board z (into the board) points away from the camera, tilted from the viewing ray (tilts
+    // shrink with the pull too: a steep board may not fit above the table at all).
+    const double tilt =
+        (1.0 - pull) * DegToRad(rng.Uniform(options.min_tilt_deg, options.max_tilt_deg));
+    const double phi =
+        2.0 * std::numbers::pi * (tilt_turn + kTiltDirectionJitter * rng.Uniform(-1.0, 1.0));
+    const Eigen::Vector3d z = Tilted(ray, tilt, phi);
     // Board x starts along the image x axis, then rolls about z.
     Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z * z.x();
     x = Eigen::AngleAxisd(DegToRad(rng.Uniform(-options.max_roll_deg, options.max_roll_deg)), z) *
         x.normalized();
+    Eigen::Matrix3d camera_R_board;
+    camera_R_board << x, z.cross(x), z;
+    // The board is held above the table: each plate corner's height is linear in the distance
+    // along the ray, which bounds the distance drawn (no rejection of poses in the table).
+    const Eigen::Matrix3d& base_R_camera = cell.base_T_camera.linear();
+    const double ray_down = (base_R_camera * ray).z();
+    double max_distance = options.max_distance_mm;
+    for (const Eigen::Vector3d& corner : plate_corners) {
+      const double offset_z = (base_R_camera * camera_R_board * (corner - center_board)).z();
+      const double room =
+          cell.base_T_camera.translation().z() + offset_z - cell.table_z_mm - kTableClearanceMm;
+      if (room <= 0.0) max_distance = -1.0;  // the corner is below the table at any distance
+      if (ray_down < 0.0) max_distance = std::min(max_distance, room / -ray_down);
+    }
+    if (max_distance < options.min_distance_mm) continue;
+    const double distance = rng.Uniform(options.min_distance_mm, max_distance);
     Eigen::Isometry3d camera_T_board = Eigen::Isometry3d::Identity();
-    camera_T_board.linear() << x, z.cross(x), z;
-    camera_T_board.translation() = distance * ray - camera_T_board.linear() * center_board;
+    camera_T_board.linear() = camera_R_board;
+    camera_T_board.translation() = distance * ray - camera_R_board * center_board;
 
     Scene scene = twin.EmptyScene();
     scene.base_T_board = cell.base_T_camera * camera_T_board;
-    bool above_table = true;
-    for (const Eigen::Vector3d& corner : plate_corners) {
-      above_table =
-          above_table && (scene.base_T_board * corner).z() > cell.table_z_mm + kTableClearanceMm;
+    // A cheap bound first: corners projecting into the image, before occlusion by the arm.
+    int in_image = 0;
+    for (int id = 0; id < board.NumInnerCorners(); ++id) {
+      Eigen::Vector2d uv;
+      in_image += lens.Project(camera_T_board * board.CornerPoint(id), &uv) &&
+                          lens.IsInImage(uv, corner_truth.corner_border_px)
+                      ? 1
+                      : 0;
     }
-    if (!above_table) continue;
+    if (in_image < std::min(options.min_visible_corners, best_visible + 1)) continue;
     if (rng.Chance(options.arm_probability))
       twin.PoseArm(&scene, RandomJointAngles(twin.robot(), rng));
-    last = scene;
-    if (ComputeTruth(scene, lens, corner_truth).NumVisibleCorners() >=
-        options.min_visible_corners) {
-      return scene;
+    const int visible = ComputeTruth(scene, lens, corner_truth).NumVisibleCorners();
+    if (visible >= options.min_visible_corners) return scene;
+    if (visible > best_visible) {
+      best_visible = visible;
+      best = std::move(scene);
     }
   }
-  if (!last) {
-    throw Error(fmt::format("calibration view: no board pose above the table in {} attempts",
-                            options.max_attempts));
+  if (!best) {
+    throw Error(fmt::format(
+        "calibration view: no board pose above the table with corners in view in {} attempts",
+        options.max_attempts));
   }
-  return *last;
+  return *best;
 }
 
 Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_t seed) {
@@ -208,6 +262,15 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
             p << bin->center_mm.x() + rng.Uniform(-1, 1) * std::max(0.0, room.x()),
                 bin->center_mm.y() + rng.Uniform(-1, 1) * std::max(0.0, room.y()),
                 cell.table_z_mm + bin->wall_mm + r;
+            // A bin standing on the plate (the file stands bins on the table): the ball rests on
+            // the plate's top face, which is above the bin's floor.
+            const Eigen::Vector3d p_board = scene.base_T_board.inverse() * p;
+            if (p_board.x() >= cell.plate.min_mm.x() && p_board.x() <= cell.plate.max_mm.x() &&
+                p_board.y() >= cell.plate.min_mm.y() && p_board.y() <= cell.plate.max_mm.y()) {
+              const Eigen::Vector3d top =
+                  scene.base_T_board * Eigen::Vector3d(p_board.x(), p_board.y(), 0.0);
+              p.z() = std::max(p.z(), top.z() + r);
+            }
           } else {
             const double x = rng.Uniform(cell.plate.min_mm.x(), cell.plate.max_mm.x());
             const double y = cell.plate.max_mm.y() + r + rng.Uniform(2.0, 30.0);

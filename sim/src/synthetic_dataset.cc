@@ -101,7 +101,7 @@ SyntheticDatasetSummary WriteSyntheticDataset(const Twin& twin,
     std::optional<Scene> scene;
     switch (options.kind) {
       case SyntheticKind::kCalibration:
-        scene = SampleCalibrationView(twin, options.calibration, scene_seed);
+        scene = SampleCalibrationView(twin, options.calibration, scene_seed, i);
         break;
       case SyntheticKind::kBallScene:
         scene = SampleBallScene(twin, options.balls, scene_seed);

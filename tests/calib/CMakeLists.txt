@@ -22,5 +22,6 @@ pickplace_add_test(NAME work_cell_collision_test SOURCES work_cell_collision_tes
                    DEPS pickplace::calib)
 # registration, localization and the joint refinement on twin truth
 pickplace_add_test(NAME registration_test SOURCES registration_test.cc DEPS pickplace::sim)
-pickplace_add_test(NAME localization_test SOURCES localization_test.cc DEPS pickplace::sim)
+pickplace_add_test(NAME localization_test SOURCES localization_test.cc
+                   DEPS pickplace::sim pickplace::vision)
 pickplace_add_test(NAME joint_refinement_test SOURCES joint_refinement_test.cc DEPS pickplace::sim)

@@ -7,6 +7,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -20,6 +23,7 @@
 #include "pickplace/calib/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/robot_model.h"
+#include "pickplace/sim/ground_truth.h"
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
 #include "pickplace/testing/test_support.h"
@@ -208,7 +212,7 @@ TYPED_TEST(CalibrationModelTest, TwinImagesRecoverTheTrueLens) {
   std::vector<CalibrationView> views;
   for (int v = 0; v < kTwinViews; ++v) {
     const sim::Scene scene =
-        sim::SampleCalibrationView(twin, sim::CalibrationViewOptions{}, seed + v);
+        sim::SampleCalibrationView(twin, sim::CalibrationViewOptions{}, seed + v, v);
     const CornerDetection d =
         detector.Detect(twin.Render(scene, sim::RenderOptions{}, seed + v).image);
     if (d.ok()) views.push_back({fmt::format("twin{}", v), d.corners});
@@ -224,6 +228,48 @@ TYPED_TEST(CalibrationModelTest, TwinImagesRecoverTheTrueLens) {
   const ProjectionDifference d = CompareCameras(truth, *camera, u.cols, u.rows, &u.in_board_region);
   EXPECT_LT(d.rms_region_px, 0.05);
   EXPECT_LT(s.rms_px, 0.05);
+}
+
+// The twin's default calibration views are a good dance: most corners in view, every region of
+// the image covered by several boards, boards tilted both ways about both image axes.
+TEST(CalibrationTest, TwinCalibrationDanceCoversTheImage) {
+  constexpr int kViews = 30;
+  constexpr int kRegionCols = 4, kRegionRows = 3;
+  constexpr int kMinViewsPerRegion = 3;
+  constexpr double kMinTiltComponent = 0.2;  // sin(11.5 deg): clearly tilted that way
+  constexpr int kMinViewsPerTiltSide = 3;
+  const uint64_t seed = testing::TestSeed();
+  SCOPED_TRACE(seed);
+  const sim::Twin twin(LoadWorkCell(""), motion::RobotModel::Load());
+  const sim::CalibrationViewOptions options;
+  std::vector<int> views_per_region(kRegionCols * kRegionRows, 0);
+  int short_views = 0;
+  std::array<int, 4> tilt_sides{};  // normal towards +x, -x, +y, -y of the camera
+  for (int v = 0; v < kViews; ++v) {
+    const datasets::ImageTruth t =
+        sim::ComputeTruth(sim::SampleCalibrationView(twin, options, seed + v, v), twin.lens());
+    short_views += t.NumVisibleCorners() < options.min_visible_corners ? 1 : 0;
+    std::vector<char> seen(views_per_region.size(), 0);
+    for (const datasets::CornerTruth& c : t.corners) {
+      if (!c.visible) continue;
+      const int rx = std::clamp(static_cast<int>((c.pixel.x() + 0.5) * kRegionCols / kWidth), 0,
+                                kRegionCols - 1);
+      const int ry = std::clamp(static_cast<int>((c.pixel.y() + 0.5) * kRegionRows / kHeight), 0,
+                                kRegionRows - 1);
+      seen[ry * kRegionCols + rx] = 1;
+    }
+    for (size_t r = 0; r < seen.size(); ++r) views_per_region[r] += seen[r];
+    const Eigen::Vector3d normal = t.camera_T_board.linear().col(2);
+    tilt_sides[0] += normal.x() > kMinTiltComponent ? 1 : 0;
+    tilt_sides[1] += normal.x() < -kMinTiltComponent ? 1 : 0;
+    tilt_sides[2] += normal.y() > kMinTiltComponent ? 1 : 0;
+    tilt_sides[3] += normal.y() < -kMinTiltComponent ? 1 : 0;
+  }
+  EXPECT_LE(short_views, 1);
+  for (size_t r = 0; r < views_per_region.size(); ++r) {
+    EXPECT_GE(views_per_region[r], kMinViewsPerRegion) << "image region " << r;
+  }
+  for (int side = 0; side < 4; ++side) EXPECT_GE(tilt_sides[side], kMinViewsPerTiltSide) << side;
 }
 
 TEST(CalibrationTest, DropsAWronglyLabelledImageAndAShiftedCorner) {
@@ -357,6 +403,20 @@ TEST(CalibrationTest, CrossValidationHalvesAgreeWithinTheirUncertainty) {
   // more); a broken uncertainty would be off by a large factor either way.
   EXPECT_LT(r.max_ratio_region, 3.5);
   EXPECT_GT(r.median_ratio_region, 0.1);
+  // The uncertainty map recomputed from the summary's covariance and board region is the one the
+  // calibration reported.
+  const ProjectionUncertainty& u = *r.first.uncertainty;
+  const ProjectionUncertainty again = ComputeProjectionUncertainty(
+      *r.first_camera, r.first.param_covariance, u.cols, u.rows, u.in_board_region);
+  ASSERT_EQ(again.sigma_px.size(), u.sigma_px.size());
+  for (size_t k = 0; k < u.sigma_px.size(); ++k) {
+    if (std::isnan(u.sigma_px[k])) continue;
+    EXPECT_NEAR(again.sigma_px[k], u.sigma_px[k], 1e-9 * (1.0 + u.sigma_px[k]));
+    EXPECT_NEAR(LargestSigma(u.covariance_px2[k]), u.sigma_px[k], 1e-9 * (1.0 + u.sigma_px[k]));
+  }
+  EXPECT_THROW(ComputeProjectionUncertainty(*r.first_camera, Eigen::MatrixXd::Zero(2, 2), u.cols,
+                                            u.rows, u.in_board_region),
+               Error);
   // A camera compared with itself differs by nothing.
   const ProjectionDifference same = CompareCameras(*r.first_camera, *r.first_camera, 8, 6);
   EXPECT_LT(same.max_px, 1e-9);

@@ -108,7 +108,7 @@ Score RunViews(const sim::RenderOptions& render, uint64_t seed) {
   Score s;
   for (int v = 0; v < kViews; ++v) {
     const sim::Scene scene =
-        sim::SampleCalibrationView(twin, sim::CalibrationViewOptions{}, seed + v);
+        sim::SampleCalibrationView(twin, sim::CalibrationViewOptions{}, seed + v, v);
     const sim::SyntheticImage shot = twin.Render(scene, render, seed + v);
     ScoreImage(twin.cell().board, detector.Detect(shot.image), shot.truth, &s);
   }

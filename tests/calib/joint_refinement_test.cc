@@ -14,6 +14,9 @@ namespace {
 // Issue 6's goals over the whole board [mm].
 constexpr double kGoalMeanMm = 0.3;
 constexpr double kGoalMaxMm = 1.0;
+// Simulated centroids do not suffer from the jaws hiding the held ball, so the tests accept the
+// sampler's default (fewer resampled poses, faster) instead of the detector's 0.9.
+constexpr double kSimulatedMinVisible = 0.3;
 
 TEST(JointRefinementTest, RecoversThePerturbedCellFromNoiseFreeData) {
   testing::TwinDataOptions o;
@@ -21,6 +24,7 @@ TEST(JointRefinementTest, RecoversThePerturbedCellFromNoiseFreeData) {
   o.corner_noise_px = 0.0;
   o.ball_noise_px = 0.0;
   o.gripper_poses = 20;
+  o.gripper.min_visible_fraction = kSimulatedMinVisible;
   testing::TwinData data(o, testing::TestSeed());
   const WorkCell& truth = data.true_cell();
   JointRefinementData d;
@@ -54,10 +58,11 @@ TEST(JointRefinementTest, MeetsTheGoalsOnHeldOutBalls) {
   testing::TwinDataOptions o;
   o.calibration_views = 12;
   o.gripper_poses = 20;
+  o.gripper.min_visible_fraction = kSimulatedMinVisible;
   o.board_images = 6;
   const testing::PipelineResult r = testing::RunPipeline(o, seed, CameraModelType::kKannalaBrandt4);
   ASSERT_TRUE(r.failure.empty()) << r.failure;
-  ASSERT_EQ(r.rows.size(), 5u);
+  ASSERT_EQ(r.rows.size(), 6u);  // five stages, then the last without the intrinsics prior
   ASSERT_GE(r.test_balls.size(), 20u);
   std::vector<testing::ErrorStats> stats;
   for (const testing::PipelineRow& row : r.rows) {
@@ -65,7 +70,7 @@ TEST(JointRefinementTest, MeetsTheGoalsOnHeldOutBalls) {
     ASSERT_EQ(stats.back().count, static_cast<int>(r.test_balls.size()));
     for (double e : row.errors_mm) ASSERT_TRUE(std::isfinite(e)) << row.name;
   }
-  const testing::ErrorStats& final_stats = stats.back();
+  const testing::ErrorStats& final_stats = stats[4];
   EXPECT_LE(final_stats.mean_mm, kGoalMeanMm) << r.correction.BriefReport();
   EXPECT_LE(final_stats.max_mm, kGoalMaxMm) << r.correction.BriefReport();
   // Each stage helps: height compensation by millimetres, the rest by a margin.
@@ -82,6 +87,76 @@ TEST(JointRefinementTest, MeetsTheGoalsOnHeldOutBalls) {
     max_delta = std::max(max_delta, std::abs(rc.Delta(radius)));
   EXPECT_GT(max_delta, 0.2) << rc.ToString();
   EXPECT_LT(max_delta, 5.0) << rc.ToString();
+  // Beyond the observations it falls back to the bare model instead of drifting: its range ends
+  // two knots past the farthest training ball or corner (all inside the image), it stays within
+  // what it is inside while it falls, and it is zero beyond.
+  const double image_radius =
+      (Eigen::Vector2d(-0.5, -0.5) - rc.centre_px()).norm();  // a corner, for the lab's centre
+  EXPECT_LT(rc.max_radius_px(), 1.3 * image_radius) << rc.ToString();
+  const int n = rc.num_coefficients();
+  const double train_radius = rc.max_radius_px() * (n - 2) / n;
+  EXPECT_GE(train_radius, data_radius);
+  double max_inside = 0.0;
+  for (double radius = 0.0; radius <= train_radius; radius += 1.0)
+    max_inside = std::max(max_inside, std::abs(rc.Delta(radius)));
+  for (double radius = train_radius; radius <= 2.0 * image_radius; radius += 1.0) {
+    EXPECT_LE(std::abs(rc.Delta(radius)), max_inside + 1e-9) << radius;
+    if (radius >= rc.max_radius_px()) {
+      EXPECT_EQ(rc.Delta(radius), 0.0) << radius;
+    }
+  }
+  // The solves' costs are reported per solve (their problems differ); each solve descends.
+  ASSERT_EQ(static_cast<int>(r.correction.solve_costs.size()), r.correction.solves);
+  for (const JointRefinementSolve& solve : r.correction.solve_costs)
+    EXPECT_LE(solve.final_cost, solve.initial_cost);
+  EXPECT_FALSE(r.correction.solve_costs.back().robust);
+}
+
+TEST(JointRefinementTest, TheCalibrationPriorHoldsTheIntrinsics) {
+  testing::TwinDataOptions o;
+  o.gripper_poses = 0;  // corners and grid balls fix a0 when it is the only free intrinsic
+  o.residual_amplitude_px = 0.0;  // an exact lens: the truth is what the data says
+  o.board_images = 4;
+  testing::TwinData data(o, testing::TestSeed() + 11);
+  const WorkCell& truth = data.true_cell();
+  JointRefinementData d;
+  d.board_views = data.BoardViews();
+  for (const testing::TwinBall& b : data.GripperBalls()) d.balls.push_back(b.observation);
+  for (const testing::TwinBall& b : data.GridBalls()) d.balls.push_back(b.observation);
+  // Start from a focal length 1% off; a calibration that claims a0 to within 0.05 px (and
+  // everything else exactly) keeps it near there, against the balls' evidence.
+  WorkCell start = truth;
+  Eigen::VectorXd p = truth.camera.params();
+  p[0] *= 1.01;
+  start.camera = Camera(truth.camera.type(), truth.camera.width(), truth.camera.height(), p);
+  const int n = truth.camera.num_params();
+  Eigen::MatrixXd tight = Eigen::MatrixXd::Zero(n, n);
+  constexpr double kSigma = 0.05;
+  tight(0, 0) = kSigma * kSigma;
+  JointRefinementOptions opt;
+  opt.estimate_radial_correction = false;
+  JointRefinementSummary s;
+  d.intrinsics_covariance = tight;
+  const std::optional<WorkCell> held = RefineJointly(start, d, opt, &s);
+  ASSERT_TRUE(held) << s.BriefReport();
+  // Zero variance: held fixed exactly.
+  for (int i = 1; i < n; ++i) EXPECT_EQ(held->camera.params()[i], p[i]);
+  // A loose prior lets the balls and corners pull it most of the way back to the truth (one
+  // fixed board pose: a0 trades with the camera's distance, within the corner noise) ...
+  Eigen::MatrixXd loose = tight;
+  loose(0, 0) = 100.0 * 100.0;
+  d.intrinsics_covariance = loose;
+  const std::optional<WorkCell> free = RefineJointly(start, d, opt, &s);
+  ASSERT_TRUE(free) << s.BriefReport();
+  const double offset = std::abs(p[0] - truth.camera.params()[0]);
+  EXPECT_LT(std::abs(free->camera.params()[0] - truth.camera.params()[0]), 0.3 * offset)
+      << s.BriefReport();
+  // ... and the tight one keeps it within a few of its sigmas of the calibration: a Gaussian
+  // prior weighs the data's pull against the claimed certainty, so it moves a little.
+  EXPECT_LT(std::abs(held->camera.params()[0] - p[0]), 8.0 * kSigma);
+  EXPECT_LT(std::abs(held->camera.params()[0] - p[0]),
+            0.05 * std::abs(free->camera.params()[0] - p[0]))
+      << s.BriefReport();
 }
 
 TEST(JointRefinementTest, BadInputAndDegenerateRequests) {

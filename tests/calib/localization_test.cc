@@ -14,6 +14,7 @@
 #include "pickplace/core/error.h"
 #include "pickplace/testing/test_support.h"
 #include "registration_twin_data.h"
+#include "registration_twin_detection.h"
 
 namespace pickplace::calib {
 namespace {
@@ -45,8 +46,13 @@ TEST(RadialCorrectionTest, JacobiansMatchCentralDifferencesAndRemoveInvertsApply
     int first = -1;
     Eigen::Matrix<double, 2, 4> Jc;
     c.CoefficientJacobian(p, &first, &Jc);
-    ASSERT_GE(first, 0);
-    for (int k = 0; k < 4; ++k) {
+    // Beyond the range nothing depends on the coefficients (see VanishesSmoothly... below).
+    ASSERT_EQ(first < 0, (p - c.centre_px()).norm() >= c.max_radius_px());
+    for (int k = 0; k < 4 && first >= 0; ++k) {
+      if (first + k >= c.num_coefficients()) {
+        EXPECT_TRUE(Jc.col(k).isZero(0.0));  // an implicit zero, not a parameter
+        continue;
+      }
       Eigen::VectorXd plus = c.coefficients_px(), minus = c.coefficients_px();
       plus[first + k] += 1e-4;
       minus[first + k] -= 1e-4;
@@ -67,6 +73,34 @@ TEST(RadialCorrectionTest, ZeroIsTheIdentityAndTheCentreStaysPut) {
   std::mt19937_64 rng(testing::TestSeed() + 1);
   const RadialCorrection c = RandomCorrection(&rng);
   EXPECT_EQ(c.Apply(c.centre_px()), c.centre_px());
+}
+
+TEST(RadialCorrectionTest, VanishesSmoothlyAtAndBeyondItsRange) {
+  std::mt19937_64 rng(testing::TestSeed() + 5);
+  for (int trial = 0; trial < 20; ++trial) {
+    const RadialCorrection c = RandomCorrection(&rng);
+    const double R = c.max_radius_px();
+    // Value and slope reach zero at R (the implicit zero coefficients), so the map is smooth
+    // there and the identity beyond, whatever the coefficients.
+    double slope = 1.0;
+    EXPECT_NEAR(c.Delta(R - 1e-3, &slope), 0.0, 1e-9);
+    EXPECT_NEAR(slope, 0.0, 1e-6);
+    for (double r : {R, R + 0.5, 1.5 * R, 10.0 * R}) {
+      EXPECT_EQ(c.Delta(r, &slope), 0.0) << r;
+      EXPECT_EQ(slope, 0.0);
+      const Eigen::Vector2d p = c.centre_px() + r * Eigen::Vector2d(0.6, -0.8);
+      EXPECT_EQ(c.Apply(p), p);
+      EXPECT_EQ(c.Remove(p), p);
+      int first = 0;
+      Eigen::Matrix<double, 2, 4> J;
+      c.CoefficientJacobian(p, &first, &J);
+      EXPECT_TRUE(J.isZero(0.0));
+    }
+    // Inside, the correction is not trivially zero.
+    double max_abs = 0.0;
+    for (double r = 0.0; r < R; r += 5.0) max_abs = std::max(max_abs, std::abs(c.Delta(r)));
+    EXPECT_GT(max_abs, 0.05);
+  }
 }
 
 TEST(RadialCorrectionTest, RejectsBadValues) {
@@ -150,6 +184,42 @@ TEST(LocalizationTest, EachTermRemovesItsErrorOnTwinTruth) {
   EXPECT_GT(err_height, 0.05);  // the silhouette offset, up to a pixel
   EXPECT_LT(err_height, 1.0);
   EXPECT_LT(err_full, 0.01);  // exact camera, exact pose: exact
+}
+
+// Issue 6's goal for the localization itself: the real detector's centroids in a rendered image
+// of a ball on every corner intersection, located through the true cell (exact lens), are within
+// the goal everywhere on the board; what is left is the detector's error against the silhouette
+// model, measured here as its radial bias (positive: outward).
+TEST(LocalizationTest, DetectedCentroidsOfRenderedGridBallsMeetTheGoals) {
+  testing::TwinDataOptions o;
+  o.residual_amplitude_px = 0.0;
+  o.ball_finder = testing::DetectorBallFinder(testing::TwinData(o, 0).true_cell());
+  testing::TwinData data(o, testing::TestSeed() + 6);
+  const WorkCell& cell = data.true_cell();
+  const std::vector<testing::TwinBall> balls = data.GridBalls();
+  // Every ball in the image is found: 54 of the 70 corners are in the lab image.
+  EXPECT_EQ(data.grid_counts().detected, data.grid_counts().known);
+  ASSERT_GE(balls.size(), 50u);
+  const BallLocalizer localizer(cell);
+  const Eigen::Vector2d centre(0.5 * (cell.camera.width() - 1), 0.5 * (cell.camera.height() - 1));
+  double sum = 0.0, max_error = 0.0, radial_bias = 0.0;
+  for (const testing::TwinBall& b : balls) {
+    const BallLocation at = localizer.Locate(b.observation.pixel, b.observation.radius_mm);
+    ASSERT_TRUE(at.ok()) << at.reason;
+    const double e = (at.p_base - b.p_base).norm();
+    sum += e;
+    max_error = std::max(max_error, e);
+    radial_bias +=
+        (b.observation.pixel - b.silhouette_px).dot((b.silhouette_px - centre).normalized());
+  }
+  const double mean_error = sum / balls.size();
+  radial_bias /= balls.size();
+  RecordProperty("mean_error_mm", std::to_string(mean_error));
+  RecordProperty("max_error_mm", std::to_string(max_error));
+  RecordProperty("radial_bias_px", std::to_string(radial_bias));
+  EXPECT_LE(mean_error, 0.3);
+  EXPECT_LE(max_error, 1.0);
+  EXPECT_LT(std::abs(radial_bias), 0.3);
 }
 
 TEST(LocalizationTest, BadInputAndRaysThatMiss) {

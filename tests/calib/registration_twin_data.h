@@ -1,18 +1,21 @@
 // Twin data for the registration, localization and joint-refinement tests and the benchmark
-// table: exact truth from the twin (sim::ComputeTruth, no rendering), with seeded pixel noise
-// standing in for the detectors. Corners: the true projections of the visible corners + N(0,
-// corner_noise_px). Balls: the true silhouette centroids + N(0, ball_noise_px) (the ball
-// detector, issue 5, is not wired in yet; its measured centroid error replaces the noise when
-// it is).
+// table: exact truth from the twin, with the detectors' errors either simulated or real.
+// Corners: the true projections of the visible corners + N(0, corner_noise_px). Balls: by default
+// the true silhouette centroids + N(0, ball_noise_px) (no rendering: fast); with a BallFinder
+// (registration_twin_detection.h wires in vision::BallDetector) the scenes are rendered and the
+// centroids are the detector's, matched to the known balls.
 #pragma once
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "pickplace/calib/calibration.h"
@@ -22,14 +25,38 @@
 #include "pickplace/calib/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/ground_truth.h"
+#include "pickplace/sim/renderer.h"
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
 
 namespace pickplace::testing {
 
+// A ball a detector found in an image.
+struct FoundBall {
+  std::string color;
+  Eigen::Vector2d center_px = Eigen::Vector2d::Zero();  // silhouette centre [px]
+  double radius_px = 0.0;
+};
+// Finds the balls in a rendered BGR image; `held`: the image shows a ball in the gripper (larger
+// than a ball on the board, so a size expectation from the board does not apply).
+using BallFinder = std::function<std::vector<FoundBall>(const cv::Mat& image_bgr, bool held)>;
+
 struct TwinDataOptions {
   double corner_noise_px = 0.3;  // corner detector noise [px]
-  double ball_noise_px = 0.15;   // ball centroid noise [px] (stand-in for the detector)
+  // Ball centroids: rendered images and this finder when set, else the truth + N(0,
+  // ball_noise_px) [px].
+  BallFinder ball_finder;
+  double ball_noise_px = 0.15;
+  // A detection is the known ball's when it lies within this many of its radii of the ball's
+  // true silhouette centroid (neighbours on the 25 mm grid are over two radii away).
+  double match_gate_radii = 0.5;
+  // The held ball's poses: most of the ball in view, not behind the gripper's jaws (with the
+  // sampler's default 0.3, the detector found a held ball in only 3 of 8 images).
+  sim::GripperSequenceOptions gripper = [] {
+    sim::GripperSequenceOptions g;
+    g.min_visible_fraction = 0.9;
+    return g;
+  }();
   // The lens residual no model expresses: r' = r + a sin(2 pi r / period) about the image centre.
   double residual_amplitude_px = 1.0;
   double residual_period_px = 300.0;
@@ -38,12 +65,22 @@ struct TwinDataOptions {
   int calibration_views = 20;  // hand-held board views for the intrinsic calibration
 };
 
+// How many known balls had a detection (rendered data; with simulated centroids every ball in
+// the image counts as detected).
+struct DetectionCounts {
+  int images = 0;
+  int known = 0;      // balls with their silhouette centroid in the image
+  int detected = 0;   // matched to exactly one detection
+  int ambiguous = 0;  // their detection was claimed by another known ball too
+};
+
 // A ball whose true centre is known, with its (noisy) observation.
 struct TwinBall {
   calib::BallObservation observation;
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();         // true centre
   Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();      // true centre projection
   Eigen::Vector2d silhouette_px = Eigen::Vector2d::Zero();  // true silhouette centroid
+  double visible_fraction = 1.0;                            // of its silhouette (truth)
   int col = 0, row = 0;                                     // grid corner (grid balls)
 };
 
@@ -88,32 +125,27 @@ class TwinData {
     return views;
   }
 
-  // A ball on every inner corner of the board.
+  // A ball on every inner corner of the board, the arm out of view (taken away, as one would for
+  // this set-up).
   std::vector<TwinBall> GridBalls() {
     sim::BallSceneOptions o;
     o.grid = true;
     o.off_board_fraction = 0.0;
     o.touching_fraction = 0.0;
     o.gripper_probability = 0.0;
-    const sim::Scene scene = sim::SampleBallScene(twin_, o, seed_ + 17);
-    const datasets::ImageTruth truth = sim::ComputeTruth(scene, twin_.lens(), FastTruth());
+    sim::Scene scene = sim::SampleBallScene(twin_, o, seed_ + 17);
+    scene.joint_angles.reset();
+    scene.arm_frames.clear();
     const calib::Board& board = twin_.cell().board;
     const Eigen::Isometry3d board_T_base = twin_.cell().base_T_board.inverse();
     std::vector<TwinBall> balls;
-    for (const datasets::BallTruth& b : truth.balls) {
-      if (!twin_.lens().IsInImage(b.silhouette_px)) continue;
-      TwinBall t;
-      const Eigen::Vector3d p_board = board_T_base * b.p_base;
+    for (TwinBall& t : Observe(scene, seed_ + 17, &grid_counts_)) {
+      const Eigen::Vector3d p_board = board_T_base * t.p_base;
       t.col = static_cast<int>(std::lround(p_board.x() / board.square_mm));
       t.row = static_cast<int>(std::lround(p_board.y() / board.square_mm));
-      t.p_base = b.p_base;
-      t.centre_px = b.center_px;
-      t.silhouette_px = b.silhouette_px;
       t.observation.label = fmt::format("grid c{}r{}", t.col, t.row);
-      t.observation.pixel = b.silhouette_px + Noise(options_.ball_noise_px);
       t.observation.position_mm = p_board;  // where it was placed: a corner, radius up
       t.observation.frame = calib::PointFrame::kBoard;
-      t.observation.radius_mm = b.radius_mm;
       balls.push_back(t);
     }
     return balls;
@@ -122,27 +154,22 @@ class TwinData {
   // A ball held by the gripper at random poses, its centre known from the kinematics.
   std::vector<TwinBall> GripperBalls() {
     std::vector<TwinBall> balls;
-    sim::GripperSequenceOptions o;
     for (int i = 0; i < options_.gripper_poses; ++i) {
-      const std::optional<sim::Scene> scene = sim::SampleGripperScene(twin_, o, seed_ + 1000 + i);
+      const std::optional<sim::Scene> scene =
+          sim::SampleGripperScene(twin_, options_.gripper, seed_ + 1000 + i);
       if (!scene) continue;
-      const datasets::ImageTruth truth = sim::ComputeTruth(*scene, twin_.lens(), FastTruth());
-      for (const datasets::BallTruth& b : truth.balls) {
-        if (!b.in_gripper || !twin_.lens().IsInImage(b.silhouette_px)) continue;
-        TwinBall t;
-        t.p_base = b.p_base;
-        t.centre_px = b.center_px;
-        t.silhouette_px = b.silhouette_px;
+      for (TwinBall& t : Observe(*scene, seed_ + 1000 + i, &gripper_counts_)) {
         t.observation.label = fmt::format("gripper {}", i);
-        t.observation.pixel = b.silhouette_px + Noise(options_.ball_noise_px);
-        t.observation.position_mm = b.p_base;
+        t.observation.position_mm = t.p_base;
         t.observation.frame = calib::PointFrame::kBase;
-        t.observation.radius_mm = b.radius_mm;
         balls.push_back(t);
       }
     }
     return balls;
   }
+
+  const DetectionCounts& grid_counts() const { return grid_counts_; }
+  const DetectionCounts& gripper_counts() const { return gripper_counts_; }
 
   // The intrinsic calibration a user would run first: hand-held board views, `model`.
   std::optional<calib::Camera> Calibrate(calib::CameraModelType model,
@@ -173,6 +200,70 @@ class TwinData {
     t.coverage_step_px = 2.0;  // only the visible fraction uses it; the centroid is exact
     return t;
   }
+  // The balls of `scene` (grid balls, or the held ball) whose silhouette centroid is in the image,
+  // with their observed centroids: simulated, or rendered and detected (undetected balls are left
+  // out and counted).
+  std::vector<TwinBall> Observe(const sim::Scene& scene, uint64_t seed, DetectionCounts* counts) {
+    const bool render = static_cast<bool>(options_.ball_finder);
+    datasets::ImageTruth truth;
+    std::vector<FoundBall> found;
+    bool held = false;
+    for (const sim::Ball& b : scene.balls) held = held || b.in_gripper;
+    if (render) {
+      const sim::SyntheticImage shot = twin_.Render(scene, sim::RenderOptions{}, seed, FastTruth());
+      truth = shot.truth;
+      found = options_.ball_finder(shot.image, held);
+    } else {
+      truth = sim::ComputeTruth(scene, twin_.lens(), FastTruth());
+    }
+    ++counts->images;
+    // Each known ball's nearest detection of its colour within the gate; claims count claimants.
+    std::vector<int> match(truth.balls.size(), -1);
+    std::vector<int> claims(found.size(), 0);
+    for (size_t k = 0; k < truth.balls.size(); ++k) {
+      const datasets::BallTruth& b = truth.balls[k];
+      if (held && !b.in_gripper) continue;
+      if (!twin_.lens().IsInImage(b.silhouette_px)) continue;
+      ++counts->known;
+      if (!render) continue;
+      double best = std::numeric_limits<double>::infinity();
+      for (size_t d = 0; d < found.size(); ++d) {
+        const double dist = (found[d].center_px - b.silhouette_px).norm();
+        if (found[d].color == b.color && dist <= options_.match_gate_radii * found[d].radius_px &&
+            dist < best) {
+          best = dist;
+          match[k] = static_cast<int>(d);
+        }
+      }
+      if (match[k] >= 0) ++claims[match[k]];
+    }
+    std::vector<TwinBall> balls;
+    for (size_t k = 0; k < truth.balls.size(); ++k) {
+      const datasets::BallTruth& b = truth.balls[k];
+      if (held && !b.in_gripper) continue;
+      if (!twin_.lens().IsInImage(b.silhouette_px)) continue;
+      TwinBall t;
+      if (render) {
+        if (match[k] < 0) continue;
+        if (claims[match[k]] > 1) {
+          ++counts->ambiguous;
+          continue;
+        }
+        t.observation.pixel = found[match[k]].center_px;
+      } else {
+        t.observation.pixel = b.silhouette_px + Noise(options_.ball_noise_px);
+      }
+      ++counts->detected;
+      t.p_base = b.p_base;
+      t.centre_px = b.center_px;
+      t.silhouette_px = b.silhouette_px;
+      t.visible_fraction = b.visible_fraction;
+      t.observation.radius_mm = b.radius_mm;
+      balls.push_back(t);
+    }
+    return balls;
+  }
+
   Eigen::Vector2d Noise(double sigma) {
     std::normal_distribution<double> n(0.0, sigma);
     return {n(rng_), n(rng_)};
@@ -182,6 +273,8 @@ class TwinData {
   sim::Twin twin_;
   std::mt19937_64 rng_;
   uint64_t seed_;
+  DetectionCounts grid_counts_;
+  DetectionCounts gripper_counts_;
 };
 
 }  // namespace pickplace::testing
@@ -231,12 +324,16 @@ struct PipelineRow {
 
 struct PipelineResult {
   calib::RegistrationSummary registration;
-  calib::JointRefinementSummary joint;       // intrinsics + pose
-  calib::JointRefinementSummary correction;  // plus the radial correction
+  calib::JointRefinementSummary joint;          // intrinsics + pose
+  calib::JointRefinementSummary correction;     // plus the radial correction
+  calib::JointRefinementSummary without_prior;  // the same without the intrinsics prior
+  std::optional<calib::Camera> without_prior_camera;
   calib::CalibrationSummary calibration;
   std::vector<PipelineRow> rows;
   std::vector<TwinBall> test_balls;
   int train_balls = 0;
+  DetectionCounts grid_counts;
+  DetectionCounts gripper_counts;
   std::optional<calib::WorkCell> final_cell;
   std::string failure;  // empty when every stage ran
 };
@@ -275,6 +372,8 @@ inline PipelineResult RunPipeline(const TwinDataOptions& options, uint64_t seed,
     }
   }
   r.train_balls = static_cast<int>(train.balls.size());
+  r.grid_counts = data.grid_counts();
+  r.gripper_counts = data.gripper_counts();
 
   calib::LocalizationOptions plain;
   plain.height_compensation = false;
@@ -288,7 +387,9 @@ inline PipelineResult RunPipeline(const TwinDataOptions& options, uint64_t seed,
 
   calib::JointRefinementOptions jo;
   jo.estimate_radial_correction = false;
-  jo.ball_sigma_px = options.ball_noise_px;
+  // Simulated centroids: their known noise; detected ones: the refinement's default sigma.
+  jo.ball_sigma_px =
+      options.ball_finder ? calib::JointRefinementOptions{}.ball_sigma_px : options.ball_noise_px;
   jo.corner_sigma_px = options.corner_noise_px;
   const std::optional<calib::WorkCell> joint = calib::RefineJointly(cell, train, jo, &r.joint);
   if (!joint) {
@@ -303,6 +404,17 @@ inline PipelineResult RunPipeline(const TwinDataOptions& options, uint64_t seed,
     return r;
   }
   r.rows.push_back({"+ radial correction", LocalizationErrors(*r.final_cell, full, r.test_balls)});
+  // For comparison (not a stage): the same without the calibration's prior on the intrinsics.
+  train.intrinsics_covariance.reset();
+  const std::optional<calib::WorkCell> no_prior =
+      calib::RefineJointly(cell, train, jo, &r.without_prior);
+  if (!no_prior) {
+    r.failure = "without the prior: " + r.without_prior.BriefReport();
+    return r;
+  }
+  r.rows.push_back({"(radial correction, no intrinsics prior)",
+                    LocalizationErrors(*no_prior, full, r.test_balls)});
+  r.without_prior_camera = no_prior->camera;
   return r;
 }
 

@@ -11,6 +11,7 @@
 #include "pickplace/core/units.h"
 #include "pickplace/motion/collision_checker.h"
 #include "pickplace/motion/pick_place.h"
+#include "pickplace/motion/planner.h"
 #include "pickplace/motion/smooth_planner.h"
 
 namespace pickplace::calib {
@@ -20,7 +21,7 @@ using Eigen::Vector3d;
 using motion::JointVector;
 
 constexpr double kBallRadius = 10.0;  // [mm]
-constexpr double kDropHeight = 15.0;  // [mm]
+constexpr double kDropHeight = 20.0;  // ball bottom above the rim at release [mm]
 // Each bin is a floor and four walls.
 constexpr int kPartsPerBin = 5;
 
@@ -86,6 +87,76 @@ TEST(WorkCellCollisionTest, DropPointsLieOverTheirBins) {
         EXPECT_GT(motion::ShapeDistance(ball, world.objects[i].shape).distance, 0.0)
             << bin.color << " " << part << " at z " << z;
       }
+    }
+  }
+}
+
+// Whether two axis-aligned rectangles (centre, full size) overlap in x-y.
+bool Overlap(const Eigen::Vector2d& c_a, const Eigen::Vector2d& s_a, const Eigen::Vector2d& c_b,
+             const Eigen::Vector2d& s_b) {
+  return ((c_a - c_b).cwiseAbs() - 0.5 * (s_a + s_b)).maxCoeff() < 0.0;
+}
+
+TEST(WorkCellCollisionTest, BinsLieOffTheSheetAndApartWithDropsInReach) {
+  const WorkCell& cell = Cell();
+  ASSERT_EQ(cell.bins.size(), 6u);
+  // The sheet (squares plus margin) and the plate, in the base frame: board x is base y and
+  // board y base x (base_T_board in config/lab_cell.yaml).
+  const Board& b = cell.board;
+  const Eigen::Vector2d sheet_min =
+      (cell.base_T_board * Vector3d(-b.square_mm - b.margin_mm, -b.square_mm - b.margin_mm, 0))
+          .head<2>();
+  const Eigen::Vector2d sheet_max =
+      (cell.base_T_board * Vector3d(b.InnerCols() * b.square_mm + b.margin_mm,
+                                    b.InnerRows() * b.square_mm + b.margin_mm, 0))
+          .head<2>();
+  const Eigen::Vector2d plate_a =
+      (cell.base_T_board * Vector3d(cell.plate.min_mm.x(), cell.plate.min_mm.y(), 0)).head<2>();
+  const Eigen::Vector2d plate_b =
+      (cell.base_T_board * Vector3d(cell.plate.max_mm.x(), cell.plate.max_mm.y(), 0)).head<2>();
+  const Eigen::Vector2d sheet_c = 0.5 * (sheet_min + sheet_max);
+  const Eigen::Vector2d sheet_s = (sheet_max - sheet_min).cwiseAbs();
+  const Eigen::Vector2d plate_c = 0.5 * (plate_a + plate_b);
+  const Eigen::Vector2d plate_s = (plate_b - plate_a).cwiseAbs();
+  ASSERT_NEAR(sheet_s.y(), b.squares_cols * b.square_mm + 2 * b.margin_mm, 1e-9);
+
+  const motion::CollisionWorld world = MakeCollisionWorld(cell);
+  const double kJointMargin = DegToRad(5.0);
+  for (size_t i = 0; i < cell.bins.size(); ++i) {
+    const Bin& bin = cell.bins[i];
+    const Eigen::Vector2d size = bin.size_mm.head<2>();
+    EXPECT_FALSE(Overlap(bin.center_mm, size, sheet_c, sheet_s)) << bin.color << " on the sheet";
+    // Wholly on the plate or wholly beside it: never across its edge.
+    const bool touches_plate = Overlap(bin.center_mm, size, plate_c, plate_s);
+    const bool inside_plate =
+        ((bin.center_mm - plate_c).cwiseAbs() + 0.5 * size - 0.5 * plate_s).maxCoeff() <= 0.0;
+    EXPECT_TRUE(!touches_plate || inside_plate) << bin.color << " straddles the plate's edge";
+    for (size_t k = i + 1; k < cell.bins.size(); ++k) {
+      EXPECT_FALSE(
+          Overlap(bin.center_mm, size, cell.bins[k].center_mm, cell.bins[k].size_mm.head<2>()))
+          << bin.color << " and " << cell.bins[k].color;
+    }
+    // No bin part touches a fixed obstacle.
+    for (const char* part : {"floor", "wall +x", "wall -x", "wall +y", "wall -y"}) {
+      const motion::Shape& shape = world.objects[world.Find("bin " + bin.color + " " + part)].shape;
+      for (const Obstacle& o : cell.obstacles) {
+        EXPECT_GT(motion::ShapeDistance(shape, world.objects[world.Find(o.name)].shape).distance,
+                  0.0)
+            << bin.color << " " << part << " vs " << o.name;
+      }
+    }
+    // The drop point and the approach above it have an IK solution well inside the limits.
+    const Vector3d drop = BinDropPoint(cell, bin, kBallRadius, kDropHeight);
+    for (const double above : {0.0, motion::PickPlaceOptions().approach_height_mm}) {
+      const motion::PositionGoals goals =
+          motion::GoalsForPosition(Model(), drop + Vector3d(0, 0, above), JointVector::Zero());
+      ASSERT_EQ(goals.status, motion::PlanStatus::kSuccess) << bin.color << ": " << goals.message;
+      bool inside = false;
+      for (const JointVector& q : goals.goals) {
+        inside |= (q - Model().LowerLimits()).minCoeff() >= kJointMargin &&
+                  (Model().UpperLimits() - q).minCoeff() >= kJointMargin;
+      }
+      EXPECT_TRUE(inside) << bin.color << " at " << above << " mm above the drop point";
     }
   }
 }

@@ -91,7 +91,13 @@ TEST(WorkCellTest, BadFilesNameTheFieldAndValue) {
   expect_error("camera: lab_camera.yaml", "camera: no_such_camera.yaml", "no_such_camera.yaml");
   expect_error("- [0, 0, -1, 0]", "- [0, 0, -2, 0]", "base_T_board");
   expect_error("max_mm: [275, 185]", "max_mm: [200, 185]", "must contain the printed board");
-  expect_error("version: 1", "version: 2", "version");
+  expect_error("version: 2", "version: 3", "version");
+  expect_error("version: 2", "version: 0", "version");
+  // A version-1 correction used another spline form: refused, not reinterpreted.
+  expect_error("version: 2",
+               "version: 1\nradial_correction: {center_px: [400, 300], max_radius_px: 500, "
+               "coefficients_px: [0.1, 0.2, 0.1, 0.0]}",
+               "radial_correction");
   expect_error("red: 10,", "red: 0,", "ball_radius_mm.red");
 }
 

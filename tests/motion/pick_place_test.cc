@@ -23,7 +23,7 @@ using Eigen::Vector3d;
 using testing::Deg;
 
 constexpr double kBallRadius = 10.0;    // the lab's balls [mm]
-constexpr double kDropHeight = 15.0;    // ball bottom above the bin's rim at release [mm]
+constexpr double kDropHeight = 20.0;    // ball bottom above the bin's rim at release [mm]
 constexpr double kLineTolerance = 0.1;  // vertical motions stay this close to their line [mm]
 
 const RobotModel& Model() {
@@ -158,37 +158,55 @@ TEST_F(PickPlaceTest, CameraClearPickPlaceSequence) {
   ExpectDenselyValid(*checker_, GraspState{}, next.program.steps[0]);
 }
 
-TEST_F(PickPlaceTest, ReachableBinsTakeABallOthersSayWhy) {
-  // A ball for each bin, 50 mm apart (the 40 mm wide housing needs room beside a ball).
+TEST_F(PickPlaceTest, EveryLabBinTakesABall) {
+  // One ball per bin, 50 mm apart (the 40 mm wide housing needs room beside a ball), sorted in
+  // turn, each place starting where the previous one ended: every bin of the lab cell is reached
+  // by a vertical drop, with the arm at least kJointMargin inside its limits along the descent.
+  const double kJointMargin = DegToRad(5.0);
   std::vector<Eigen::Vector2d> balls;
   for (int i = 0; i < 6; ++i) balls.emplace_back(25.0 + 50.0 * (i % 4), 75.0 + 50.0 * (i / 4));
   MakeCell(balls);
+  ASSERT_EQ(testing::LabCell().bins.size(), balls.size());
   JointVector q = primitives_->options().camera_clear_q;
-  int i = 0, placed = 0;
+  int i = 0;
   for (const calib::Bin& bin : testing::LabCell().bins) {
     const PrimitiveResult pick = primitives_->Pick(q, ball_index_[i], kBallRadius);
     ASSERT_TRUE(pick.ok()) << pick.message;
     const Vector3d drop = Drop(bin.color.c_str());
     const PrimitiveResult place = primitives_->Place(pick.program.final_q, drop);
-    // A bin behind the base's J1 range (|atan2(y, x)| > 90 deg) cannot be reached; the reason
-    // says so and the ball stays held, to be placed elsewhere.
-    const double bearing_deg = RadToDeg(std::atan2(drop.y(), drop.x()));
-    if (std::abs(bearing_deg) > RadToDeg(Model().joint(0).max) + 1e-9) {
-      EXPECT_EQ(place.status, PrimitiveStatus::kNoApproach) << bin.color;
-      EXPECT_NE(place.message.find("outside limits"), std::string::npos) << place.message;
-      const PrimitiveResult fallback = primitives_->Place(pick.program.final_q, Drop("orange"));
-      ASSERT_TRUE(fallback.ok()) << fallback.message;
-      q = fallback.program.final_q;
-    } else {
-      ASSERT_TRUE(place.ok()) << bin.color << ": " << place.message;
-      ExpectDenselyValid(*checker_, GraspState{ball_index_[i], kBallRadius},
-                         place.program.steps[0]);
-      q = place.program.final_q;
-      ++placed;
+    ASSERT_TRUE(place.ok()) << bin.color << ": " << place.message;
+    const GraspState carrying{ball_index_[i], kBallRadius};
+    ExpectDenselyValid(*checker_, carrying, place.program.steps[0]);
+    ExpectDenselyValid(*checker_, carrying, place.program.steps[1]);
+    ExpectDenselyValid(*checker_, GraspState{}, place.program.steps[3]);
+    const JointTrajectory& descent = place.program.steps[1].trajectory;
+    EXPECT_LE((ToolPosition(Model(), descent.End()) - drop).norm(), 1e-6) << bin.color;
+    for (int k = 0; k <= 100; ++k) {
+      const JointVector qk = descent.Position(descent.duration() * k / 100.0);
+      for (int j = 0; j < kNumJoints; ++j) {
+        EXPECT_GE(qk[j], Model().joint(j).min + kJointMargin) << bin.color << " joint " << j;
+        EXPECT_LE(qk[j], Model().joint(j).max - kJointMargin) << bin.color << " joint " << j;
+      }
     }
+    q = place.program.final_q;
     ++i;
   }
-  EXPECT_GE(placed, 2);  // orange and yellow in the lab cell
+}
+
+TEST_F(PickPlaceTest, DropBehindTheBaseSaysWhy) {
+  // Behind the base (|atan2(y, x)| > 90 deg) is outside J1's range: the reason says so and the
+  // ball stays held, to be placed elsewhere.
+  MakeCell({{100, 75}});
+  const PrimitiveResult pick =
+      primitives_->Pick(primitives_->options().camera_clear_q, ball_index_[0], kBallRadius);
+  ASSERT_TRUE(pick.ok()) << pick.message;
+  const Vector3d behind(-60.0, -170.0, Drop("red").z());
+  const PrimitiveResult place = primitives_->Place(pick.program.final_q, behind);
+  EXPECT_EQ(place.status, PrimitiveStatus::kNoApproach);
+  EXPECT_NE(place.message.find("outside limits"), std::string::npos) << place.message;
+  EXPECT_EQ(checker_->grasp().held_radius, kBallRadius);
+  const PrimitiveResult fallback = primitives_->Place(pick.program.final_q, Drop("orange"));
+  EXPECT_TRUE(fallback.ok()) << fallback.message;
 }
 
 TEST_F(PickPlaceTest, FailuresSayWhy) {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <cmath>
 #include <random>
 #include <vector>
@@ -286,9 +288,16 @@ TEST(TrajectoryTest, ReversedRetracesTheMotion) {
 }
 
 TEST(TrajectorySamplerTest, SamplesMatchTheAnalyticTrajectory) {
+  // Every interpolation: the sampler evaluates cubic and quintic segments on separate paths.
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 7);
-  for (const double rate : {50.0, 100.0, 500.0, 1000.0}) {
-    const JointTrajectory t = MakeTrajectory(Model(), RandomPath(rng), {}).trajectory;
+  const std::array modes = {Interpolation::kCubic, Interpolation::kQuintic,
+                            Interpolation::kCubicSpline, Interpolation::kQuintic};
+  const std::array rates = {50.0, 100.0, 500.0, 1000.0};
+  for (size_t r = 0; r < rates.size(); ++r) {
+    const double rate = rates[r];
+    TrajectoryOptions options;
+    options.interpolation = modes[r];
+    const JointTrajectory t = MakeTrajectory(Model(), RandomPath(rng), options).trajectory;
     TrajectorySampler sampler(t, rate);
     EXPECT_EQ(sampler.num_samples(), static_cast<int>(std::ceil(t.duration() * rate - 1e-9)) + 1);
     TrajectorySample s;

@@ -6,7 +6,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "detection_scoring.h"
@@ -52,8 +55,9 @@ struct Shot {
   SceneScore score;
 };
 
-Shot DetectIn(const sim::Scene& scene, uint64_t seed, const BoardRegion* region = &CellRegion()) {
-  Shot shot{LabTwin().Render(scene, sim::RenderOptions{}, seed), {}, {}};
+Shot DetectIn(const sim::Scene& scene, uint64_t seed, const BoardRegion* region = &CellRegion(),
+              const sim::Twin& twin = LabTwin()) {
+  Shot shot{twin.Render(scene, sim::RenderOptions{}, seed), {}, {}};
   BallDetector detector(Classes());
   shot.result = detector.Detect(shot.image.image, region);
   shot.score = ScoreDetections(shot.image.truth, shot.result, Classes(), "scene");
@@ -163,35 +167,59 @@ TEST(BallDetectorTest, BallPartlyHiddenByTheGripper) {
   const Shot shot = DetectIn(scene, 7);
   const double visible = shot.image.truth.balls[0].visible_fraction;
   ASSERT_LT(visible, 0.999) << "the gripper should hide part of the ball";
+  // The truth's visible-part centroid: the whole silhouette's centre for the free ball, moved
+  // away from it for the hidden one.
+  const datasets::BallTruth& free_ball = shot.image.truth.balls[1];
+  EXPECT_LT((free_ball.visible_silhouette_px - free_ball.silhouette_px).norm(), 0.05);
+  const datasets::BallTruth& hidden = shot.image.truth.balls[0];
+  if (visible > 0.0) {
+    EXPECT_GT((hidden.visible_silhouette_px - hidden.silhouette_px).norm(), 0.1);
+  }
   if (visible >= testing::kRequiredVisibleFraction) {
     EXPECT_EQ(shot.score.required, 2);
   }
   ExpectPerfect(shot.score);
 }
 
+// The lab cell with its red bin where the camera sees into it (the lab cell's bins stand just
+// beyond the image's edges). Bins are neutral plastic with a label strip of their colour.
+calib::WorkCell CellWithBinInView() {
+  calib::WorkCell cell = calib::LoadWorkCell("");
+  constexpr double kBinSizeMm = 55.0, kBinHeightMm = 30.0, kWallMm = 3.0;
+  cell.bins = {{"red", Eigen::Vector2d(-70.0, -130.0),
+                Eigen::Vector3d(kBinSizeMm, kBinSizeMm, kBinHeightMm), kWallMm}};
+  return cell;
+}
+
+// Sorted balls in a bin, one of the bin's own colour, are found and reported off the board; the
+// bin's red label strip (not round, not ball-sized) is no ball.
 TEST(BallDetectorTest, BallsOffTheBoardAreReportedSeparately) {
-  const sim::Twin& twin = LabTwin();
+  static const sim::Twin twin(CellWithBinInView(), motion::RobotModel::Load());
   const calib::WorkCell& cell = twin.cell();
   sim::Scene scene = twin.EmptyScene();
   scene.balls = {OnBoard("green", 100.0, 100.0), OnBoard("yellow", 0.0, 0.0)};
-  // Sorted balls of other colours side by side in the red bin, the one the camera sees into
-  // (the walls of the others hide their balls).
   const calib::Bin* bin = cell.FindBin("red");
   ASSERT_NE(bin, nullptr);
-  const double r = cell.BallRadius("blue");
-  for (const auto& [colour, dx] :
-       {std::pair<std::string, double>{"blue", -r - 1.0}, {"green", r + 1.0}}) {
-    scene.balls.push_back({colour, r,
-                           Eigen::Vector3d(bin->center_mm.x() + dx, bin->center_mm.y(),
-                                           cell.table_z_mm + bin->wall_mm + r),
-                           false});
+  const double r = cell.BallRadius("red");
+  // Side by side against the far wall (the camera looks in over the wall at base +x).
+  const double far_x = bin->center_mm.x() - (0.5 * bin->size_mm.x() - bin->wall_mm - r);
+  for (const auto& [colour, dy] :
+       {std::pair<std::string, double>{"red", r + 1.0}, {"blue", -r - 1.0}}) {
+    scene.balls.push_back(
+        {colour, r,
+         Eigen::Vector3d(far_x, bin->center_mm.y() + dy, cell.table_z_mm + bin->wall_mm + r),
+         false});
   }
-  const Shot shot = DetectIn(scene, 8);
+  const Shot shot = DetectIn(scene, 8, &CellRegion(), twin);
   int off_board_required = 0;
   for (const datasets::BallTruth& b : shot.image.truth.balls) {
     off_board_required += !b.on_board && b.visible_fraction >= testing::kRequiredVisibleFraction;
   }
-  ASSERT_GE(off_board_required, 1) << "the bin's walls hide the sorted balls";
+  // The red ball (the bin's colour) is the one the near wall leaves in view.
+  ASSERT_TRUE(shot.image.truth.balls[2].color == "red" &&
+              shot.image.truth.balls[2].visible_fraction >= testing::kRequiredVisibleFraction)
+      << "the bin's near wall hides the red ball: " << shot.image.truth.balls[2].visible_fraction
+      << " visible, at " << shot.image.truth.balls[2].center_px.transpose();
   ExpectPerfect(shot.score);
   int off = 0;
   for (const DetectedBall& b : shot.result.balls) off += b.region == BallRegion::kOffBoard;
@@ -231,6 +259,34 @@ TEST(BoardRegionTest, ExpectedRadiusMatchesDetectedBalls) {
   }
 }
 
+// Scenes of the 200-scene evaluation that once failed: touching pairs of one colour where the
+// gripper hides most of one ball (15, 195: the fit to the merged outline drifted off the visible
+// ball) and a touching pair overlapping in the image (74: the split's second cores looked like
+// noise).
+TEST(BallDetectorTest, EvaluationScenesThatFailedBefore) {
+  constexpr uint64_t kEvaluationSeed = 20261213;
+  constexpr int kMinBalls = 4, kBallRange = 13;  // the evaluation's 4-16 balls
+  SceneScore total;
+  for (const int scene_index : {15, 74, 195}) {
+    const uint64_t seed = kEvaluationSeed + scene_index;
+    sim::BallSceneOptions options;
+    options.balls = kMinBalls + static_cast<int>(seed % kBallRange);
+    const sim::Scene scene = sim::SampleBallScene(LabTwin(), options, seed);
+    const Shot shot = DetectIn(scene, seed);
+    total.Add(shot.score);
+    // The truth's visible-part centroid moves away from the hidden part of a partly hidden ball.
+    for (const datasets::BallTruth& b : shot.image.truth.balls) {
+      if (b.visible_fraction > 0.0 && b.visible_fraction < testing::kCompleteVisibleFraction) {
+        EXPECT_GT((b.visible_silhouette_px - b.silhouette_px).norm(), 0.01);
+      } else if (b.visible_fraction >= testing::kCompleteVisibleFraction) {
+        EXPECT_LT((b.visible_silhouette_px - b.silhouette_px).norm(), 0.05);
+      }
+    }
+  }
+  EXPECT_GE(total.required, 15);
+  ExpectPerfect(total, 2 * kMaxErrorPx);
+}
+
 // Seeded random scenes as the benchmark draws them: 100% recall and precision, right colours.
 TEST(BallDetectorTest, RandomScenes) {
   const uint64_t seed = pickplace::testing::TestSeed();
@@ -240,14 +296,57 @@ TEST(BallDetectorTest, RandomScenes) {
   for (int i = 0; i < kScenes; ++i) {
     sim::BallSceneOptions options;
     options.balls = 10;
-    // Balls in a bin of their own colour merge with it (a known limit, see the benchmark);
-    // off-board balls have their own test.
-    options.off_board_fraction = 0.0;
     const sim::Scene scene = sim::SampleBallScene(LabTwin(), options, seed + i);
     total.Add(DetectIn(scene, seed + i).score);
   }
   ExpectPerfect(total);
   EXPECT_LE(Percentile(total.errors_px, 0.5), kMedianErrorPx);
+}
+
+// The real calibration images (board, arm, clamp, no balls): no ball anywhere, with the board
+// region from the corners detected in each image (the board moved between shots) or, when too
+// few are found, from the lab cell. Before min_chroma the 60 images gave 80 false balls on the
+// board (black squares read as dark blue, brownish wood and cables as red or orange) and 106 off
+// it. Every kImageStride-th image (sorted by name) keeps the test fast; the detector sees each
+// image independently, so a subset checks the same thing on fewer views.
+TEST(RealImagesTest, CalibrationImagesHaveNoBalls) {
+  constexpr size_t kImageStride = 3;
+  constexpr int kImagesInSet = 60;
+  PICKPLACE_REQUIRE_REAL_DATA(root);
+  const std::filesystem::path dir = root / "rbe3001-2021-a" / "images";
+  ASSERT_TRUE(std::filesystem::is_directory(dir)) << dir;
+  std::vector<std::filesystem::path> paths;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() == ".png") paths.push_back(entry.path());
+  }
+  ASSERT_EQ(paths.size(), static_cast<size_t>(kImagesInSet)) << dir;
+  std::sort(paths.begin(), paths.end());
+  const calib::WorkCell cell = calib::LoadWorkCell("");
+  const BoardRegion cell_region = BoardRegion::FromWorkCell(cell);
+  const calib::CheckerboardDetector corners(cell.board);
+  BallDetector detector(Classes());
+  int images = 0, from_corners = 0;
+  for (size_t i = 0; i < paths.size(); i += kImageStride) {
+    const cv::Mat image = cv::imread(paths[i].string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(image.empty()) << paths[i];
+    ++images;
+    std::string why;
+    std::optional<BoardRegion> region;
+    if (const calib::CornerDetection c = corners.Detect(image); c.ok()) {
+      region = BoardRegion::FromCorners(cell.board, c, &why);
+    }
+    from_corners += region.has_value();
+    const BallDetectionResult r = detector.Detect(image, region ? &*region : &cell_region);
+    for (const DetectedBall& b : r.balls) {
+      ADD_FAILURE() << fmt::format(
+          "{}: {} ball {} at ({:.1f}, {:.1f}) r {:.1f} px, fill {:.2f}, outline {:.2f}, expected r "
+          "{:.1f}, chroma {:.3f}, confidence {:.2f}",
+          paths[i].filename().string(), Classes()[b.color].name, BallRegionName(b.region),
+          b.center_px.x(), b.center_px.y(), b.radius_px, testing::FillRatio(b), b.outline_fraction,
+          b.expected_radius_px, b.chroma, b.confidence);
+    }
+  }
+  EXPECT_GE(from_corners, images / 2);
 }
 
 TEST(BallDetectorTest, NoRegionStillFindsBalls) {

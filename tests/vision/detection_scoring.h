@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -34,8 +35,16 @@ struct SceneScore {
   std::vector<double> errors_px;  // centre error of matched required balls [px]
   std::vector<double> complete_errors_px;  // ... of those fully visible
   std::vector<double> partial_errors_px;   // ... of those partly hidden
-  std::vector<std::string> problems;       // one line per miss, false detection, wrong call
-  std::vector<std::string> large_errors;   // one line per centre error above kLargeErrorPx
+  // Partly hidden balls: distance of the detected centre from the visible part's centroid, and of
+  // the full silhouette centre from it (what a blob centroid would be off by) [px].
+  std::vector<double> partial_visible_errors_px;
+  std::vector<double> partial_visible_offsets_px;
+  std::vector<double> radius_ratios;      // fitted / expected radius of matched required balls
+  std::vector<double> fill_ratios;        // blob area / fitted circle's area, matched required
+  std::vector<double> outline_fractions;  // outline fraction of matched required balls
+  std::vector<double> chromas;            // median chroma of matched required balls
+  std::vector<std::string> problems;      // one line per miss, false detection, wrong call
+  std::vector<std::string> large_errors;  // one line per centre error above kLargeErrorPx
 
   void Add(const SceneScore& other) {
     required += other.required;
@@ -50,10 +59,20 @@ struct SceneScore {
     append(errors_px, other.errors_px);
     append(complete_errors_px, other.complete_errors_px);
     append(partial_errors_px, other.partial_errors_px);
+    append(partial_visible_errors_px, other.partial_visible_errors_px);
+    append(partial_visible_offsets_px, other.partial_visible_offsets_px);
+    append(radius_ratios, other.radius_ratios);
+    append(fill_ratios, other.fill_ratios);
+    append(outline_fractions, other.outline_fractions);
+    append(chromas, other.chromas);
     problems.insert(problems.end(), other.problems.begin(), other.problems.end());
     large_errors.insert(large_errors.end(), other.large_errors.begin(), other.large_errors.end());
   }
 };
+
+inline double FillRatio(const DetectedBall& b) {
+  return b.area_px / (std::numbers::pi * b.radius_px * b.radius_px);
+}
 
 inline double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
@@ -114,9 +133,21 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
                       100 * ball.visible_fraction, best_d, det.split ? " (split)" : ""));
     }
     score.errors_px.push_back(best_d);
-    (ball.visible_fraction >= kCompleteVisibleFraction ? score.complete_errors_px
-                                                       : score.partial_errors_px)
-        .push_back(best_d);
+    score.fill_ratios.push_back(FillRatio(det));
+    score.outline_fractions.push_back(det.outline_fraction);
+    score.chromas.push_back(det.chroma);
+    if (det.expected_radius_px > 0.0) {
+      score.radius_ratios.push_back(det.radius_px / det.expected_radius_px);
+    }
+    if (ball.visible_fraction >= kCompleteVisibleFraction) {
+      score.complete_errors_px.push_back(best_d);
+    } else {
+      score.partial_errors_px.push_back(best_d);
+      score.partial_visible_errors_px.push_back(
+          (det.center_px - ball.visible_silhouette_px).norm());
+      score.partial_visible_offsets_px.push_back(
+          (ball.silhouette_px - ball.visible_silhouette_px).norm());
+    }
   }
   for (size_t d = 0; d < result.balls.size(); ++d) {
     if (used[d]) continue;

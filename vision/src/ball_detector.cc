@@ -36,12 +36,19 @@ constexpr double kMinEllipseOutline = 0.6;
 constexpr int kRefinementPasses = 1;
 // Contour points sit on boundary pixel centres, half a pixel inside the true edge [px].
 constexpr double kContourInsetPx = 0.5;
+// The distance transform's maximum (to the nearest background pixel centre) exceeds the radius
+// of the contour through boundary pixel centres by about one pixel [px].
+constexpr double kInscribedToContourPx = 1.0;
 // The retry threshold for splitting lies this far from split_core_fraction towards 1.
 constexpr double kOverlapCoreStep = 0.35;
 // Cores smaller than this fraction of the expected core area are noise, not a separate ball.
 constexpr double kMinCoreAreaFraction = 0.15;
 // Two detections of one class closer than this fraction of their radius are the same ball.
 constexpr double kDuplicateFraction = 0.5;
+// A ball's chroma is judged at this percentile of its pixels. The median separated the twin
+// balls from the real images' false candidates best (the 25th and 90th percentiles measured
+// worse: wood grain is textured, twin balls are evenly lit).
+constexpr double kChromaPercentile = 0.5;
 // White-square samples darker than this fraction of the median are covered by something dark.
 constexpr double kMinWhiteFraction = 0.6;
 
@@ -80,6 +87,9 @@ bool BallDetectorOptions::IsValid(std::string* why) const {
   if (!(outline_inlier_px > 0.0) || !(min_outline_fraction > 0.0 && min_outline_fraction <= 1.0) ||
       !(max_fit_rms_px > 0.0)) {
     return fail("outline_inlier_px and max_fit_rms_px must be > 0, min_outline_fraction in (0, 1]");
+  }
+  if (!(min_chroma >= 0.0 && min_chroma < 1.0)) {
+    return fail(fmt::format("min_chroma must be in [0, 1), got {}", min_chroma));
   }
   if (!std::isfinite(board_margin_mm)) return fail("board_margin_mm must be finite");
   if (static_cast<double>(coarse_step_px) > min_radius_px) {
@@ -129,6 +139,7 @@ struct BallDetector::Impl {
   std::vector<internal::OutlinePoint> refined;
   std::vector<cv::Point2f> ellipse_points;
   std::vector<char> use;
+  std::vector<float> chroma_values;
   internal::OutlineRefinementOptions refinement;
 
   Impl(ColorClasses c, const BallDetectorOptions& o) : classes(std::move(c)), options(o) {
@@ -284,11 +295,39 @@ struct BallDetector::Impl {
     }
   }
 
+  // kChromaPercentile over the mask's pixels (mask at `offset` in the image) of the
+  // white-balanced chroma, max - min of the channels, as a fraction of white_level.
+  double MedianChroma(const cv::Mat& image, const cv::Mat& mask, const cv::Point& offset) {
+    chroma_values.clear();
+    // The mask's one-pixel border (empty) may lie outside the image.
+    for (int y = 0; y < mask.rows; ++y) {
+      const uint8_t* m = mask.ptr<uint8_t>(y);
+      for (int x = 0; x < mask.cols; ++x) {
+        if (!m[x]) continue;
+        const uint8_t* bgr = image.ptr<uint8_t>(offset.y + y, offset.x + x);
+        double lo = 255.0, hi = 0.0;
+        for (int c = 0; c < 3; ++c) {
+          const double v = std::min(255.0, gains[c] * bgr[c]);
+          lo = std::min(lo, v);
+          hi = std::max(hi, v);
+        }
+        chroma_values.push_back(static_cast<float>((hi - lo) / options.white_level));
+      }
+    }
+    if (chroma_values.empty()) return 0.0;
+    const auto mid = chroma_values.begin() +
+                     static_cast<std::ptrdiff_t>(kChromaPercentile * (chroma_values.size() - 1));
+    std::nth_element(chroma_values.begin(), mid, chroma_values.end());
+    return *mid;
+  }
+
   // Robust circle fit: drops points further than outline_inlier_px inside the circle (cut by an
   // occluder or a split line) or twice that outside, and refits.
-  internal::CircleFit RobustCircle(const std::vector<Eigen::Vector2d>& points) {
+  // With `seed`, the first inlier selection is made against it instead of a fit to all points.
+  internal::CircleFit RobustCircle(const std::vector<Eigen::Vector2d>& points,
+                                   const internal::CircleFit* seed = nullptr) {
     use.assign(points.size(), 1);
-    internal::CircleFit fit = internal::FitCircle(points, use);
+    internal::CircleFit fit = seed != nullptr ? *seed : internal::FitCircle(points, use);
     for (int it = 0; it < kCircleFitIterations && fit.ok; ++it) {
       for (size_t i = 0; i < points.size(); ++i) {
         const double d = (points[i] - fit.center).norm() - fit.radius;
@@ -297,6 +336,58 @@ struct BallDetector::Impl {
       fit = internal::FitCircle(points, use);
     }
     return fit;
+  }
+
+  struct OutlineFit {
+    internal::CircleFit circle;     // through the contour points (boundary pixel centres)
+    double radius = 0.0;            // of the silhouette edge [px]
+    double outline_fraction = 0.0;  // angular share of the circle with inliers
+    double rms = 0.0;               // of the inliers from the circle [px]
+    double size_score = 0.0;        // min(ratio, 1 / ratio) against the expected radius
+    bool accepted = false;          // passes the outline, roundness and size filters
+  };
+
+  // Robust circle through contour_points (leaves the inliers in `use`) and the filters on it.
+  OutlineFit FitOutline(const internal::CircleFit* seed, double expected_radius_px) {
+    OutlineFit f;
+    f.circle = RobustCircle(contour_points, seed);
+    if (!f.circle.ok) return f;
+    // Completeness: angular bins around the centre holding an inlier; roundness: inlier RMS.
+    std::array<bool, kOutlineBins> seen{};
+    double sum_sq = 0.0;
+    int inliers = 0;
+    for (size_t i = 0; i < contour_points.size(); ++i) {
+      if (!use[i]) continue;
+      const Eigen::Vector2d d = contour_points[i] - f.circle.center;
+      const double angle = std::atan2(d.y(), d.x()) + std::numbers::pi;
+      seen[std::min(kOutlineBins - 1,
+                    static_cast<int>(angle / (2.0 * std::numbers::pi) * kOutlineBins))] = true;
+      const double e = d.norm() - f.circle.radius;
+      sum_sq += e * e;
+      ++inliers;
+    }
+    f.outline_fraction =
+        static_cast<double>(std::count(seen.begin(), seen.end(), true)) / kOutlineBins;
+    f.rms = std::sqrt(sum_sq / std::max(inliers, 1));
+    f.radius = f.circle.radius + kContourInsetPx;
+    spdlog::debug(
+        "ball candidate at ({:.1f}, {:.1f}){}: r {:.2f} px (expected {:.2f}), outline {:.2f}, "
+        "rms {:.2f} px",
+        f.circle.center.x(), f.circle.center.y(), seed != nullptr ? " (inscribed seed)" : "",
+        f.radius, expected_radius_px, f.outline_fraction, f.rms);
+    if (f.outline_fraction < options.min_outline_fraction || f.rms > options.max_fit_rms_px) {
+      return f;
+    }
+    f.size_score = 1.0;
+    if (expected_radius_px > 0.0) {
+      const double ratio = f.radius / expected_radius_px;
+      if (ratio < options.min_radius_ratio || ratio > options.max_radius_ratio) return f;
+      f.size_score = std::min(ratio, 1.0 / ratio);
+    } else if (f.radius < options.min_radius_px || f.radius > options.max_radius_px) {
+      return f;
+    }
+    f.accepted = true;
+    return f;
   }
 
   // Measures a blob (mask at `offset` in the image): circle fit to its outline, filters, then the
@@ -312,44 +403,28 @@ struct BallDetector::Impl {
     const std::vector<cv::Point>& outline = *largest;
     contour_points.clear();
     for (const cv::Point& p : outline) contour_points.emplace_back(p.x, p.y);
-    const internal::CircleFit fit = RobustCircle(contour_points);
-    if (!fit.ok) return false;
-    // Completeness: angular bins around the centre holding an inlier; roundness: inlier RMS.
-    std::array<bool, kOutlineBins> seen{};
-    double sum_sq = 0.0;
-    int inliers = 0;
-    for (size_t i = 0; i < contour_points.size(); ++i) {
-      if (!use[i]) continue;
-      const Eigen::Vector2d d = contour_points[i] - fit.center;
-      const double angle = std::atan2(d.y(), d.x()) + std::numbers::pi;
-      seen[std::min(kOutlineBins - 1,
-                    static_cast<int>(angle / (2.0 * std::numbers::pi) * kOutlineBins))] = true;
-      const double e = d.norm() - fit.radius;
-      sum_sq += e * e;
-      ++inliers;
+    OutlineFit fit = FitOutline(nullptr, expected_radius_px);
+    if (!fit.accepted) {
+      // A ball merged with a sliver of a hidden neighbour of its colour (too thin for a split
+      // core) drags a fit to all outline points off the ball; the blob's inscribed circle is on
+      // the ball, so select the inliers against it instead.
+      cv::distanceTransform(mask, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+      double inscribed = 0.0;
+      cv::Point deepest;
+      cv::minMaxLoc(distance, nullptr, &inscribed, nullptr, &deepest);
+      internal::CircleFit seed;
+      seed.center = Eigen::Vector2d(offset.x + deepest.x, offset.y + deepest.y);
+      seed.radius = inscribed - kInscribedToContourPx;
+      seed.ok = seed.radius > 0.0;
+      if (seed.ok) fit = FitOutline(&seed, expected_radius_px);
     }
-    const double outline_fraction =
-        static_cast<double>(std::count(seen.begin(), seen.end(), true)) / kOutlineBins;
-    const double rms = std::sqrt(sum_sq / std::max(inliers, 1));
-    const double radius = fit.radius + kContourInsetPx;
-    spdlog::debug(
-        "ball candidate {} at ({:.1f}, {:.1f}): r {:.2f} px (expected {:.2f}), outline {:.2f}, "
-        "rms {:.2f} px",
-        classes[ball->color].name, fit.center.x(), fit.center.y(), radius, expected_radius_px,
-        outline_fraction, rms);
-    if (outline_fraction < options.min_outline_fraction || rms > options.max_fit_rms_px) {
-      return false;
-    }
-    double size_score = 1.0;
-    if (expected_radius_px > 0.0) {
-      const double ratio = radius / expected_radius_px;
-      if (ratio < options.min_radius_ratio || ratio > options.max_radius_ratio) return false;
-      size_score = std::min(ratio, 1.0 / ratio);
-    } else if (radius < options.min_radius_px || radius > options.max_radius_px) {
-      return false;
-    }
+    if (!fit.accepted) return false;
+    const double radius = fit.radius;
+    const double outline_fraction = fit.outline_fraction;
+    const double rms = fit.rms;
+    const double size_score = fit.size_score;
     // Subpixel outline, and a robust circle through it to find rays cut by occluders.
-    Eigen::Vector2d rough_center = fit.center;
+    Eigen::Vector2d rough_center = fit.circle.center;
     double rough_radius = radius;
     internal::CircleFit fine;
     for (int pass = 0; pass < kRefinementPasses; ++pass) {
@@ -361,9 +436,9 @@ struct BallDetector::Impl {
       rough_center = fine.center;
       rough_radius = fine.radius;
     }
-    Eigen::Vector2d center = fit.center;
+    Eigen::Vector2d center = fit.circle.center;
     double fitted_radius = radius;
-    if (fine.ok && (fine.center - fit.center).norm() < options.outline_inlier_px) {
+    if (fine.ok && (fine.center - fit.circle.center).norm() < options.outline_inlier_px) {
       const int good = static_cast<int>(std::count(use.begin(), use.end(), 1));
       center = fine.center;
       fitted_radius = fine.radius;
@@ -489,7 +564,9 @@ struct BallDetector::Impl {
             cv::compare(distance, fraction * reference, cores, cv::CMP_GE);
             const int num_cores = cv::connectedComponentsWithStats(cores, core_labels, core_stats,
                                                                    core_centroids, 8, CV_32S);
-            const double core_radius = fraction * reference;
+            // A ball's core is the disc of pixels deeper than the threshold: (1 - fraction) of
+            // its radius.
+            const double core_radius = (1.0 - fraction) * reference;
             const double min_core_area =
                 kMinCoreAreaFraction * std::numbers::pi * core_radius * core_radius;
             core_discs.clear();
@@ -544,6 +621,14 @@ struct BallDetector::Impl {
             }
           }
           if (!MeasureBlob(image, p, offset, ball.expected_radius_px, split, &ball)) {
+            ++summary.rejected_blobs;
+            continue;
+          }
+          ball.chroma = MedianChroma(image, p, offset);
+          if (ball.chroma < options.min_chroma) {
+            spdlog::debug("{} candidate at ({:.1f}, {:.1f}): median chroma {:.3f} below {:.3f}",
+                          cls.name, ball.center_px.x(), ball.center_px.y(), ball.chroma,
+                          options.min_chroma);
             ++summary.rejected_blobs;
             continue;
           }

@@ -1,11 +1,15 @@
 // `pickplace register --camera camera.yaml --board-images DIR [--balls DATASET] [--refine]
-//  --out cell.yaml [--report report.json]`: where the fixed camera is in the base frame, from
-// images of the board at its place in the cell; with --refine, the joint refinement of the
-// intrinsics, base_T_camera and a radial correction from balls at known positions.
+//  [--calibration-report calibration.json] --out cell.yaml [--report report.json]`: where the
+// fixed camera is in the base frame, from images of the board at its place in the cell; with
+// --refine, the joint refinement of the intrinsics, base_T_camera and a radial correction from
+// balls at known positions, the intrinsics held near the calibration by its covariance (from
+// the report `pickplace calibrate --report` wrote).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <optional>
 
@@ -30,6 +34,13 @@ namespace {
 // predicted centroid: registration errors are a few pixels, neighbouring balls on the 25 mm grid
 // are over two radii apart.
 constexpr double kMatchGateRadii = 0.5;
+// A held ball is nearer the camera than a ball on the board, so it looks up to this many times
+// larger than the board region expects at its image position (the lab arm lifts a ball to
+// ~200 mm above the board, most of the way to the camera at ~260 mm).
+constexpr double kHeldBallMaxRadiusRatio = 4.0;
+// Relative asymmetry of a covariance read from a report (JSON's 17 digits round-trip exactly, so
+// anything above rounding is a broken file).
+constexpr double kSymmetryTolerance = 1e-9;
 
 struct RegisterArgs {
   std::string camera;
@@ -37,6 +48,7 @@ struct RegisterArgs {
   std::string cell;
   std::string colors;
   std::vector<std::string> balls;
+  std::string calibration_report;
   bool refine = false;
   bool refine_board = false;
   bool no_correction = false;
@@ -121,6 +133,7 @@ std::vector<calib::CalibrationView> DetectBoardViews(const datasets::Dataset& da
 std::vector<calib::BallObservation> DetectKnownBalls(const std::string& dir,
                                                      const calib::WorkCell& cell,
                                                      vision::BallDetector& detector,
+                                                     vision::BallDetector& held_detector,
                                                      nlohmann::json* report) {
   const datasets::Dataset ds = datasets::OpenDataset(dir);
   const calib::BallLocalizer predictor(cell);
@@ -143,10 +156,12 @@ std::vector<calib::BallObservation> DetectKnownBalls(const std::string& dir,
                               cell.camera.width(), cell.camera.height()));
     }
     // The board region predicts the size of balls resting on the board; a ball held above it
-    // looks larger, so images with a held ball are searched without that size expectation.
+    // looks larger, so images with a held ball use the detector that accepts larger balls (and
+    // keep the region for its white balance: without it the detector missed most held balls).
     const bool held = std::any_of(im.truth->balls.begin(), im.truth->balls.end(),
                                   [](const datasets::BallTruth& b) { return b.in_gripper; });
-    const vision::BallDetectionResult detected = detector.Detect(*image, held ? nullptr : &region);
+    vision::BallDetector& used = held ? held_detector : detector;
+    const vision::BallDetectionResult detected = used.Detect(*image, &region);
     // For each known ball, the detection it matches (-1: none); claims[k] counts its claimants.
     std::vector<int> match(im.truth->balls.size(), -1);
     std::vector<int> claims(detected.balls.size(), 0);
@@ -199,12 +214,82 @@ std::vector<calib::BallObservation> DetectKnownBalls(const std::string& dir,
   return balls;
 }
 
+// The intrinsics' covariance from a calibration report (`covariance: {parameters, matrix}`),
+// checked against the camera: same model, same parameters in the same order, a finite symmetric
+// matrix with a non-negative diagonal.
+Eigen::MatrixXd ReadIntrinsicsCovariance(const std::string& path, const calib::Camera& camera) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadFileToString(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("{}: not a JSON calibration report: {}", path, e.what()));
+  }
+  if (!j.is_object() || !j.contains("covariance") || !j["covariance"].is_object())
+    throw Error(
+        fmt::format("{}: no 'covariance' in the calibration report (run pickplace "
+                    "calibrate with --report)",
+                    path));
+  if (j.contains("model") && j["model"] != camera.model_name())
+    throw Error(fmt::format("{}: field 'model': the calibration is for {}, the camera file is {}",
+                            path, j["model"].dump(), camera.model_name()));
+  const nlohmann::json& c = j["covariance"];
+  const int n = camera.num_params();
+  if (!c.contains("parameters") || !c["parameters"].is_array() ||
+      static_cast<int>(c["parameters"].size()) != n)
+    throw Error(
+        fmt::format("{}: field 'covariance.parameters' must list the camera's {} "
+                    "parameters",
+                    path, n));
+  for (int i = 0; i < n; ++i) {
+    if (c["parameters"][i] != camera.ParamName(i))
+      throw Error(fmt::format("{}: field 'covariance.parameters[{}]' is {}, the camera's is '{}'",
+                              path, i, c["parameters"][i].dump(), camera.ParamName(i)));
+  }
+  if (!c.contains("matrix") || !c["matrix"].is_array() || static_cast<int>(c["matrix"].size()) != n)
+    throw Error(fmt::format("{}: field 'covariance.matrix' must be {}x{}", path, n, n));
+  Eigen::MatrixXd C(n, n);
+  for (int r = 0; r < n; ++r) {
+    const nlohmann::json& row = c["matrix"][r];
+    if (!row.is_array() || static_cast<int>(row.size()) != n)
+      throw Error(
+          fmt::format("{}: field 'covariance.matrix[{}]' must have {} numbers", path, r, n));
+    for (int k = 0; k < n; ++k) {
+      if (!row[k].is_number() || !std::isfinite(row[k].get<double>()))
+        throw Error(
+            fmt::format("{}: field 'covariance.matrix[{}][{}]' must be a finite number, "
+                        "got {}",
+                        path, r, k, row[k].dump()));
+      C(r, k) = row[k].get<double>();
+    }
+  }
+  for (int r = 0; r < n; ++r) {
+    if (C(r, r) < 0.0)
+      throw Error(
+          fmt::format("{}: field 'covariance.matrix[{}][{}]' is a variance and must be "
+                      ">= 0, got {}",
+                      path, r, r, C(r, r)));
+    for (int k = 0; k < r; ++k) {
+      if (std::abs(C(r, k) - C(k, r)) > kSymmetryTolerance * std::sqrt(C(r, r) * C(k, k)))
+        throw Error(
+            fmt::format("{}: field 'covariance.matrix' is not symmetric ([{}][{}] = {}, "
+                        "[{}][{}] = {})",
+                        path, r, k, C(r, k), k, r, C(k, r)));
+    }
+  }
+  return C;
+}
+
 void Run(const RegisterArgs& a, const CommandContext& ctx) {
   if (a.threads < 1) throw Error(fmt::format("--threads must be >= 1, got {}", a.threads));
   if (a.refine && a.balls.empty())
     throw Error("--refine needs --balls: board corners alone do not determine the intrinsics");
+  if (!a.calibration_report.empty() && !a.refine)
+    throw Error("--calibration-report is the intrinsics prior of --refine; add --refine");
   calib::WorkCell cell = calib::LoadWorkCell(a.cell);
   cell.camera = calib::ReadCameraFile(a.camera);
+  std::optional<Eigen::MatrixXd> prior;
+  if (!a.calibration_report.empty())
+    prior = ReadIntrinsicsCovariance(a.calibration_report, cell.camera);
   cell.radial_correction = calib::RadialCorrection();
   const datasets::Dataset dataset = datasets::OpenDataset(a.board_images, cell.board);
   nlohmann::json report;
@@ -249,11 +334,20 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
   if (a.refine) {
     calib::JointRefinementData data;
     data.board_views = views;
+    data.intrinsics_covariance = prior;
+    if (!prior)
+      spdlog::warn(
+          "register: no --calibration-report: the intrinsics are refined without a prior "
+          "(only {} held fixed)",
+          fmt::join(calib::JointRefinementOptions{}.fixed_parameters, ", "));
     vision::BallDetector detector(vision::LoadColorClasses(a.colors));
+    vision::BallDetectorOptions held_options;
+    held_options.max_radius_ratio = kHeldBallMaxRadiusRatio;
+    vision::BallDetector held_detector(vision::LoadColorClasses(a.colors), held_options);
     nlohmann::json ball_report = nlohmann::json::array();
     for (const std::string& dir : a.balls) {
       const std::vector<calib::BallObservation> balls =
-          DetectKnownBalls(dir, cell, detector, &ball_report);
+          DetectKnownBalls(dir, cell, detector, held_detector, &ball_report);
       data.balls.insert(data.balls.end(), balls.begin(), balls.end());
     }
     report["balls"] = ball_report;
@@ -286,6 +380,26 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
     nlohmann::json sig = nlohmann::json::object();
     for (size_t i = 0; i < js.param_names.size(); ++i) sig[js.param_names[i]] = js.param_sigmas[i];
     report["joint_refinement"]["parameter_sigmas"] = sig;
+    nlohmann::json solves = nlohmann::json::array();
+    for (const calib::JointRefinementSolve& solve : js.solve_costs)
+      solves.push_back({{"robust", solve.robust},
+                        {"initial_cost", solve.initial_cost},
+                        {"final_cost", solve.final_cost},
+                        {"iterations", solve.iterations}});
+    report["joint_refinement"]["solves"] = solves;
+    if (prior) {
+      // How far the refinement moved each intrinsic, in the calibration's sigmas.
+      nlohmann::json shift = nlohmann::json::object();
+      const Eigen::VectorXd before = calib::ReadCameraFile(a.camera).params();
+      for (int i = 0; i < cell.camera.num_params(); ++i) {
+        const double var = (*prior)(i, i);
+        shift[cell.camera.ParamName(i)] =
+            var > 0.0 ? nlohmann::json((cell.camera.params()[i] - before[i]) / std::sqrt(var))
+                      : nlohmann::json();  // held fixed
+      }
+      report["joint_refinement"]["intrinsics_prior"] = a.calibration_report;
+      report["joint_refinement"]["intrinsics_shift_sigmas"] = shift;
+    }
     brief += "\n" + js.BriefReport();
   }
   calib::WriteWorkCellFile(a.out, cell);
@@ -314,6 +428,9 @@ void RegisterRegisterCommand(CLI::App& app, const CommandContext& ctx) {
                   "Colour classes for the ball detector (default: built-in colors.yaml)");
   cmd->add_flag("--refine", args->refine,
                 "Jointly refine intrinsics, base_T_camera and a radial correction");
+  cmd->add_option("--calibration-report", args->calibration_report,
+                  "The camera's calibration report (pickplace calibrate --report): its covariance "
+                  "keeps --refine's intrinsics within what the calibration allows");
   cmd->add_flag("--refine-board", args->refine_board,
                 "Also refine base_T_board (needs gripper-held balls)");
   cmd->add_flag("--no-correction", args->no_correction, "Refine without the radial correction");

@@ -127,8 +127,11 @@ struct ProjectionUncertainty {
   std::vector<Eigen::Vector2d> pixels;  // grid pixels, row-major
   std::vector<double> sigma_px;         // per grid pixel: sqrt of the largest eigenvalue of the 2x2
                                         // projection covariance (NaN where the model has no ray)
-  std::vector<char> in_board_region;    // the grid cell holds observed corners
-  double max_sigma_px = 0.0;            // over the whole image
+  // Per grid pixel: the 2x2 projection covariance itself [px^2] (NaN where the model has no ray);
+  // sqrt(trace) is the expected RMS of the projection error's norm there.
+  std::vector<Eigen::Matrix2d> covariance_px2;
+  std::vector<char> in_board_region;  // the grid cell holds observed corners
+  double max_sigma_px = 0.0;          // over the whole image
   double median_sigma_px = 0.0;
   double max_sigma_board_region_px = 0.0;  // over the cells with observed corners
 };
@@ -169,6 +172,20 @@ struct CalibrationSummary {
   }
   std::string BriefReport() const;
 };
+
+// The projection uncertainty over a cols x rows grid of cell centres implied by a covariance of
+// `camera`'s parameters (num_params square, zero rows and columns for fixed parameters), up to the
+// camera rotation best fitted over `rotation_region` (cols * rows flags, stored as
+// in_board_region). Calibrate() uses it with the cells its corners cover; a comparison fitting its
+// rotation over another region recomputes it with that region. Throws pickplace::Error when the
+// sizes do not match.
+ProjectionUncertainty ComputeProjectionUncertainty(const Camera& camera,
+                                                   const Eigen::MatrixXd& param_covariance,
+                                                   int cols, int rows,
+                                                   const std::vector<char>& rotation_region);
+// sqrt of the largest eigenvalue of a 2x2 covariance: the standard deviation in its worst
+// direction.
+double LargestSigma(const Eigen::Matrix2d& covariance);
 
 // Calibrates from the views (images) of `board`. Returns the camera when the calibration
 // succeeded (summary->ok()), nullopt with the reason in *summary otherwise. Throws

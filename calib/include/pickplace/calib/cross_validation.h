@@ -46,7 +46,9 @@ struct CrossValidationResult {
   CalibrationSummary second;  // images 1, 3, 5, ...
   std::optional<Camera> first_camera, second_camera;
   std::optional<ProjectionDifference> difference;  // when both calibrations succeeded
-  // Per grid pixel: sqrt(sigma_first^2 + sigma_second^2) [px].
+  // Per grid pixel: the standard deviation of the difference in its worst direction, from the sum
+  // of the halves' projection covariances with the rotation taken out over the compared region
+  // [px] (NaN where either model has no ray).
   std::vector<double> combined_sigma_px;
   double max_ratio_region = 0.0;  // max over the region of difference / combined sigma
   double median_ratio_region = 0.0;

@@ -60,8 +60,10 @@ struct JointRefinementOptions {
   // Needs balls in the base frame (the gripper), else base_T_board and base_T_camera trade off.
   bool refine_base_T_board = false;
   bool estimate_radial_correction = true;
-  int radial_coefficients = 10;       // spline coefficients (>= 4)
-  double radial_max_radius_px = 0.0;  // spline range; 0: image centre to the farthest corner
+  int radial_coefficients = 10;  // spline coefficients (>= 4)
+  // Spline range [px]: the correction is zero beyond it. 0: just beyond the farthest observation
+  // (a corner or a ball), so it never extrapolates into radii without data.
+  double radial_max_radius_px = 0.0;
   // Regularisation: coefficients ~ N(0, zero_sigma^2) and their second differences ~
   // N(0, smoothness_sigma^2) [px].
   double radial_zero_sigma_px = 2.0;
@@ -92,6 +94,15 @@ enum class JointRefinementTermination {
 };
 std::string_view JointRefinementTerminationName(JointRefinementTermination t);
 
+// One Ceres solve. The solves minimise different costs (each re-evaluates the silhouette
+// offsets, the last drops the robust loss), so costs compare only within a solve.
+struct JointRefinementSolve {
+  bool robust = false;  // with the robust loss (else the squared loss, for the covariance)
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  int iterations = 0;
+};
+
 struct JointRefinementSummary {
   JointRefinementTermination termination = JointRefinementTermination::kTooFewObservations;
   std::string message;
@@ -101,8 +112,7 @@ struct JointRefinementSummary {
   double initial_ball_rms_px = 0.0;  // with the silhouette offset of the initial parameters
   double corner_rms_px = 0.0;
   double ball_rms_px = 0.0;
-  double initial_cost = 0.0;
-  double final_cost = 0.0;
+  std::vector<JointRefinementSolve> solve_costs;  // in order
   int solves = 0;
   int iterations = 0;
   double time_s = 0.0;

@@ -4,10 +4,13 @@
 //   observed = model pixel + delta(r) * (model pixel - centre) / r,  r = |model pixel - centre|
 //   delta(r) = (r / R) * s(r)
 //
-// s is a uniform cubic B-spline in r on [0, R] (R = max_radius_px) with coefficients in px,
-// constant beyond R. The r / R factor makes the displacement vanish at the centre, so the map is
-// continuous there whatever the coefficients; all coefficients zero is the identity. The
-// correction is invertible while 1 + d delta / dr > 0 at every radius (IsValid checks it).
+// s is a uniform cubic B-spline in r on [0, R] (R = max_radius_px) with n coefficients in px and
+// three implicit zero coefficients after them, so s, its slope and its curvature reach zero at R
+// and s is zero beyond: the correction only acts on the radii it was learned from (the joint
+// refinement sets R just beyond its farthest observation) and falls back to the bare model
+// elsewhere, whatever the coefficients. The r / R factor makes the displacement vanish at the
+// centre, so the map is continuous there; all coefficients zero is the identity. The correction is
+// invertible while 1 + d delta / dr > 0 at every radius (IsInvertible checks it).
 #pragma once
 
 #include <Eigen/Core>
@@ -44,12 +47,14 @@ class RadialCorrection {
   // The radial displacement delta(r) [px] and its slope d delta / dr.
   double Delta(double r_px, double* slope = nullptr) const;
   // The spline's basis at radius r: coefficients first..first+3 have weights w (the factor r / R
-  // included), so delta(r) = sum w_i c_(first + i). first is -1 without coefficients.
+  // included), so delta(r) = sum w_i c_(first + i) over the indices below num_coefficients() (the
+  // implicit zero coefficients have weights too). first is -1 without coefficients or beyond R.
   void Basis(double r_px, int* first, Eigen::Vector4d* weights) const;
 
   // Model pixel -> observed pixel, with d observed / d model (2x2) when asked.
   Eigen::Vector2d Apply(const Eigen::Vector2d& model_px, Eigen::Matrix2d* J_pixel = nullptr) const;
-  // d observed / d coefficients at a model pixel: 2 x 4 for coefficients first..first+3.
+  // d observed / d coefficients at a model pixel: 2 x 4 for coefficients first..first+3; columns
+  // of indices >= num_coefficients() (the implicit zeros) are zero.
   void CoefficientJacobian(const Eigen::Vector2d& model_px, int* first,
                            Eigen::Matrix<double, 2, 4>* J) const;
   // Observed pixel -> model pixel (Newton on the radius); exact to 1e-9 px inside the valid map.
@@ -62,8 +67,11 @@ class RadialCorrection {
   std::string ToString() const;
 
  private:
-  // Knot spacing h = R / (n - 3); radius r sits in segment floor(r / h) at fraction u.
-  double KnotSpacing() const { return max_radius_px_ / (num_coefficients() - 3); }
+  // Knot spacing h = R / n (n segments: the last three reach into the implicit zeros); radius r
+  // sits in segment floor(r / h) at fraction u.
+  double KnotSpacing() const { return max_radius_px_ / num_coefficients(); }
+  // Coefficient i, zero for the implicit ones (i >= n).
+  double Coefficient(int i) const { return i < num_coefficients() ? coefficients_[i] : 0.0; }
 
   Eigen::Vector2d centre_px_ = Eigen::Vector2d::Zero();
   double max_radius_px_ = 1.0;

@@ -7,7 +7,7 @@
 //   WriteWorkCellFile("out/cell.yaml", cell);    // self-contained: the camera is written inline
 //
 // File format (all lengths mm, poses as 4x4 rows, see config/lab_cell.yaml for a commented one):
-//   version: 1
+//   version: 2                     # 1 is still read when it has no radial_correction
 //   board: {squares_rows: 7, squares_cols: 10, square_mm: 25, margin_mm: 20}
 //   base_T_board: [[...], [...], [...], [0, 0, 0, 1]]
 //   plate: {min_mm: [x, y], max_mm: [x, y], thickness_mm: 6, corner_radius_mm: 12}  # board frame
@@ -19,8 +19,8 @@
 //   obstacles: [{name: mast, shape: cylinder, base_T_obstacle: ..., radius_mm: 12, length_mm: 300},
 //               {name: wall, shape: box, base_T_obstacle: ..., size_mm: [x, y, z]},
 //               {name: post, shape: sphere, base_T_obstacle: ..., radius_mm: 20}]
-// Unknown keys are rejected (a typo must not silently fall back to a default); later issues add
-// their fields (for example a radial correction) to this struct and to the reader.
+//   radial_correction: {center_px: [u, v], max_radius_px: R, coefficients_px: [...]}  # optional
+// Unknown keys are rejected (a typo must not silently fall back to a default).
 #pragma once
 
 #include <yaml-cpp/yaml.h>

@@ -38,8 +38,12 @@ struct BallTruth {
   Eigen::Vector2d silhouette_px = Eigen::Vector2d::Zero();  // centroid of the full projected
                                                             // silhouette (not clipped) [px]
   double visible_fraction = 0.0;  // of the silhouette's area, in the image and not hidden
-  bool on_board = false;          // over the board's squares (to be sorted) vs off it
-  bool in_gripper = false;        // held by the gripper
+  // Centroid of the visible part of the silhouette (in the image, not hidden) [px]; equals
+  // silhouette_px (to the truth's sampling accuracy) for a fully visible ball, undefined (set to
+  // silhouette_px) when nothing is visible.
+  Eigen::Vector2d visible_silhouette_px = Eigen::Vector2d::Zero();
+  bool on_board = false;    // over the board's squares (to be sorted) vs off it
+  bool in_gripper = false;  // held by the gripper
 };
 
 struct ImageTruth {

@@ -15,13 +15,17 @@
 // valid, <= 0 in collision.
 //
 // Motions are checked by conservative advancement: if a configuration has clearance c for a body
-// and a motion moves no point of that body farther than c (ArmCollisionModel::SweepRate), the
-// motion is free for it. A segment is bisected until every piece is certified from its two ends,
-// or a configuration in collision is found. No resolution parameter can let a thin obstacle
-// through; the cost grows only where the arm passes close to something.
+// and a motion moves no point of that body farther than c, the motion is free for it. How far a
+// body moves is bounded per piece from its lever arms about J1 and J2 at the piece's ends (plus
+// what the later joints can add), capped by ArmCollisionModel::SweepRate; world objects are
+// rejected by bounding box and bounding sphere before any exact distance. A segment is bisected
+// until every piece is certified from its two ends, or a configuration in collision is found. No
+// resolution parameter can let a thin obstacle through; the cost grows only where the arm passes
+// close to something.
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <functional>
 #include <memory>
@@ -122,16 +126,27 @@ class CollisionChecker {
     ArmBody body = ArmBody::kGripper;
     bool self = false;  // an arm-arm pair (body, other)
     ArmBody other = ArmBody::kColumn;
-    double margin = 0.0;                     // [mm]
-    JointVector rate = JointVector::Zero();  // sweep rate of the pair's relative motion [mm/rad]
+    double margin = 0.0;  // [mm]
   };
   static constexpr int kMaxGroups = 9;
   using GroupValues = std::array<double, kMaxGroups>;
+  // Per body at one configuration, upper bounds on the distance of its points from the J1 and
+  // the J2 axis [mm]: the lever arms that make a motion's sweep bound configuration dependent.
+  using Levers = std::array<std::array<double, 2>, kNumArmBodies>;
 
   void BuildGroups();
   bool Ignored(int object) const { return object == grasp_.exempt_object || !active_[object]; }
-  // Lower bounds on every group's clearance at q, exact where below cap[g] (then min(cap, exact)).
-  void GroupClearances(const JointVector& q, const GroupValues& cap, GroupValues* out) const;
+  // Whether an arm body inside `bound` is farther than `threshold` from object o [mm], by the
+  // object's bounding sphere or its bounding box (false for unbounded objects).
+  bool BoundBeyond(const Sphere& bound, int o, double threshold) const;
+  // Lower bounds on every group's clearance at q, exact where below cap[g] (then min(cap, exact)),
+  // and the bodies' lever arms there.
+  void GroupClearances(const JointVector& q, const GroupValues& cap, GroupValues* out,
+                       Levers* levers) const;
+  // How far each group's bodies can move over a motion whose joints travel at most `travel`
+  // [rad], given the lever arms at one or both ends (`b` may be null) [mm].
+  void SweepLengths(const JointVector& travel, const Levers& a, const Levers* b,
+                    GroupValues* lengths) const;
   ShapeDistanceResult ExactPair(ArmBody body, const Shape& body_shape, int object) const;
 
   ArmCollisionModel arm_;
@@ -139,9 +154,11 @@ class CollisionChecker {
   CollisionOptions options_;
   GraspState grasp_;
   std::vector<Sphere> object_bounds_;
+  std::vector<Eigen::AlignedBox3d> object_boxes_;  // axis-aligned bounds of bounded objects
   std::vector<bool> object_unbounded_;
   std::vector<bool> active_;
   std::vector<Group> groups_;
+  std::array<JointVector, kNumArmBodies> body_rate_{};  // ArmCollisionModel::SweepRate per body
   std::unique_ptr<FclBackend> fcl_;
 };
 

@@ -49,7 +49,7 @@ struct Appearance {
   Eigen::Vector3d wood_dark{0.42, 0.28, 0.15};   // table, dark grain
   double wood_ring_mm = 6.0;                     // spacing of the table's grain lines [mm]
   Eigen::Vector3d arm{0.035, 0.035, 0.04};       // links and gripper (dark plastic)
-  Eigen::Vector3d bin{0.55, 0.55, 0.58};         // bins without a colour of their own
+  Eigen::Vector3d bin{0.55, 0.55, 0.58};         // neutral bin walls (colour: a label strip)
   Eigen::Vector3d obstacle{0.15, 0.15, 0.16};    // mast, walls
   // Ball colours by class name; a scene with a colour not listed here is an error.
   std::map<std::string, Eigen::Vector3d> balls{

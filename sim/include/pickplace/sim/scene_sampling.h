@@ -13,18 +13,29 @@
 
 namespace pickplace::sim {
 
-// A hand-held board in front of the fixed camera ("calibration dance").
+// A hand-held board in front of the fixed camera, posed as a good calibration dance: boards close
+// enough to fill much of the image, aimed all over it (image corners included), tilted both ways,
+// the arm in the way only sometimes. The defaults suit the lab lens and the 7x10 board.
 struct CalibrationViewOptions {
-  double min_distance_mm = 200.0;  // camera centre to board centre [mm]
-  double max_distance_mm = 600.0;
-  double max_tilt_deg = 45.0;  // board normal away from the viewing ray [deg]
-  double max_roll_deg = 35.0;  // rotation about the board normal [deg]
-  // Image point the board centre is aimed at: uniform over the image widened by this fraction on
-  // each side, so boards cover the corners and are sometimes cut by the border.
-  double aim_overscan = 0.1;
-  double arm_probability = 0.35;  // chance the arm is moved to a random in-limit pose
-  int min_visible_corners = 12;   // views with fewer visible corners are resampled
-  int max_attempts = 500;         // then the last attempt is kept
+  // Camera centre to board centre [mm], and never beyond the table along the viewing ray (the lab
+  // camera is 262 mm above it, so the table is the usual bound: 270-370 mm away, where the
+  // board's 200 mm side spans 630-470 px of the 800 px image).
+  double min_distance_mm = 150.0;
+  double max_distance_mm = 400.0;
+  // Board normal away from the viewing ray, uniform in [min, max], towards a direction spread
+  // around the ray (a golden-angle sequence over the view index), so both axes tilt. Steep tilts
+  // are what determine the focal length and distortion apart from the board distance [deg].
+  double min_tilt_deg = 20.0;
+  double max_tilt_deg = 60.0;
+  double max_roll_deg = 45.0;  // rotation about the board normal [deg]
+  // The board centre is aimed at a point of the image inset by this fraction of its size on each
+  // side; boards aimed at the inset's edge still reach the image corners.
+  double aim_margin = 0.1;
+  double arm_probability = 0.15;  // chance the arm is moved to a random in-limit pose
+  // Views with fewer visible corners are resampled (of 54; in the lab cell the table keeps boards
+  // close, so more than ~40 means boards aimed near the image centre only).
+  int min_visible_corners = 35;
+  int max_attempts = 500;  // then the attempt with the most visible corners is kept
 
   bool IsValid(std::string* why) const;
 };
@@ -52,7 +63,11 @@ struct GripperSequenceOptions {
   bool IsValid(std::string* why) const;
 };
 
-Scene SampleCalibrationView(const Twin& twin, const CalibrationViewOptions& options, uint64_t seed);
+// With view_index >= 0 the aim point is point view_index of an R2 low-discrepancy sequence over
+// the aim region (jittered), so views 0..N-1 of a dataset cover the image evenly for any N, and
+// the tilt directions are spread the same way; with view_index < 0 both are uniformly random.
+Scene SampleCalibrationView(const Twin& twin, const CalibrationViewOptions& options, uint64_t seed,
+                            int view_index = -1);
 Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_t seed);
 // nullopt when no pose within max_attempts shows the ball well enough.
 std::optional<Scene> SampleGripperScene(const Twin& twin, const GripperSequenceOptions& options,

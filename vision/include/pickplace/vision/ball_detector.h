@@ -13,11 +13,13 @@
 // inside those blobs' boxes; connected components with holes filled (highlights); blobs larger
 // than one ball are split at the distance transform's cores (touching balls of one colour); then
 // a robust circle fit to each blob's outline rejects outline points cut by occluders or split
-// lines; then a subpixel outline (where the colour along 64 rays crosses halfway, in linear
-// light, between the ball and its surroundings) gives the centre: the area centroid of that
-// outline when it is complete, else the centre of an ellipse fitted to its inliers. Filters on area
-// (against the expected radius at that image position when a board region is given), outline
-// completeness and circularity decide what is a ball; the confidence combines them.
+// lines (when it fails the filters, it is retried from the blob's inscribed circle: a ball merged
+// with a sliver of a mostly hidden neighbour of its colour); then a subpixel outline (where the
+// colour along 64 rays crosses halfway, in linear light, between the ball and its surroundings)
+// gives the centre: the area centroid of that outline when it is complete, else the centre of an
+// ellipse fitted to its inliers. Filters on area (against the expected radius at that image
+// position when a board region is given), outline completeness and circularity decide what is a
+// ball; the confidence combines them.
 //
 // Not thread-safe: Detect reuses internal buffers (one detector per thread).
 #pragma once
@@ -56,10 +58,12 @@ struct BallDetectorOptions {
   // Ball radius range in the image when no board region gives the expected radius [px].
   double min_radius_px = 6.0;
   double max_radius_px = 60.0;
-  // With a board region: accepted blob radius relative to the expected one (sqrt of area ratio,
-  // so a half-hidden ball still passes at 0.7).
-  double min_radius_ratio = 0.55;
-  double max_radius_ratio = 1.35;
+  // With a board region: accepted radius of the circle fitted to the blob's outline relative to
+  // the expected one. The fit follows the visible arc, so partly hidden balls keep their radius
+  // (found balls over 200 twin scenes: 0.87-1.09); the arcs of mostly hidden balls, slivers and
+  // balls cut by the image border or a bin's wall fit smaller circles (0.55-0.75).
+  double min_radius_ratio = 0.8;
+  double max_radius_ratio = 1.2;
   // A blob whose area exceeds this many expected ball areas is split (touching same colour).
   double split_area_ratio = 1.35;
   // Distance-transform cores for splitting: pixels at least this fraction of the expected radius
@@ -73,6 +77,15 @@ struct BallDetectorOptions {
   // RMS distance of the outline inliers from the fitted circle above which the blob is not round
   // enough for a ball [px].
   double max_fit_rms_px = 2.0;
+  // Fewest median chroma (max - min of the white-balanced RGB, as a fraction of white_level) of
+  // a ball's pixels. On the real calibration images (no balls) the board's black squares read as
+  // dark blue after white balance, and wood and cables as dark red or orange, with hue,
+  // saturation and value inside the ball classes and round square-edge outlines; their chroma
+  // is at most 0.337 on the board and 0.347 off it (186 candidates in 60 images). Twin balls:
+  // at least 0.366 over seeds 20261213.., 0.354 over seeds 1..200 (a green ball near the image
+  // edge). The margin is thin; a per-class threshold would widen it. Judged on the blob, not per
+  // pixel, so shaded ball edges keep their outline.
+  double min_chroma = 0.35;
   // Ball centres within this distance of the board's squares (board plane) count as on the board
   // [mm]; absorbs the corner homography's neglect of distortion and ball height.
   double board_margin_mm = 15.0;
@@ -92,8 +105,9 @@ struct DetectedBall {
   double area_px = 0.0;             // pixels of the blob (holes filled)
   double expected_radius_px = 0.0;  // from the board region at this position; 0 when unknown
   double outline_fraction = 0.0;    // share of the fitted circle's outline seen (1: complete)
-  bool split = false;               // separated from a blob of touching balls of one colour
-  std::vector<cv::Point> outline;   // the blob's outline in image pixels (for overlays)
+  double chroma = 0.0;  // median white-balanced chroma of its pixels (min_chroma's measure)
+  bool split = false;   // separated from a blob of touching balls of one colour
+  std::vector<cv::Point> outline;  // the blob's outline in image pixels (for overlays)
 };
 
 struct BallDetectionSummary {
