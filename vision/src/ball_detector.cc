@@ -49,6 +49,8 @@ constexpr double kDuplicateFraction = 0.5;
 // balls from the real images' false candidates best (the 25th and 90th percentiles measured
 // worse: wood grain is textured, twin balls are evenly lit).
 constexpr double kChromaPercentile = 0.5;
+// Histogram bins for selecting that percentile (a few pixels of a ball per bin).
+constexpr int kChromaBins = 256;
 // White-square samples darker than this fraction of the median are covered by something dark.
 constexpr double kMinWhiteFraction = 0.6;
 
@@ -139,7 +141,10 @@ struct BallDetector::Impl {
   std::vector<internal::OutlinePoint> refined;
   std::vector<cv::Point2f> ellipse_points;
   std::vector<char> use;
-  std::vector<float> chroma_values;
+  std::vector<float> chroma_values, chroma_bin_values;
+  std::array<int, kChromaBins> chroma_histogram{};
+  // min(255, gain x value) per channel (b, g, r) and 8-bit value: the white-balanced colour.
+  std::array<std::array<double, 256>, 3> balanced{};
   internal::OutlineRefinementOptions refinement;
 
   Impl(ColorClasses c, const BallDetectorOptions& o) : classes(std::move(c)), options(o) {
@@ -179,6 +184,7 @@ struct BallDetector::Impl {
       index_b[v] = q(gains[0]);
       index_g[v] = q(gains[1]) << bits;
       index_r[v] = q(gains[2]) << (2 * bits);
+      for (int c = 0; c < 3; ++c) balanced[c][v] = std::min(255.0, gains[c] * v);
     }
   }
 
@@ -299,25 +305,42 @@ struct BallDetector::Impl {
   // white-balanced chroma, max - min of the channels, as a fraction of white_level.
   double MedianChroma(const cv::Mat& image, const cv::Mat& mask, const cv::Point& offset) {
     chroma_values.clear();
+    std::fill(chroma_histogram.begin(), chroma_histogram.end(), 0);
+    // Chroma lies in [0, 255 / white_level]; the bin is a non-decreasing function of it.
+    const float bin_scale = static_cast<float>(kChromaBins * options.white_level / 255.0);
+    auto bin_of = [&](float c) {
+      return std::min(kChromaBins - 1, static_cast<int>(c * bin_scale));
+    };
+    // Locals, so the histogram's stores do not force reloads in the loop.
+    const int rows = mask.rows, cols = mask.cols;
+    const double white_level = options.white_level;
     // The mask's one-pixel border (empty) may lie outside the image.
-    for (int y = 0; y < mask.rows; ++y) {
+    for (int y = 0; y < rows; ++y) {
+      if (offset.y + y < 0 || offset.y + y >= image.rows) continue;  // the empty border
       const uint8_t* m = mask.ptr<uint8_t>(y);
-      for (int x = 0; x < mask.cols; ++x) {
+      const uint8_t* row = image.ptr<uint8_t>(offset.y + y);
+      for (int x = 0; x < cols; ++x) {
         if (!m[x]) continue;
-        const uint8_t* bgr = image.ptr<uint8_t>(offset.y + y, offset.x + x);
-        double lo = 255.0, hi = 0.0;
-        for (int c = 0; c < 3; ++c) {
-          const double v = std::min(255.0, gains[c] * bgr[c]);
-          lo = std::min(lo, v);
-          hi = std::max(hi, v);
-        }
-        chroma_values.push_back(static_cast<float>((hi - lo) / options.white_level));
+        const uint8_t* bgr = row + 3 * (offset.x + x);
+        const double b = balanced[0][bgr[0]], g = balanced[1][bgr[1]], r = balanced[2][bgr[2]];
+        const double lo = std::min({b, g, r}), hi = std::max({b, g, r});
+        const float c = static_cast<float>((hi - lo) / white_level);
+        chroma_values.push_back(c);
+        ++chroma_histogram[bin_of(c)];
       }
     }
     if (chroma_values.empty()) return 0.0;
-    const auto mid = chroma_values.begin() +
-                     static_cast<std::ptrdiff_t>(kChromaPercentile * (chroma_values.size() - 1));
-    std::nth_element(chroma_values.begin(), mid, chroma_values.end());
+    // The percentile by a histogram: only the values in the bin holding it need ordering, which
+    // gives exactly the element a selection over all of them would.
+    size_t rank = static_cast<size_t>(kChromaPercentile * (chroma_values.size() - 1));
+    int bin = 0;
+    while (rank >= static_cast<size_t>(chroma_histogram[bin])) rank -= chroma_histogram[bin++];
+    chroma_bin_values.clear();
+    for (const float c : chroma_values) {
+      if (bin_of(c) == bin) chroma_bin_values.push_back(c);
+    }
+    const auto mid = chroma_bin_values.begin() + static_cast<std::ptrdiff_t>(rank);
+    std::nth_element(chroma_bin_values.begin(), mid, chroma_bin_values.end());
     return *mid;
   }
 
@@ -610,8 +633,9 @@ struct BallDetector::Impl {
           DetectedBall ball;
           ball.color = k;
           ball.split = split;
-          ball.area_px = cv::countNonZero(p);
-          const cv::Moments pm = cv::moments(p, true);
+          // An unsplit part is the filled blob, whose moments are known (m00 counts its pixels).
+          const cv::Moments pm = split ? cv::moments(p, true) : m;
+          ball.area_px = pm.m00;
           const Eigen::Vector2d part_rough(offset.x + pm.m10 / pm.m00, offset.y + pm.m01 / pm.m00);
           ball.expected_radius_px = expected;
           if (region != nullptr && split) {
