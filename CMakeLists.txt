@@ -7,6 +7,8 @@ option(PICKPLACE_BUILD_BENCHMARKS "Build the Google Benchmark kernels and benchm
 option(PICKPLACE_BUILD_APPS "Build the pickplace command-line program" ON)
 option(PICKPLACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PICKPLACE_WERROR "Treat warnings in the project's own code as errors" ON)
+set(PICKPLACE_TEST_OPTIMIZATION "-O1" CACHE STRING
+    "Optimisation flag for the test executables' own code (empty: the build type's)")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -5,18 +5,22 @@
 // silhouette centre; then the bias between the silhouette centre and the projection of the
 // ball's centre over the image.
 //   detection_evaluation [--scenes 200] [--seed 20261213] [--no-region] [--verbose]
-//                        [--write DIR] [--hsv-stats]
+//                        [--write DIR] [--hsv-stats] [--no-chroma]
+//   detection_evaluation --real-images DIR [--no-chroma]
 // Scene i uses seed + i, so `--seed S+i --scenes 1` replays one scene.
 #include <fmt/format.h>
 #include "pickplace/core/logging.h"
 
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 
 #include "detection_scoring.h"
+#include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/calib/work_cell.h"
+#include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/scene_sampling.h"
@@ -32,6 +36,8 @@ constexpr int kMaxBalls = 16;
 // Bias table: rings of distance from the principal point [px].
 constexpr double kRingWidthPx = 100.0;
 constexpr int kRings = 6;
+// Off-board balls this close beyond the printed sheet's edge are counted apart [mm].
+constexpr double kNearEdgeMm = 10.0;
 
 struct BiasRing {
   int n = 0;
@@ -111,6 +117,74 @@ void PrintHsvStats(const std::map<std::string, std::vector<std::array<double, 3>
   }
 }
 
+// The colour classes with the chroma check off (for measuring what it should be).
+ColorClasses WithoutChroma(const ColorClasses& classes) {
+  std::vector<ColorClass> c = classes.classes();
+  for (ColorClass& k : c) k.min_chroma = 0.0;
+  return ColorClasses(std::move(c), "(no chroma check)");
+}
+
+// Per class: the lowest median chroma of found twin balls.
+void PrintTwinChroma(const testing::SceneScore& total, const ColorClasses& classes) {
+  fmt::print("median chroma of found balls per class (min, p0.5) vs the class's min_chroma:\n");
+  for (int k = 0; k < classes.size(); ++k) {
+    std::vector<double> v;
+    for (size_t i = 0; i < total.chromas.size(); ++i) {
+      if (total.chroma_classes[i] == k) v.push_back(total.chromas[i]);
+    }
+    fmt::print("  {:<8} n {:5d}  min {:.3f}  p0.5 {:.3f}  min_chroma {:.3f}\n", classes[k].name,
+               v.size(), testing::Percentile(v, 0.0), testing::Percentile(v, 0.005),
+               classes[k].min_chroma.value_or(BallDetectorOptions{}.min_chroma));
+  }
+}
+
+// The real calibration images (no balls) as RealImagesTest.CalibrationImagesHaveNoBalls sees
+// them (board region from the corners, else the lab cell), all of them: every ball detected is
+// false. Prints per class how many there are and their highest median chroma, on and off the
+// board, with the chroma check off when `no_chroma`.
+int RunRealImages(const std::filesystem::path& dir, bool no_chroma) {
+  std::vector<std::filesystem::path> paths;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() == ".png") paths.push_back(entry.path());
+  }
+  std::sort(paths.begin(), paths.end());
+  const calib::WorkCell cell = calib::LoadWorkCell("");
+  const BoardRegion cell_region = BoardRegion::FromWorkCell(cell);
+  const calib::CheckerboardDetector corners(cell.board);
+  const ColorClasses builtin = LoadColorClasses("");
+  const ColorClasses classes = no_chroma ? WithoutChroma(builtin) : builtin;
+  BallDetector detector(classes);
+  struct Worst {
+    int n = 0;
+    double max_chroma = 0.0;
+  };
+  std::vector<std::array<Worst, 2>> worst(classes.size());  // [class][on board]
+  for (const std::filesystem::path& path : paths) {
+    const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
+    if (image.empty()) throw Error(fmt::format("{}: not a readable image", path.string()));
+    std::string why;
+    std::optional<BoardRegion> region;
+    if (const calib::CornerDetection c = corners.Detect(image); c.ok()) {
+      region = BoardRegion::FromCorners(cell.board, c, &why);
+    }
+    const BallDetectionResult r = detector.Detect(image, region ? &*region : &cell_region);
+    for (const DetectedBall& b : r.balls) {
+      Worst& w = worst[b.color][b.region == BallRegion::kOnBoard];
+      ++w.n;
+      w.max_chroma = std::max(w.max_chroma, b.chroma);
+    }
+  }
+  fmt::print("{} real images in {}, chroma check {}: false balls per class (highest chroma)\n",
+             paths.size(), dir.string(), no_chroma ? "off" : "on");
+  for (int k = 0; k < classes.size(); ++k) {
+    fmt::print("  {:<8} on the board {:3d} ({:.3f})  off it {:3d} ({:.3f})  min_chroma {:.3f}\n",
+               classes[k].name, worst[k][1].n, worst[k][1].max_chroma, worst[k][0].n,
+               worst[k][0].max_chroma,
+               builtin[k].min_chroma.value_or(BallDetectorOptions{}.min_chroma));
+  }
+  return 0;
+}
+
 int Run(int argc, char** argv) {
   int scenes = 200;
   uint64_t seed = 20261213;
@@ -118,21 +192,31 @@ int Run(int argc, char** argv) {
   bool verbose = false;
   std::string write_dir;
   bool hsv_stats = false;
+  bool no_chroma = false;
+  std::string real_images;
   CLI::App app{"Ball detection accuracy on the digital twin"};
   app.add_option("--scenes", scenes, "Number of scenes")->capture_default_str();
   app.add_option("--seed", seed, "First scene seed")->capture_default_str();
   app.add_flag("--no-region", no_region, "Detect without the work cell's board region");
   app.add_flag("--verbose", verbose, "Print every problem");
   app.add_option("--write", write_dir,
-                 "Folder for the image and overlay of every scene with a problem");
+                 "Folder for the image and overlay of every scene with a problem or a centre "
+                 "error above 1 px");
   app.add_flag("--hsv-stats", hsv_stats,
                "Print white-balanced HSV percentiles of ball pixels per colour and of the "
                "background (for tuning colors.yaml)");
+  app.add_flag("--no-chroma", no_chroma,
+               "Turn the chroma check off (every class's min_chroma 0), to measure it");
+  app.add_option("--real-images", real_images,
+                 "Instead of twin scenes: count the false balls in a folder of real images "
+                 "without balls (e.g. ../shared/datasets/rbe3001-2021-a/images)");
   CLI11_PARSE(app, argc, argv);
   ConfigureLogging(verbose);
+  if (!real_images.empty()) return RunRealImages(real_images, no_chroma);
 
   const sim::Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
-  const ColorClasses classes = LoadColorClasses("");
+  const ColorClasses classes =
+      no_chroma ? WithoutChroma(LoadColorClasses("")) : LoadColorClasses("");
   BallDetector detector(classes);
   const BoardRegion region = BoardRegion::FromWorkCell(twin.cell());
   // The image point of the optical axis.
@@ -142,6 +226,13 @@ int Run(int argc, char** argv) {
   std::vector<double> times_ms;
   std::array<BiasRing, kRings> rings{};
   int on_board_required = 0;
+  // Off-board balls whose centre lies within kNearEdgeMm beyond the printed sheet's edge.
+  int off_board_near_edge = 0;
+  const calib::Board& board = twin.cell().board;
+  const Eigen::Isometry3d board_T_base = twin.cell().base_T_board.inverse();
+  const double sheet_lo = -board.square_mm - board.margin_mm;
+  const Eigen::Vector2d sheet_hi(board.InnerCols() * board.square_mm + board.margin_mm,
+                                 board.InnerRows() * board.square_mm + board.margin_mm);
   std::vector<double> truth_check_px;
   std::map<std::string, std::vector<std::array<double, 3>>> hsv_samples;
   Stopwatch watch;
@@ -154,7 +245,7 @@ int Run(int argc, char** argv) {
     times_ms.push_back(1e3 * result.summary.time_s);
     const testing::SceneScore score =
         testing::ScoreDetections(shot.truth, result, classes, fmt::format("scene {}", i));
-    if (!write_dir.empty() && !score.problems.empty()) {
+    if (!write_dir.empty() && (!score.problems.empty() || !score.large_errors.empty())) {
       cv::imwrite(fmt::format("{}/scene_{}.png", write_dir, i), shot.image);
       cv::imwrite(fmt::format("{}/scene_{}_overlay.png", write_dir, i),
                   DrawBallOverlay(shot.image, result, classes));
@@ -185,6 +276,12 @@ int Run(int argc, char** argv) {
     for (const datasets::BallTruth& b : shot.truth.balls) {
       if (b.visible_fraction < testing::kRequiredVisibleFraction) continue;
       on_board_required += b.on_board;
+      if (!b.on_board) {
+        const Eigen::Vector3d p = board_T_base * b.p_base;
+        const double beyond = std::max(
+            {sheet_lo - p.x(), sheet_lo - p.y(), p.x() - sheet_hi.x(), p.y() - sheet_hi.y()});
+        off_board_near_edge += beyond < kNearEdgeMm;
+      }
       if (b.visible_fraction >= testing::kCompleteVisibleFraction) {
         truth_check_px.push_back((b.visible_silhouette_px - b.silhouette_px).norm());
       }
@@ -217,6 +314,9 @@ int Run(int argc, char** argv) {
   fmt::print("colour     {} wrong of {} found\n", total.wrong_color, total.found);
   fmt::print("on/off     {} wrong of {} found{}\n", total.wrong_region, total.found,
              no_region ? " (no region: not judged)" : "");
+  fmt::print(
+      "off board  {} of {} found ({} with the centre within {:.0f} mm of the sheet's edge)\n",
+      total.off_board_found, total.off_board_required, off_board_near_edge, kNearEdgeMm);
   auto stats = [](const std::string& name, const std::vector<double>& e) {
     fmt::print("{:<48} n {:5d}  median {:.3f}  p90 {:.3f}  p99 {:.3f}  max {:.3f} px\n", name,
                e.size(), testing::Percentile(e, 0.5), testing::Percentile(e, 0.9),
@@ -225,6 +325,7 @@ int Run(int argc, char** argv) {
   stats("centre error, all", total.errors_px);
   stats("  fully visible", total.complete_errors_px);
   stats("  partly hidden", total.partial_errors_px);
+  stats("  off the board", total.off_board_errors_px);
   stats("  partly hidden, vs the visible part's centroid", total.partial_visible_errors_px);
   stats("  (full silhouette centre - visible part's centroid)", total.partial_visible_offsets_px);
   stats("truth: visible centroid - silhouette centre, fully visible balls", truth_check_px);
@@ -239,6 +340,7 @@ int Run(int argc, char** argv) {
   fmt::print("median chroma of found balls: min {:.3f}  p0.5 {:.3f}  p1 {:.3f}\n",
              testing::Percentile(total.chromas, 0.0), testing::Percentile(total.chromas, 0.005),
              testing::Percentile(total.chromas, 0.01));
+  PrintTwinChroma(total, LoadColorClasses(""));
   if (!total.radius_ratios.empty()) {
     fmt::print(
         "radius / expected radius of found balls: min {:.3f}  p0.5 {:.3f}  p99.5 {:.3f}  max "

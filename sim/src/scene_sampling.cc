@@ -38,6 +38,19 @@ constexpr double kR2StepY = 1.0 / (kPlasticNumber * kPlasticNumber);
 constexpr double kGoldenStep = 0.61803398874989484820;
 constexpr double kAimJitter = 0.04;
 constexpr double kTiltDirectionJitter = 0.05;
+// Sorted balls set aside in view: the centre lies beyond the printed sheet's edge by
+// min + (max - min) u^2 with u uniform, so they crowd towards the edge (40% within 10 mm) [mm];
+// a ball on the table keeps kTableGapMm from the plate's edge [mm]; the whole ball stays
+// kInViewBorderPx inside the image [px].
+constexpr double kSetAsideMinGapMm = 1.0;
+constexpr double kSetAsideMaxGapMm = 60.0;
+constexpr double kTableGapMm = 1.0;
+constexpr double kInViewBorderPx = 2.0;
+// ... and at least this share of it is seen (not behind the arm's column or a bin's wall),
+// measured with a coarse truth: silhouette points and coverage grid step [px].
+constexpr double kSetAsideMinVisible = 0.95;
+constexpr int kProbeSilhouettePoints = 90;
+constexpr double kProbeCoverageStepPx = 1.0;
 
 bool Fail(std::string* why, std::string message) {
   if (why != nullptr) *why = std::move(message);
@@ -69,6 +82,114 @@ bool OverlapsAny(const std::vector<Ball>& balls, const Eigen::Vector3d& p, doubl
   return false;
 }
 
+// Signed distance of point p from the rectangle [lo, hi] with corners rounded by `corner` (< 0
+// inside) [mm].
+double RoundedRectDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& lo,
+                           const Eigen::Vector2d& hi, double corner) {
+  const Eigen::Vector2d half = 0.5 * (hi - lo);
+  const Eigen::Vector2d q =
+      (p - 0.5 * (lo + hi)).cwiseAbs() - half + Eigen::Vector2d::Constant(corner);
+  return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0) - corner;
+}
+
+// True when a ball (centre p_base, radius r) intersects the solid box of full extents `size`
+// centred at the origin of base_T_box.
+bool BallHitsBox(const Eigen::Isometry3d& base_T_box, const Eigen::Vector3d& size,
+                 const Eigen::Vector3d& p_base, double r) {
+  const Eigen::Vector3d p = base_T_box.inverse() * p_base;
+  return (p.cwiseAbs() - 0.5 * size).cwiseMax(0.0).norm() < r;
+}
+
+bool BallHitsObstacle(const calib::Obstacle& o, const Eigen::Vector3d& p_base, double r) {
+  switch (o.shape) {
+    case calib::ObstacleShape::kBox:
+      return BallHitsBox(o.base_T_obstacle, o.size_mm, p_base, r);
+    case calib::ObstacleShape::kCylinder: {
+      const Eigen::Vector3d p = o.base_T_obstacle.inverse() * p_base;
+      const double radial = std::max(0.0, p.head<2>().norm() - o.radius_mm);
+      const double axial = std::max(0.0, std::abs(p.z()) - 0.5 * o.length_mm);
+      return std::hypot(radial, axial) < r;
+    }
+    case calib::ObstacleShape::kSphere:
+      return (o.base_T_obstacle.inverse() * p_base).norm() < o.radius_mm + r;
+  }
+  return true;
+}
+
+// A place for a sorted ball of radius r left in the camera's view beside the printed sheet (see
+// BallSceneOptions::set_aside_fraction), in the base frame; nullopt when this draw is unusable
+// (over the plate's edge, in a bin, an obstacle or the arm's column, not fully in the image, or
+// hidden). `probe` is the scene without balls, used to measure what the camera sees of it.
+std::optional<Eigen::Vector3d> SetAsidePosition(const Twin& twin, Scene* probe,
+                                                const std::string& color, double r, Rng& rng) {
+  const Scene& scene = *probe;
+  const calib::WorkCell& cell = twin.cell();
+  const calib::Board& board = cell.board;
+  const double s = board.square_mm, m = board.margin_mm;
+  const Eigen::Vector2d lo(-s - m, -s - m);
+  const Eigen::Vector2d hi(board.InnerCols() * s + m, board.InnerRows() * s + m);
+  const Eigen::Vector2d size = hi - lo;
+  const double u = rng.Uniform();
+  const double gap = kSetAsideMinGapMm + (kSetAsideMaxGapMm - kSetAsideMinGapMm) * u * u;
+  // A side of the sheet in proportion to its length, a point along it running on past its ends
+  // (the corners' squares), then `gap` out from it.
+  const double t = rng.Uniform(0.0, 2.0 * (size.x() + size.y()));
+  Eigen::Vector2d p;
+  if (t < 2.0 * size.x()) {
+    p.x() = lo.x() + rng.Uniform(-gap, size.x() + gap);
+    p.y() = t < size.x() ? lo.y() - gap : hi.y() + gap;
+  } else {
+    p.x() = t < 2.0 * size.x() + size.y() ? lo.x() - gap : hi.x() + gap;
+    p.y() = lo.y() + rng.Uniform(-gap, size.y() + gap);
+  }
+  // Resting on the plate when the point under its centre is on it, else on the table clear of
+  // the plate's edge.
+  const double from_plate =
+      RoundedRectDistance(p, cell.plate.min_mm, cell.plate.max_mm, cell.plate.corner_radius_mm);
+  Eigen::Vector3d p_base;
+  if (from_plate <= 0.0) {
+    p_base = scene.base_T_board * Eigen::Vector3d(p.x(), p.y(), -r);  // board z runs down
+  } else if (from_plate >= r + kTableGapMm) {
+    p_base = scene.base_T_board * Eigen::Vector3d(p.x(), p.y(), 0.0);
+    p_base.z() = cell.table_z_mm + r;
+  } else {
+    return std::nullopt;
+  }
+  for (const calib::Bin& bin : cell.bins) {
+    Eigen::Isometry3d base_T_bin = Eigen::Isometry3d::Identity();
+    base_T_bin.translation() << bin.center_mm, cell.table_z_mm + 0.5 * bin.size_mm.z();
+    if (BallHitsBox(base_T_bin, bin.size_mm, p_base, r)) return std::nullopt;
+  }
+  for (const calib::Obstacle& o : cell.obstacles) {
+    if (BallHitsObstacle(o, p_base, r)) return std::nullopt;
+  }
+  // The arm's base column (the links above it stand clear of the table at rest).
+  if (!scene.arm_frames.empty() &&
+      (p_base - scene.arm_frames.front().translation()).head<2>().norm() <
+          scene.arm.column_radius_mm + r) {
+    return std::nullopt;
+  }
+  // The centre and the ball's extreme points along the base axes all inside the image.
+  const Eigen::Isometry3d camera_T_base = cell.base_T_camera.inverse();
+  for (int i = -1; i < 6; ++i) {
+    Eigen::Vector3d q = p_base;
+    if (i >= 0) q[i / 2] += i % 2 == 0 ? r : -r;
+    Eigen::Vector2d uv;
+    if (!twin.lens().Project(camera_T_base * q, &uv) ||
+        !twin.lens().IsInImage(uv, kInViewBorderPx)) {
+      return std::nullopt;
+    }
+  }
+  TruthOptions coarse;
+  coarse.silhouette_points = kProbeSilhouettePoints;
+  coarse.coverage_step_px = kProbeCoverageStepPx;
+  probe->balls = {{color, r, p_base, false}};
+  const double visible = ComputeTruth(*probe, twin.lens(), coarse).balls[0].visible_fraction;
+  probe->balls.clear();
+  if (visible < kSetAsideMinVisible) return std::nullopt;
+  return p_base;
+}
+
 }  // namespace
 
 bool CalibrationViewOptions::IsValid(std::string* why) const {
@@ -97,11 +218,11 @@ bool CalibrationViewOptions::IsValid(std::string* why) const {
 bool BallSceneOptions::IsValid(std::string* why) const {
   if (balls < 0) return Fail(why, fmt::format("balls must be >= 0, got {}", balls));
   if (colors.empty()) return Fail(why, "colors must not be empty");
-  if (!IsFraction(off_board_fraction) || !IsFraction(touching_fraction) ||
-      !IsFraction(gripper_probability)) {
+  if (!IsFraction(off_board_fraction) || !IsFraction(set_aside_fraction) ||
+      !IsFraction(touching_fraction) || !IsFraction(gripper_probability)) {
     return Fail(why,
-                "off_board_fraction, touching_fraction and gripper_probability must be in "
-                "[0, 1]");
+                "off_board_fraction, set_aside_fraction, touching_fraction and "
+                "gripper_probability must be in [0, 1]");
   }
   if (!(min_light > 0.0 && max_light >= min_light)) {
     return Fail(why, fmt::format("light range must satisfy 0 < min <= max, got {} and {}",
@@ -248,15 +369,23 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
     }
   } else {
     std::vector<int> on_board;
+    Scene probe = scene;  // no balls yet: for what the camera sees of a set-aside ball
     for (int i = 0; i < options.balls; ++i) {
       const std::string& color = options.colors[rng.Index(static_cast<int>(options.colors.size()))];
       const double r = cell.BallRadius(color);
       if (rng.Chance(options.off_board_fraction)) {
-        // Already sorted: in its bin when it has one, else on the table beside the plate.
+        // Already sorted: set aside in view beside the sheet, or in its bin when it has one,
+        // else on the table beside the plate.
+        const bool set_aside = rng.Chance(options.set_aside_fraction);
         const calib::Bin* bin = cell.FindBin(color);
         for (int attempt = 0; attempt < kPlacementAttempts; ++attempt) {
           Eigen::Vector3d p;
-          if (bin != nullptr) {
+          if (set_aside) {
+            const std::optional<Eigen::Vector3d> aside =
+                SetAsidePosition(twin, &probe, color, r, rng);
+            if (!aside) continue;
+            p = *aside;
+          } else if (bin != nullptr) {
             const Eigen::Vector2d room =
                 0.5 * bin->size_mm.head<2>() - Eigen::Vector2d::Constant(bin->wall_mm + r);
             p << bin->center_mm.x() + rng.Uniform(-1, 1) * std::max(0.0, room.x()),

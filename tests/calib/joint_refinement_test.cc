@@ -18,6 +18,27 @@ constexpr double kGoalMaxMm = 1.0;
 // sampler's default (fewer resampled poses, faster) instead of the detector's 0.9.
 constexpr double kSimulatedMinVisible = 0.3;
 
+// RunPipeline's rows, in its order.
+enum PipelineStage {
+  kNoHeightCompensation = 0,
+  kHeightCompensation,
+  kSilhouetteBias,
+  kJointRefinement,
+  kRadialCorrection,
+  kRadialCorrectionNoPrior,
+  kNumStages
+};
+
+// Every observation of the twin data: the board views, the held balls and the grid balls, in the
+// order the tests always drew them (the data draws from its own generator, so order matters).
+JointRefinementData AllObservations(testing::TwinData& data) {
+  JointRefinementData d;
+  d.board_views = data.BoardViews();
+  for (const testing::TwinBall& b : data.GripperBalls()) d.balls.push_back(b.observation);
+  for (const testing::TwinBall& b : data.GridBalls()) d.balls.push_back(b.observation);
+  return d;
+}
+
 TEST(JointRefinementTest, RecoversThePerturbedCellFromNoiseFreeData) {
   testing::TwinDataOptions o;
   o.residual_amplitude_px = 0.0;
@@ -27,10 +48,7 @@ TEST(JointRefinementTest, RecoversThePerturbedCellFromNoiseFreeData) {
   o.gripper.min_visible_fraction = kSimulatedMinVisible;
   testing::TwinData data(o, testing::TestSeed());
   const WorkCell& truth = data.true_cell();
-  JointRefinementData d;
-  d.board_views = data.BoardViews();
-  for (const testing::TwinBall& b : data.GripperBalls()) d.balls.push_back(b.observation);
-  for (const testing::TwinBall& b : data.GridBalls()) d.balls.push_back(b.observation);
+  JointRefinementData d = AllObservations(data);
   WorkCell start = truth;
   start.base_T_camera.translate(Eigen::Vector3d(2.0, -1.5, 3.0));
   start.base_T_camera.rotate(Eigen::AngleAxisd(0.01, Eigen::Vector3d(1, 2, 3).normalized()));
@@ -62,7 +80,7 @@ TEST(JointRefinementTest, MeetsTheGoalsOnHeldOutBalls) {
   o.board_images = 6;
   const testing::PipelineResult r = testing::RunPipeline(o, seed, CameraModelType::kKannalaBrandt4);
   ASSERT_TRUE(r.failure.empty()) << r.failure;
-  ASSERT_EQ(r.rows.size(), 6u);  // five stages, then the last without the intrinsics prior
+  ASSERT_EQ(r.rows.size(), static_cast<size_t>(kNumStages));
   ASSERT_GE(r.test_balls.size(), 20u);
   std::vector<testing::ErrorStats> stats;
   for (const testing::PipelineRow& row : r.rows) {
@@ -70,12 +88,12 @@ TEST(JointRefinementTest, MeetsTheGoalsOnHeldOutBalls) {
     ASSERT_EQ(stats.back().count, static_cast<int>(r.test_balls.size()));
     for (double e : row.errors_mm) ASSERT_TRUE(std::isfinite(e)) << row.name;
   }
-  const testing::ErrorStats& final_stats = stats[4];
+  const testing::ErrorStats& final_stats = stats[kRadialCorrection];
   EXPECT_LE(final_stats.mean_mm, kGoalMeanMm) << r.correction.BriefReport();
   EXPECT_LE(final_stats.max_mm, kGoalMaxMm) << r.correction.BriefReport();
   // Each stage helps: height compensation by millimetres, the rest by a margin.
-  EXPECT_GT(stats[0].mean_mm, 3.0 * stats[1].mean_mm);
-  EXPECT_LT(stats[4].max_mm, stats[2].max_mm);
+  EXPECT_GT(stats[kNoHeightCompensation].mean_mm, 3.0 * stats[kHeightCompensation].mean_mm);
+  EXPECT_LT(stats[kRadialCorrection].max_mm, stats[kSilhouetteBias].max_mm);
   // The correction stays a few px where the balls are: it absorbs the lens's 1 px ripple, what
   // the calibration's polynomial left, and what it trades with the refined intrinsics.
   const RadialCorrection& rc = r.final_cell->radial_correction;
@@ -119,10 +137,7 @@ TEST(JointRefinementTest, TheCalibrationPriorHoldsTheIntrinsics) {
   o.board_images = 4;
   testing::TwinData data(o, testing::TestSeed() + 11);
   const WorkCell& truth = data.true_cell();
-  JointRefinementData d;
-  d.board_views = data.BoardViews();
-  for (const testing::TwinBall& b : data.GripperBalls()) d.balls.push_back(b.observation);
-  for (const testing::TwinBall& b : data.GridBalls()) d.balls.push_back(b.observation);
+  JointRefinementData d = AllObservations(data);
   // Start from a focal length 1% off; a calibration that claims a0 to within 0.05 px (and
   // everything else exactly) keeps it near there, against the balls' evidence.
   WorkCell start = truth;

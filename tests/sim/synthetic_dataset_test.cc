@@ -114,20 +114,49 @@ TEST_F(SyntheticDatasetTest, RandomScenesVaryLightAndHaveSortedAndTouchingBalls)
   options.balls = 14;
   options.off_board_fraction = 0.3;
   options.touching_fraction = 0.5;
-  int off_board = 0, touching = 0, in_bins = 0;
+  int off_board = 0, touching = 0, in_bins = 0, set_aside = 0, near_edge = 0;
   double min_light = 10, max_light = 0;
+  const calib::WorkCell& cell = twin.cell();
+  const calib::Board& board = cell.board;
+  // The printed sheet: the squares and their white margin, in the board frame [mm].
+  const double sheet_lo = -board.square_mm - board.margin_mm;
+  const Eigen::Vector2d sheet_hi(board.InnerCols() * board.square_mm + board.margin_mm,
+                                 board.InnerRows() * board.square_mm + board.margin_mm);
+  const Eigen::Isometry3d camera_T_base = cell.base_T_camera.inverse();
   for (int s = 0; s < 20; ++s) {
     const Scene scene = SampleBallScene(twin, options, ::pickplace::testing::TestSeed() + s);
     min_light = std::min(min_light, scene.lighting.level);
     max_light = std::max(max_light, scene.lighting.level);
     for (size_t i = 0; i < scene.balls.size(); ++i) {
-      if (!twin.cell().IsOverBoard(scene.balls[i].p_base)) {
+      const Ball& ball = scene.balls[i];
+      if (!cell.IsOverBoard(ball.p_base)) {
         ++off_board;
-        const calib::Bin* bin = twin.cell().FindBin(scene.balls[i].color);
-        if (bin != nullptr &&
-            (scene.balls[i].p_base.head<2>() - bin->center_mm).cwiseAbs().maxCoeff() <
-                0.5 * bin->size_mm.x()) {
+        const calib::Bin* bin = cell.FindBin(ball.color);
+        if (bin != nullptr && (ball.p_base.head<2>() - bin->center_mm).cwiseAbs().maxCoeff() <
+                                  0.5 * bin->size_mm.x()) {
           ++in_bins;
+        } else {
+          // Set aside in view: off the sheet (centre at least 1 mm beyond its edge), in the
+          // image, resting on the plate (board z = -r) or on the table, in no bin.
+          ++set_aside;
+          const Eigen::Vector3d p_board = scene.base_T_board.inverse() * ball.p_base;
+          const double beyond = std::max({sheet_lo - p_board.x(), sheet_lo - p_board.y(),
+                                          p_board.x() - sheet_hi.x(), p_board.y() - sheet_hi.y()});
+          EXPECT_GE(beyond, 1.0) << "on the sheet: " << p_board.transpose();
+          near_edge += beyond < 10.0;
+          Eigen::Vector2d uv;
+          EXPECT_TRUE(twin.lens().Project(camera_T_base * ball.p_base, &uv) &&
+                      twin.lens().IsInImage(uv, ball.radius_mm))
+              << "out of view: " << ball.p_base.transpose();
+          const bool on_plate = std::abs(p_board.z() + ball.radius_mm) < 1e-9;
+          const bool on_table = std::abs(ball.p_base.z() - cell.table_z_mm - ball.radius_mm) < 1e-9;
+          EXPECT_TRUE(on_plate || on_table) << "floating: " << ball.p_base.transpose();
+          for (const calib::Bin& b : cell.bins) {
+            const Eigen::Vector2d from_footprint =
+                (ball.p_base.head<2>() - b.center_mm).cwiseAbs() - 0.5 * b.size_mm.head<2>();
+            EXPECT_GE(from_footprint.cwiseMax(0.0).norm(), ball.radius_mm)
+                << "in the " << b.color << " bin";
+          }
         }
       }
       for (size_t j = i + 1; j < scene.balls.size(); ++j) {
@@ -139,7 +168,10 @@ TEST_F(SyntheticDatasetTest, RandomScenesVaryLightAndHaveSortedAndTouchingBalls)
     }
   }
   EXPECT_GT(off_board, 20);
-  EXPECT_EQ(in_bins, off_board);  // every colour of the lab cell has a bin
+  // Every colour of the lab cell has a bin; set_aside_fraction of the sorted balls stay in view.
+  EXPECT_GT(in_bins, 0);
+  EXPECT_GT(set_aside, 0.2 * off_board);
+  EXPECT_GT(near_edge, 0);
   EXPECT_GT(touching, 10);
   EXPECT_LT(min_light, 0.8);
   EXPECT_GT(max_light, 1.2);

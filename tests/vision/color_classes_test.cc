@@ -91,6 +91,27 @@ TEST(ColorClassesTest, ReadsFieldsAndWraps) {
   EXPECT_EQ(classes.Classify(350.0, 0.3, 0.5), -1);   // below min_saturation
   EXPECT_EQ(classes.Classify(100.0, 0.5, 0.05), -1);  // below min_value
   EXPECT_EQ(classes.Classify(100.0, 0.5, 0.5), 1);
+  // Without min_chroma the detector's default applies.
+  EXPECT_FALSE(red.min_chroma.has_value());
+}
+
+TEST(ColorClassesTest, MinChromaPerClass) {
+  const ColorClasses classes = FromText(R"(
+version: 1
+classes:
+  - {name: red, hue_deg: [340, 20], min_saturation: 0.4, min_value: 0.1, min_chroma: 0.45, radius_mm: 10, display_rgb: [255, 0, 0]}
+  - {name: green, hue_deg: [80, 160], min_saturation: 0.3, min_value: 0.1, min_chroma: 0, radius_mm: 10, display_rgb: [0, 255, 0]}
+)");
+  ASSERT_TRUE(classes[0].min_chroma && classes[1].min_chroma);
+  EXPECT_DOUBLE_EQ(*classes[0].min_chroma, 0.45);
+  EXPECT_DOUBLE_EQ(*classes[1].min_chroma, 0.0);
+  // The built-in file sets one for every class, below its twin balls' chroma (0.35 and more).
+  const ColorClasses builtin = LoadColorClasses("");
+  for (const ColorClass& c : builtin.classes()) {
+    ASSERT_TRUE(c.min_chroma.has_value()) << c.name;
+    EXPECT_GT(*c.min_chroma, 0.1) << c.name;
+    EXPECT_LT(*c.min_chroma, 0.55) << c.name;
+  }
 }
 
 TEST(ColorClassesTest, RejectsEmptyFiles) {
@@ -148,6 +169,10 @@ TEST(ColorClassesTest, RejectsBadFieldsNamingThem) {
                      "display_rgb: [300, 0, 0]" +
                      tail,
                  {"classes[0].display_rgb", "300"});
+  for (const std::string bad : {"1.2", "-0.1", "1"}) {
+    ExpectRejected(head + "hue_deg: [0, 20], min_chroma: " + bad + ", " + ok_rest + tail,
+                   {"test.yaml", "classes[0].min_chroma", "class 'red'"});
+  }
   ExpectRejected(head + "hue_deg: [0, 20], saturation: 0.4, " + ok_rest + tail,
                  {"classes[0]", "unknown key 'saturation'"});
   ExpectRejected(std::string("version: 2\nclasses: []\n"), {"version", "2"});

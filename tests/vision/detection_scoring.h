@@ -26,15 +26,18 @@ inline constexpr double kCompleteVisibleFraction = 0.999;
 inline constexpr double kLargeErrorPx = 1.0;
 
 struct SceneScore {
-  int required = 0;               // truth balls at least kRequiredVisibleFraction visible
-  int found = 0;                  // of those, matched by a detection
-  int detections = 0;             // all detections
-  int false_detections = 0;       // detections matching no truth ball at all
-  int wrong_color = 0;            // matched required balls with the wrong colour
-  int wrong_region = 0;           // matched required balls with the wrong on/off-board call
-  std::vector<double> errors_px;  // centre error of matched required balls [px]
-  std::vector<double> complete_errors_px;  // ... of those fully visible
-  std::vector<double> partial_errors_px;   // ... of those partly hidden
+  int required = 0;            // truth balls at least kRequiredVisibleFraction visible
+  int found = 0;               // of those, matched by a detection
+  int detections = 0;          // all detections
+  int false_detections = 0;    // detections matching no truth ball at all
+  int wrong_color = 0;         // matched required balls with the wrong colour
+  int wrong_region = 0;        // matched required balls with the wrong on/off-board call
+  int off_board_required = 0;  // required balls off the board (truth)
+  int off_board_found = 0;     // of those, matched by a detection
+  std::vector<double> off_board_errors_px;  // centre error of the matched ones [px]
+  std::vector<double> errors_px;            // centre error of matched required balls [px]
+  std::vector<double> complete_errors_px;   // ... of those fully visible
+  std::vector<double> partial_errors_px;    // ... of those partly hidden
   // Partly hidden balls: distance of the detected centre from the visible part's centroid, and of
   // the full silhouette centre from it (what a blob centroid would be off by) [px].
   std::vector<double> partial_visible_errors_px;
@@ -43,6 +46,7 @@ struct SceneScore {
   std::vector<double> fill_ratios;        // blob area / fitted circle's area, matched required
   std::vector<double> outline_fractions;  // outline fraction of matched required balls
   std::vector<double> chromas;            // median chroma of matched required balls
+  std::vector<int> chroma_classes;        // ... and their true class (index into the classes)
   std::vector<std::string> problems;      // one line per miss, false detection, wrong call
   std::vector<std::string> large_errors;  // one line per centre error above kLargeErrorPx
 
@@ -53,10 +57,13 @@ struct SceneScore {
     false_detections += other.false_detections;
     wrong_color += other.wrong_color;
     wrong_region += other.wrong_region;
+    off_board_required += other.off_board_required;
+    off_board_found += other.off_board_found;
     auto append = [](std::vector<double>& a, const std::vector<double>& b) {
       a.insert(a.end(), b.begin(), b.end());
     };
     append(errors_px, other.errors_px);
+    append(off_board_errors_px, other.off_board_errors_px);
     append(complete_errors_px, other.complete_errors_px);
     append(partial_errors_px, other.partial_errors_px);
     append(partial_visible_errors_px, other.partial_visible_errors_px);
@@ -65,6 +72,8 @@ struct SceneScore {
     append(fill_ratios, other.fill_ratios);
     append(outline_fractions, other.outline_fractions);
     append(chromas, other.chromas);
+    chroma_classes.insert(chroma_classes.end(), other.chroma_classes.begin(),
+                          other.chroma_classes.end());
     problems.insert(problems.end(), other.problems.begin(), other.problems.end());
     large_errors.insert(large_errors.end(), other.large_errors.begin(), other.large_errors.end());
   }
@@ -91,6 +100,7 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
     const datasets::BallTruth& ball = truth.balls[t];
     const bool required = ball.visible_fraction >= kRequiredVisibleFraction;
     score.required += required;
+    score.off_board_required += required && !ball.on_board;
     int best = -1;
     double best_d = std::numeric_limits<double>::infinity();
     for (size_t d = 0; d < result.balls.size(); ++d) {
@@ -133,9 +143,14 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
                       100 * ball.visible_fraction, best_d, det.split ? " (split)" : ""));
     }
     score.errors_px.push_back(best_d);
+    if (!ball.on_board) {
+      ++score.off_board_found;
+      score.off_board_errors_px.push_back(best_d);
+    }
     score.fill_ratios.push_back(FillRatio(det));
     score.outline_fractions.push_back(det.outline_fraction);
     score.chromas.push_back(det.chroma);
+    score.chroma_classes.push_back(classes.Find(ball.color));
     if (det.expected_radius_px > 0.0) {
       score.radius_ratios.push_back(det.radius_px / det.expected_radius_px);
     }

@@ -39,10 +39,19 @@ constexpr double kContourInsetPx = 0.5;
 // The distance transform's maximum (to the nearest background pixel centre) exceeds the radius
 // of the contour through boundary pixel centres by about one pixel [px].
 constexpr double kInscribedToContourPx = 1.0;
+// Outline normals for centre voting come from the chord between the points this many steps
+// before and after (a pixel contour's direction is too coarse from neighbours alone).
+constexpr int kNormalSpan = 3;
+// Fewest votes in a centre's 3x3 cell for a seed (a ball's arc gives dozens).
+constexpr int kMinCentreVotes = 12;
 // The retry threshold for splitting lies this far from split_core_fraction towards 1.
 constexpr double kOverlapCoreStep = 0.35;
 // Cores smaller than this fraction of the expected core area are noise, not a separate ball.
 constexpr double kMinCoreAreaFraction = 0.15;
+// The rest of an oversized blob beyond its one ball: the ball's disc is cleared this far beyond
+// its radius [px], and a rest smaller than this fraction of a ball's area is nothing.
+constexpr double kRemainderClearPx = 1.0;
+constexpr double kMinRemainderFraction = 0.3;
 // Two detections of one class closer than this fraction of their radius are the same ball.
 constexpr double kDuplicateFraction = 0.5;
 // A ball's chroma is judged at this percentile of its pixels. The median separated the twin
@@ -128,6 +137,7 @@ struct BallDetector::Impl {
   // Per-channel parts of the lookup index under the current white balance.
   std::array<uint32_t, 256> index_b{}, index_g{}, index_r{};
   std::array<double, 3> gains{1.0, 1.0, 1.0};
+  std::vector<double> min_chroma;  // per class: its own, else options.min_chroma
 
   // Reusable buffers.
   cv::Mat coarse;                   // class + 1 per coarse sample
@@ -135,6 +145,7 @@ struct BallDetector::Impl {
   std::vector<int> stack;
   std::vector<int> component_labels;
   cv::Mat crop_mask, crop_labels, crop_stats, crop_centroids;
+  std::vector<int> votes, voted_cells;  // centre votes of KnownRadiusCentre, cells voted for
   cv::Mat blob, filled, distance, cores, core_labels, core_stats, core_centroids, part;
   std::vector<std::vector<cv::Point>> contours;
   std::vector<Eigen::Vector2d> contour_points, refined_points;
@@ -150,6 +161,9 @@ struct BallDetector::Impl {
   Impl(ColorClasses c, const BallDetectorOptions& o) : classes(std::move(c)), options(o) {
     std::string why;
     if (!options.IsValid(&why)) throw Error("ball detector options: " + why);
+    for (const ColorClass& c : classes.classes()) {
+      min_chroma.push_back(c.min_chroma.value_or(options.min_chroma));
+    }
     BuildLookupTable();
     SetGains({1.0, 1.0, 1.0});
   }
@@ -413,6 +427,60 @@ struct BallDetector::Impl {
     return f;
   }
 
+  // The centre of the circle of radius `radius` that most of contour_points (one closed outline,
+  // in order) lie on: each point votes for the point `radius` inside along its outline normal
+  // (a circle Hough transform with known radius), and the best 3x3 cell of votes wins.
+  internal::CircleFit KnownRadiusCentre(double radius) {
+    internal::CircleFit seed;
+    const int n = static_cast<int>(contour_points.size());
+    if (n < 2 * kNormalSpan + 1 || !(radius > 0.0)) return seed;
+    // The shoelace sign tells on which side of the walking direction the inside lies.
+    double twice_area = 0.0;
+    Eigen::AlignedBox2d box;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d& a = contour_points[i];
+      const Eigen::Vector2d& b = contour_points[(i + 1) % n];
+      twice_area += a.x() * b.y() - b.x() * a.y();
+      box.extend(a);
+    }
+    const double side = twice_area > 0.0 ? 1.0 : -1.0;
+    const Eigen::Vector2d origin = box.min() - Eigen::Vector2d::Constant(radius + 1.0);
+    const Eigen::Vector2d extent = box.sizes() + Eigen::Vector2d::Constant(2.0 * radius + 3.0);
+    const int cols = static_cast<int>(extent.x()), rows = static_cast<int>(extent.y());
+    votes.assign(static_cast<size_t>(cols) * rows, 0);
+    voted_cells.clear();
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d t =
+          contour_points[(i + kNormalSpan) % n] - contour_points[(i - kNormalSpan + n) % n];
+      if (t.squaredNorm() == 0.0) continue;
+      const Eigen::Vector2d inward = side * Eigen::Vector2d(-t.y(), t.x()).normalized();
+      const Eigen::Vector2d c = contour_points[i] + radius * inward - origin;
+      const int x = static_cast<int>(std::lround(c.x())), y = static_cast<int>(std::lround(c.y()));
+      // Cells on the accumulator's rim are skipped so every 3x3 sum below stays inside it.
+      if (x < 1 || y < 1 || x >= cols - 1 || y >= rows - 1) continue;
+      ++votes[static_cast<size_t>(y) * cols + x];
+      voted_cells.push_back(y * cols + x);
+    }
+    // The best 3x3 sum lies around a voted cell (votes are few: only those are summed).
+    int best = 0, best_cell = 0;
+    for (const int cell : voted_cells) {
+      int sum = 0;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) sum += votes[cell + dy * cols + dx];
+      }
+      if (sum > best) {
+        best = sum;
+        best_cell = cell;
+      }
+    }
+    const cv::Point peak(best_cell % cols, best_cell / cols);
+    if (best < kMinCentreVotes) return seed;
+    seed.center = origin + Eigen::Vector2d(peak.x, peak.y);
+    seed.radius = radius;
+    seed.ok = true;
+    return seed;
+  }
+
   // Measures a blob (mask at `offset` in the image): circle fit to its outline, filters, then the
   // subpixel outline and the centre. Returns false when it is no ball.
   bool MeasureBlob(const cv::Mat& image, const cv::Mat& mask, const cv::Point& offset,
@@ -439,6 +507,18 @@ struct BallDetector::Impl {
       seed.center = Eigen::Vector2d(offset.x + deepest.x, offset.y + deepest.y);
       seed.radius = inscribed - kInscribedToContourPx;
       seed.ok = seed.radius > 0.0;
+      if (seed.ok) fit = FitOutline(&seed, expected_radius_px);
+    }
+    // An outline too short to hold the fewest inliers a ball needs cannot pass (8-connected
+    // contour points lie 1 to sqrt(2) px apart).
+    const double needed_points = options.min_outline_fraction * 2.0 * std::numbers::pi *
+                                 (expected_radius_px - kContourInsetPx) / std::numbers::sqrt2;
+    if (!fit.accepted && expected_radius_px > 0.0 &&
+        static_cast<double>(contour_points.size()) >= needed_points) {
+      // The inscribed circle is smaller than the ball when an occluder cuts deep into it (a ball
+      // half behind the arm, merged with a neighbour of its colour); with the radius known, the
+      // centre the outline's visible arc agrees on is found by voting.
+      internal::CircleFit seed = KnownRadiusCentre(expected_radius_px - kContourInsetPx);
       if (seed.ok) fit = FitOutline(&seed, expected_radius_px);
     }
     if (!fit.accepted) return false;
@@ -629,30 +709,37 @@ struct BallDetector::Impl {
           }
         }
         if (!split) parts.push_back(filled);
-        for (const cv::Mat& p : parts) {
+        // An oversized blob without two split cores (a ball mostly hidden behind the arm, merged
+        // with a neighbour of its colour) yields one ball; the rest of the blob beyond that ball
+        // is then tried once as a part of its own.
+        const bool oversized = !split && m.m00 > options.split_area_ratio * ball_area;
+        for (size_t part_index = 0; part_index < parts.size(); ++part_index) {
+          const cv::Mat p = parts[part_index];
+          const bool remainder = part_index > 0 && !split;
           DetectedBall ball;
           ball.color = k;
-          ball.split = split;
+          ball.split = split || remainder;
           // An unsplit part is the filled blob, whose moments are known (m00 counts its pixels).
-          const cv::Moments pm = split ? cv::moments(p, true) : m;
+          const cv::Moments pm = ball.split ? cv::moments(p, true) : m;
+          if (pm.m00 <= 0.0) continue;
           ball.area_px = pm.m00;
           const Eigen::Vector2d part_rough(offset.x + pm.m10 / pm.m00, offset.y + pm.m01 / pm.m00);
           ball.expected_radius_px = expected;
-          if (region != nullptr && split) {
+          if (region != nullptr && ball.split) {
             if (const std::optional<double> e =
                     region->ExpectedRadiusPx(part_rough, cls.radius_mm)) {
               ball.expected_radius_px = *e;
             }
           }
-          if (!MeasureBlob(image, p, offset, ball.expected_radius_px, split, &ball)) {
+          if (!MeasureBlob(image, p, offset, ball.expected_radius_px, ball.split, &ball)) {
             ++summary.rejected_blobs;
             continue;
           }
           ball.chroma = MedianChroma(image, p, offset);
-          if (ball.chroma < options.min_chroma) {
+          if (ball.chroma < min_chroma[k]) {
             spdlog::debug("{} candidate at ({:.1f}, {:.1f}): median chroma {:.3f} below {:.3f}",
                           cls.name, ball.center_px.x(), ball.center_px.y(), ball.chroma,
-                          options.min_chroma);
+                          min_chroma[k]);
             ++summary.rejected_blobs;
             continue;
           }
@@ -660,6 +747,16 @@ struct BallDetector::Impl {
             ball.region = region->IsOnBoard(ball.center_px, cls.radius_mm, options.board_margin_mm)
                               ? BallRegion::kOnBoard
                               : BallRegion::kOffBoard;
+          }
+          if (oversized && part_index == 0) {
+            cv::Mat rest = p.clone();
+            const cv::Point c(static_cast<int>(std::lround(ball.center_px.x())) - offset.x,
+                              static_cast<int>(std::lround(ball.center_px.y())) - offset.y);
+            cv::circle(rest, c, static_cast<int>(std::ceil(ball.radius_px + kRemainderClearPx)),
+                       cv::Scalar(0), cv::FILLED);
+            if (cv::countNonZero(rest) >= kMinRemainderFraction * ball_area) {
+              parts.push_back(rest);
+            }
           }
           result->balls.push_back(std::move(ball));
         }

@@ -44,7 +44,8 @@ void CheckKeys(const YamlNode& node, std::initializer_list<std::string_view> kno
 }
 
 ColorClass ReadClass(const YamlNode& node) {
-  CheckKeys(node, {"name", "hue_deg", "min_saturation", "min_value", "radius_mm", "display_rgb"});
+  CheckKeys(node, {"name", "hue_deg", "min_saturation", "min_value", "min_chroma", "radius_mm",
+                   "display_rgb"});
   ColorClass c;
   c.name = node["name"].AsString();
   if (c.name.empty()) node["name"].Fail("must not be empty");
@@ -60,6 +61,14 @@ ColorClass ReadClass(const YamlNode& node) {
   c.hue_max_deg = h[1];
   c.min_saturation = node["min_saturation"].AsDoubleInRange(0.0, 1.0);
   c.min_value = node["min_value"].AsDoubleInRange(0.0, 1.0);
+  if (const std::optional<YamlNode> chroma = node.Find("min_chroma")) {
+    const double v = chroma->AsDouble();
+    // A chroma of 1 (the white level) or more would reject every ball of the class.
+    if (!(v >= 0.0 && v < 1.0)) {
+      chroma->Fail(fmt::format("class '{}': must be in [0, 1), got {}", c.name, v));
+    }
+    c.min_chroma = v;
+  }
   const YamlNode radius = node["radius_mm"];
   c.radius_mm = radius.AsDouble();
   if (!(c.radius_mm > 0.0)) radius.Fail(fmt::format("must be > 0, got {}", c.radius_mm));

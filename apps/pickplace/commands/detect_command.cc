@@ -105,6 +105,7 @@ void Run(const DetectArgs& a, const CommandContext& ctx) {
                      {"region", std::string(vision::BallRegionName(b.region))},
                      {"expected_radius_px", b.expected_radius_px},
                      {"outline_fraction", b.outline_fraction},
+                     {"chroma", b.chroma},
                      {"split", b.split}});
     }
     PrintJson(out);

@@ -48,6 +48,10 @@ struct SynthArgs {
   bool grid = false;
   // gripper
   std::string color = "orange";
+  // Poses hiding more of the held ball are resampled. The ball detector needs about 90% of the
+  // silhouette (the jaws' shadow on the rest biases its circle fit), so that is the default here;
+  // the library's looser default suits simulated centroids.
+  double min_visible = 0.9;
 };
 
 void AddCommon(CLI::App* cmd, SynthArgs* a) {
@@ -85,7 +89,8 @@ std::string CommandLine(const char* kind, const SynthArgs& a) {
   if (a.supersampling != 4) s += fmt::format(" --supersampling {}", a.supersampling);
   if (a.sharp) s += " --sharp";
   if (std::string(kind) == "scene") s += a.grid ? " --grid" : fmt::format(" --balls {}", a.balls);
-  if (std::string(kind) == "gripper") s += " --color " + a.color;
+  if (std::string(kind) == "gripper")
+    s += fmt::format(" --color {} --min-visible {}", a.color, a.min_visible);
   return s;
 }
 
@@ -129,6 +134,7 @@ void Run(sim::SyntheticKind kind, const SynthArgs& a, const CommandContext& ctx)
   options.balls.balls = a.balls;
   options.balls.grid = a.grid;
   options.gripper.color = a.color;
+  options.gripper.min_visible_fraction = a.min_visible;
   spdlog::info("synth {}: {} images into {}", sim::ToString(kind), a.images, a.out);
   const sim::SyntheticDatasetSummary summary = sim::WriteSyntheticDataset(twin, options, a.out);
   if (ctx.global->json) {
@@ -174,6 +180,12 @@ void RegisterSynthCommand(CLI::App& app, const CommandContext& ctx) {
   AddCommon(gripper, args.get());
   gripper->add_option("--images", args->images, "Number of poses")->capture_default_str();
   gripper->add_option("--color", args->color, "Colour of the held ball")->capture_default_str();
+  gripper
+      ->add_option("--min-visible", args->min_visible,
+                   "Least visible share of the held ball's silhouette; poses hiding more are "
+                   "resampled")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   gripper->callback([args, ctx]() { Run(sim::SyntheticKind::kGripperSequence, *args, ctx); });
 }
 

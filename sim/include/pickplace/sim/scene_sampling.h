@@ -45,7 +45,14 @@ struct BallSceneOptions {
   int balls = 12;     // number of balls (ignored with grid)
   bool grid = false;  // one ball on every inner corner of the board
   std::vector<std::string> colors{"red", "orange", "yellow", "green", "blue", "purple"};
-  double off_board_fraction = 0.2;   // share of balls already sorted (in their bin or the table)
+  double off_board_fraction = 0.2;  // share of balls already sorted (off the printed sheet)
+  // Share of the sorted balls set aside in the camera's view instead of dropped in their bin: on
+  // the plate's margin beyond the printed sheet or on the table next to the plate, never in a bin,
+  // an obstacle, the arm's column or another ball. Their centres lie 1-60 mm beyond the sheet's
+  // edge, denser near it (about 40% within 10 mm: the hardest on/off-board call). Positions that
+  // are not fully in the image are redrawn. The rest of the sorted balls go to their bins (which
+  // the lab cell's camera does not see), or beside the plate when their colour has none.
+  double set_aside_fraction = 0.4;
   double touching_fraction = 0.25;   // share of on-board balls placed touching another
   double gripper_probability = 0.3;  // chance the gripper hovers low over a ball, partly hiding it
   double min_light = 0.5;            // lighting level range (1 = nominal)

@@ -14,12 +14,16 @@
 // than one ball are split at the distance transform's cores (touching balls of one colour); then
 // a robust circle fit to each blob's outline rejects outline points cut by occluders or split
 // lines (when it fails the filters, it is retried from the blob's inscribed circle: a ball merged
-// with a sliver of a mostly hidden neighbour of its colour); then a subpixel outline (where the
+// with a sliver of a mostly hidden neighbour of its colour; then, with a board region, from the
+// centre a circle Hough vote with the expected radius finds: a ball cut deep by the arm); a blob
+// too large for one ball that gave one ball without splitting is tried again without that ball's
+// disc (its mostly hidden neighbour); then a subpixel outline (where the
 // colour along 64 rays crosses halfway, in linear light, between the ball and its surroundings)
 // gives the centre: the area centroid of that outline when it is complete, else the centre of an
 // ellipse fitted to its inliers. Filters on area (against the expected radius at that image
-// position when a board region is given), outline completeness and circularity decide what is a
-// ball; the confidence combines them.
+// position when a board region is given), outline completeness, circularity and the median
+// chroma (per colour class, ColorClass::min_chroma) decide what is a ball; the confidence
+// combines the first three.
 //
 // Not thread-safe: Detect reuses internal buffers (one detector per thread).
 #pragma once
@@ -78,13 +82,12 @@ struct BallDetectorOptions {
   // enough for a ball [px].
   double max_fit_rms_px = 2.0;
   // Fewest median chroma (max - min of the white-balanced RGB, as a fraction of white_level) of
-  // a ball's pixels. On the real calibration images (no balls) the board's black squares read as
-  // dark blue after white balance, and wood and cables as dark red or orange, with hue,
-  // saturation and value inside the ball classes and round square-edge outlines; their chroma
-  // is at most 0.337 on the board and 0.347 off it (186 candidates in 60 images). Twin balls:
-  // at least 0.366 over seeds 20261213.., 0.354 over seeds 1..200 (a green ball near the image
-  // edge). The margin is thin; a per-class threshold would widen it. Judged on the blob, not per
-  // pixel, so shaded ball edges keep their outline.
+  // a ball's pixels, for colour classes whose file gives no min_chroma (the built-in colors.yaml
+  // sets one per class, from measurements listed there). On the real calibration images (no
+  // balls) the board's black squares read as dark blue after white balance, and wood and cables
+  // as dark red or orange, with hue, saturation and value inside the ball classes and round
+  // square-edge outlines; their chroma is at most 0.347. Twin balls: at least 0.354. Judged on
+  // the blob, not per pixel, so shaded ball edges keep their outline.
   double min_chroma = 0.35;
   // Ball centres within this distance of the board's squares (board plane) count as on the board
   // [mm]; absorbs the corner homography's neglect of distortion and ball height.

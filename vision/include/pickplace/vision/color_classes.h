@@ -8,16 +8,21 @@
 // File format:
 //   version: 1
 //   classes:
-//     - {name: red, hue_deg: [338, 17], min_saturation: 0.45, min_value: 0.18, radius_mm: 10,
-//        display_rgb: [255, 40, 40]}
+//     - {name: red, hue_deg: [338, 17], min_saturation: 0.45, min_value: 0.18, min_chroma: 0.31,
+//        radius_mm: 10, display_rgb: [255, 40, 40]}
 // Hue in degrees [0, 360); saturation and value in [0, 1] (HSV of 8-bit values / 255, after white
-// balance). Errors name the file, the field and the value: an empty class list, a duplicate name,
-// a value out of range, and overlapping hue ranges (naming both classes).
+// balance). min_chroma (optional) is the least median chroma of a ball's pixels (max - min of the
+// white-balanced RGB as a fraction of the white squares' level, BallDetectorOptions::white_level):
+// it rejects dark or greyish blobs of the class's hue (black squares, wood); absent, the
+// detector's BallDetectorOptions::min_chroma applies. Errors name the file, the field and the
+// value: an empty class list, a duplicate name, a value out of range (naming the class), and
+// overlapping hue ranges (naming both classes).
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -32,7 +37,10 @@ struct ColorClass {
   double hue_max_deg = 0.0;     // end of the hue range [deg]; < hue_min_deg wraps through 0
   double min_saturation = 0.0;  // HSV saturation below this is not the class [-]
   double min_value = 0.0;       // HSV value below this is too dark to judge [-]
-  double radius_mm = 10.0;      // ball radius [mm]
+  // Least median white-balanced chroma of a ball of this class [-, fraction of the white level];
+  // nullopt: the detector's default.
+  std::optional<double> min_chroma;
+  double radius_mm = 10.0;                      // ball radius [mm]
   std::array<uint8_t, 3> display_rgb{0, 0, 0};  // overlay colour, 0-255 RGB
 
   bool Wraps() const { return hue_min_deg > hue_max_deg; }
