@@ -46,8 +46,11 @@ function(pickplace_add_test)
     PICKPLACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # The test's own code at a lighter optimisation than the libraries it tests (it comes after the
   # build type's -O, so it wins): -O1 compiles the template-heavy tests 1.3-2x faster than -O3.
+  # GCC 12's -Wmaybe-uninitialized misfires at -O1 on Eigen's copies of dynamic vectors in brace
+  # lists (camera_fit_test), so it is off for the tests there; the libraries keep it.
   if(PICKPLACE_TEST_OPTIMIZATION)
-    target_compile_options(${ARG_NAME} PRIVATE ${PICKPLACE_TEST_OPTIMIZATION})
+    target_compile_options(${ARG_NAME} PRIVATE ${PICKPLACE_TEST_OPTIMIZATION}
+                           -Wno-maybe-uninitialized)
   endif()
   set(labels ${ARG_LABELS})
   if(NOT labels)

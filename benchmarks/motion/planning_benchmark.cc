@@ -1,15 +1,17 @@
 // Kernels: exact distances, validity, clearance and motion checks with this library's
 // primitives and with FCL; trajectory generation per segment and sampling per sample.
 //
-// Planning in the lab cell: this project's OMPL planner (RRTConnect after a direct check,
-// continuous motion checks, shortcut simplification) against OMPL's out-of-the-box RRTConnect +
-// simplifier (SimpleSetup, discrete motion checks at 1% resolution, simplifySolution()), both on
-// the same random feasible queries (planning_workload.h), plus RRT* with 50 ms as the path-length
-// reference, the NLopt optimiser alone and the default OMPL + NLopt combination, and the
-// smoothness of cubic, quintic, spline and NLopt-smoothed trajectories on the same paths.
+// Planning in the lab cell: this project's OMPL planner (the direct segment, then fixed detours,
+// then RRTConnect with shortcut simplification; continuous motion checks) against OMPL's
+// out-of-the-box RRTConnect + simplifier (SimpleSetup, discrete motion checks at 1% resolution,
+// simplifySolution()), both on the same random feasible queries (planning_workload.h), plus RRT*
+// with 50 ms as the path-length reference, the NLopt optimiser alone and the default OMPL + NLopt
+// combination, and the smoothness of cubic, quintic, spline and NLopt-smoothed trajectories on the
+// same paths.
 //
 //   planning_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //   planning_benchmark --benchmark_filter=none --queries=1000      # the study only
+//   planning_benchmark --benchmark_filter=none --plan_only         # ours and OMPL's default only
 //
 // Google Benchmark times one query per iteration, cycling through the workload; the study that
 // follows times every query once and prints medians and the 99th percentile.
@@ -24,6 +26,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <map>
 #include <random>
 #include <string>
 #include <variant>
@@ -53,6 +56,8 @@ constexpr double kFeasibleLengthSlack = 1.10;  // "within 10% of RRT*"
 
 int g_queries = 1000;
 int g_reference_queries = 1000;  // queries given to RRT* (50 ms each)
+// --plan_only: only ours and OMPL's default (no RRT*, NLopt or smoothness), for quick runs.
+bool g_plan_only = false;
 
 const std::vector<PlanningQuery>& Queries(int count) {
   static std::vector<PlanningQuery> queries;
@@ -331,6 +336,7 @@ void RunStudy() {
       kPlanBudget * 1e3);
 
   Latencies ours, ootb, nlopt_alone, both;
+  std::map<std::string, Latencies> by_method;
   std::vector<double> ours_length, ootb_length, ratio_vs_rrtstar;
   int ootb_colliding = 0, within_slack = 0, reference_count = 0, direct = 0;
   // Smoothness on the non-direct paths: peaks per interpolation and the NLopt-smoothed spline.
@@ -350,6 +356,12 @@ void RunStudy() {
     const PlanResult r = planner.Solve(request, Termination(kPlanBudget));
     ours.Add(clock);
     ++ours.total;
+    // Per way of solving: "direct", a detour's name, or the sampling planner's.
+    Latencies& by = by_method[r.ok() ? (r.message.empty() ? "sampling" : r.message) : "failed"];
+    by.us.push_back(ours.us.back());
+    by.cpu_us.push_back(ours.cpu_us.back());
+    ++by.total;
+    by.solved += r.ok();
     if (r.ok()) {
       ++ours.solved;
       ours_length.push_back(r.length);
@@ -373,11 +385,13 @@ void RunStudy() {
       }
     }
 
+    if (g_plan_only) continue;
     if (static_cast<int>(i) < g_reference_queries && r.ok()) {
       OmplPlannerOptions star;
       star.algorithm = OmplAlgorithm::kRRTstar;
       star.optimize = true;
       star.try_direct = false;
+      star.try_detours = false;  // the reference optimises; a detour would end it at once
       star.simplification = Simplification::kNone;
       OmplPlanner reference(star);
       reference.Setup(q.checker);
@@ -435,9 +449,12 @@ void RunStudy() {
   }
 
   std::printf("plan + simplify (budget %.0f ms each):\n", kPlanBudget * 1e3);
-  ours.Print("ours (direct, RRTConnect, shortcut)");
+  ours.Print("ours (direct, detours, RRTConnect)");
   ootb.Print("OMPL default (SimpleSetup)");
   std::printf("  ours: %d of %d solved queries were the direct segment\n", direct, ours.solved);
+  for (const auto& [method, latencies] : by_method) {
+    latencies.Print(("  ours, " + method).c_str());
+  }
   std::printf("  OMPL default paths that collide between their checked states: %d of %d\n",
               ootb_colliding, ootb.solved);
   std::printf("  median path length [rad]: ours %.3f, OMPL default %.3f\n", Median(ours_length),
@@ -472,6 +489,7 @@ int main(int argc, char** argv) {
   using namespace pickplace::motion::bench;
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--queries=", 10) == 0) g_queries = std::atoi(argv[i] + 10);
+    if (std::strcmp(argv[i], "--plan_only") == 0) g_plan_only = true;
     if (std::strncmp(argv[i], "--reference_queries=", 20) == 0) {
       g_reference_queries = std::atoi(argv[i] + 20);
     }

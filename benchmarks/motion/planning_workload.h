@@ -32,7 +32,11 @@ inline const RobotModel& Rbe3001Model() {
 inline std::vector<PlanningQuery> MakePlanningQueries(int count, uint64_t seed = kPlanningSeed) {
   std::mt19937_64 rng(seed);
   std::vector<PlanningQuery> queries;
-  OmplPlanner certifier;
+  // The sampling planner alone (as when the workload was defined): detours would admit the same
+  // feasible queries, but the set must not change with the planner being measured.
+  OmplPlannerOptions certifier_options;
+  certifier_options.try_detours = false;
+  OmplPlanner certifier(certifier_options);
   while (static_cast<int>(queries.size()) < count) {
     PlanningQuery q;
     q.extra_obstacles = static_cast<int>(queries.size()) % (kMaxExtraObstacles + 1);

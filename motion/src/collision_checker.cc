@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "internal/fcl_backend.h"
 #include "pickplace/core/error.h"
@@ -22,6 +23,13 @@ constexpr double kUnitTolerance = 1e-9;
 constexpr double kMinCap = 1e-9;
 // Deepest bisection a caller may ask for: 2^-60 of a motion is below double resolution.
 constexpr int kMaxDepthLimit = 60;
+// Pieces a breadth-first motion check holds without reallocating (a median valid segment splits
+// into ~17).
+constexpr size_t kBreadthFirstReserve = 64;
+// Objects per leaf of the object hierarchy: below this a box test costs about what it saves.
+constexpr int kBvhLeafSize = 2;
+// Stack of the hierarchy's traversal: a median-split tree over up to 2^32 objects.
+constexpr int kMaxBvhDepth = 64;
 
 bool AllFinite(const Vector3d& v) { return v.allFinite(); }
 
@@ -91,6 +99,14 @@ Eigen::AlignedBox3d BoundingBox(const Shape& shape) {
   return std::visit(Visitor{}, shape);
 }
 
+// Whether two axis-aligned boxes are farther apart than `threshold` [mm] (squared, no square
+// roots; disjoint boxes beat any negative threshold).
+bool BoxesBeyond(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b, double threshold) {
+  const Vector3d gap = (a.min() - b.max()).cwiseMax(b.min() - a.max());
+  const double gap_sq = gap.cwiseMax(0.0).squaredNorm();
+  return gap_sq > 0.0 && (threshold < 0.0 || gap_sq > threshold * threshold);
+}
+
 // Distance of point p from the line through o along unit direction z [mm].
 double AxisDistance(const Vector3d& p, const Vector3d& o, const Vector3d& z) {
   const Vector3d d = p - o;
@@ -124,8 +140,66 @@ CollisionChecker::CollisionChecker(const RobotModel& model, CollisionWorld world
     object_unbounded_.push_back(std::holds_alternative<HalfSpace>(world_.objects[i].shape));
   }
   active_.assign(world_.size(), true);
+  for (int i = 0; i < world_.size(); ++i) {
+    (object_unbounded_[i] ? unbounded_objects_ : bvh_objects_).push_back(i);
+  }
+  if (!bvh_objects_.empty()) BuildBvh(0, static_cast<int>(bvh_objects_.size()));
   if (options_.backend == DistanceBackend::kFcl) fcl_ = std::make_unique<FclBackend>(world_);
   BuildGroups();
+}
+
+int CollisionChecker::BuildBvh(int first, int count) {
+  const int index = static_cast<int>(bvh_.size());
+  bvh_.emplace_back();
+  Eigen::AlignedBox3d box, centres;
+  for (int k = first; k < first + count; ++k) {
+    const Eigen::AlignedBox3d& b = object_boxes_[bvh_objects_[k]];
+    box.extend(b);
+    centres.extend(b.center());
+  }
+  bvh_[index].box = box;
+  if (count <= kBvhLeafSize) {
+    bvh_[index].first = first;
+    bvh_[index].count = count;
+    return index;
+  }
+  // Median split along the widest spread of the box centres.
+  int axis = 0;
+  centres.sizes().maxCoeff(&axis);
+  const auto begin = bvh_objects_.begin() + first;
+  std::nth_element(begin, begin + count / 2, begin + count, [&](int a, int b) {
+    return object_boxes_[a].center()[axis] < object_boxes_[b].center()[axis];
+  });
+  const int left = BuildBvh(first, count / 2);
+  const int right = BuildBvh(first + count / 2, count - count / 2);
+  bvh_[index].left = left;
+  bvh_[index].right = right;
+  return index;
+}
+
+template <typename Threshold, typename Visit>
+bool CollisionChecker::VisitNear(const BodyBound& bound, const Threshold& threshold,
+                                 const Visit& visit) const {
+  for (int o : unbounded_objects_) {
+    if (!visit(o)) return false;
+  }
+  if (bvh_.empty()) return true;
+  std::array<int, kMaxBvhDepth> stack;
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const BvhNode& node = bvh_[stack[--top]];
+    if (BoxesBeyond(bound.box, node.box, threshold())) continue;
+    if (node.left < 0) {
+      for (int k = node.first; k < node.first + node.count; ++k) {
+        if (!visit(bvh_objects_[k])) return false;
+      }
+      continue;
+    }
+    stack[top++] = node.right;
+    stack[top++] = node.left;
+  }
+  return true;
 }
 
 CollisionChecker::CollisionChecker(const CollisionChecker& other)
@@ -136,6 +210,9 @@ CollisionChecker::CollisionChecker(const CollisionChecker& other)
       object_bounds_(other.object_bounds_),
       object_boxes_(other.object_boxes_),
       object_unbounded_(other.object_unbounded_),
+      unbounded_objects_(other.unbounded_objects_),
+      bvh_objects_(other.bvh_objects_),
+      bvh_(other.bvh_),
       active_(other.active_),
       groups_(other.groups_),
       body_rate_(other.body_rate_) {
@@ -211,68 +288,94 @@ bool CollisionChecker::IsValid(const JointVector& q) const {
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   for (const Group& g : groups_) {
     const Shape shape = arm.Body(g.body);
-    const Sphere bound = arm.Bound(g.body);
+    const BodyBound bound{arm.Bound(g.body), BoundingBox(shape)};
     if (g.self) {
-      if (SphereGap(bound, arm.Bound(g.other)) > g.margin) continue;
+      if (SphereGap(bound.sphere, arm.Bound(g.other)) > g.margin) continue;
       if (ShapeDistance(shape, arm.Body(g.other)).distance <= g.margin) return false;
       continue;
     }
-    for (int o = 0; o < world_.size(); ++o) {
-      if (Ignored(o)) continue;
-      if (BoundBeyond(bound, o, g.margin)) continue;
-      if (ExactPair(g.body, shape, o).distance <= g.margin) return false;
-    }
+    const bool free = VisitNear(
+        bound, [&] { return g.margin; },
+        [&](int o) {
+          if (Ignored(o) || BoundBeyond(bound, o, g.margin)) return true;
+          return ExactPair(g.body, shape, o).distance > g.margin;
+        });
+    if (!free) return false;
   }
   return true;
 }
 
-bool CollisionChecker::BoundBeyond(const Sphere& bound, int o, double threshold) const {
+bool CollisionChecker::BoundBeyond(const BodyBound& bound, int o, double threshold) const {
   if (object_unbounded_[o]) return false;
-  // gap > threshold  <=>  |d| > threshold + radius, compared squared (no square roots).
-  const double reach = threshold + bound.radius;
-  if (reach < 0.0) return true;
-  const double reach_sq = reach * reach;
   const Eigen::AlignedBox3d& box = object_boxes_[o];
-  const Vector3d outside = bound.center - bound.center.cwiseMax(box.min()).cwiseMin(box.max());
-  if (outside.squaredNorm() > reach_sq) return true;
+  if (BoxesBeyond(bound.box, box, threshold)) return true;
+  // gap > threshold  <=>  |d| > threshold + radius.
+  const Sphere& sphere = bound.sphere;
+  const double reach = threshold + sphere.radius;
+  if (reach < 0.0) return true;
+  const Vector3d outside = sphere.center - sphere.center.cwiseMax(box.min()).cwiseMin(box.max());
+  if (outside.squaredNorm() > reach * reach) return true;
   const double sphere_reach = reach + object_bounds_[o].radius;
-  return (bound.center - object_bounds_[o].center).squaredNorm() > sphere_reach * sphere_reach;
+  return (sphere.center - object_bounds_[o].center).squaredNorm() > sphere_reach * sphere_reach;
 }
 
 void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& cap,
-                                       GroupValues* out, Levers* levers) const {
+                                       const GroupObjects* hint, GroupValues* out, Levers* levers,
+                                       GroupObjects* deciding) const {
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
+  // Each body's shape and bounds once (several groups share a body).
+  std::array<Shape, kNumArmBodies> shapes;
+  std::array<BodyBound, kNumArmBodies> bounds;
+  for (int b = 0; b < kNumArmBodies; ++b) {
+    shapes[b] = arm.Body(ArmBody(b));
+    bounds[b] = {arm.Bound(ArmBody(b)), BoundingBox(shapes[b])};
+  }
   for (size_t gi = 0; gi < groups_.size(); ++gi) {
     const Group& g = groups_[gi];
-    const Shape shape = arm.Body(g.body);
-    const Sphere bound = arm.Bound(g.body);
+    const Shape& shape = shapes[static_cast<int>(g.body)];
+    const BodyBound& bound = bounds[static_cast<int>(g.body)];
     // The gripper box's exact distances need GJK: its bounding sphere's closed-form distance to
     // the object is a tighter lower bound than the bounding-volume gap, and far cheaper.
     const bool refine_bound = g.body == ArmBody::kGripper;
     double best = cap[gi];
+    int decider = -1;
     if (g.self) {
-      if (SphereGap(bound, arm.Bound(g.other)) - g.margin < best) {
-        best = std::min(best, ShapeDistance(shape, arm.Body(g.other)).distance - g.margin);
+      if (SphereGap(bound.sphere, bounds[static_cast<int>(g.other)].sphere) - g.margin < best) {
+        best = std::min(
+            best, ShapeDistance(shape, shapes[static_cast<int>(g.other)]).distance - g.margin);
       }
     } else {
-      for (int o = 0; o < world_.size(); ++o) {
-        if (Ignored(o)) continue;
-        if (BoundBeyond(bound, o, best + g.margin)) continue;
+      const auto consider = [&](int o) {
+        if (Ignored(o)) return;
+        if (BoundBeyond(bound, o, best + g.margin)) return;
         if (refine_bound &&
-            ShapeDistance(bound, world_.objects[o].shape).distance - g.margin >= best) {
-          continue;
+            ShapeDistance(bound.sphere, world_.objects[o].shape).distance - g.margin >= best) {
+          return;
         }
-        best = std::min(best, ExactPair(g.body, shape, o).distance - g.margin);
-      }
+        const double clearance = ExactPair(g.body, shape, o).distance - g.margin;
+        if (clearance < best) {
+          best = clearance;
+          decider = o;
+        }
+      };
+      const int first = hint != nullptr ? (*hint)[gi] : -1;
+      if (first >= 0) consider(first);
+      VisitNear(
+          bound, [&] { return best + g.margin; },
+          [&](int o) {
+            if (o != first) consider(o);
+            return true;
+          });
     }
     (*out)[gi] = best;
+    (*deciding)[gi] = decider;
   }
   // Every point of a body lies within its bounding sphere: the sphere's centre's distance from
   // an axis plus its radius bounds the points' distances from it.
   const Isometry3<double>& j1 = arm.frames[1];  // J1 turns about T1's z, J2 about T2's
   const Isometry3<double>& j2 = arm.frames[2];
   for (int b = 0; b < kNumArmBodies; ++b) {
-    const Sphere s = arm.Bound(ArmBody(b));
+    const Sphere& s = bounds[b].sphere;
     (*levers)[b] = {AxisDistance(s.center, j1.translation(), j1.linear().col(2)) + s.radius,
                     AxisDistance(s.center, j2.translation(), j2.linear().col(2)) + s.radius};
   }
@@ -325,19 +428,21 @@ ClearanceReport CollisionChecker::Clearance(const JointVector& q) const {
   };
   for (const Group& g : groups_) {
     const Shape shape = arm.Body(g.body);
-    const Sphere bound = arm.Bound(g.body);
+    const BodyBound bound{arm.Bound(g.body), BoundingBox(shape)};
     if (g.self) {
       consider(g, -1, ShapeDistance(shape, arm.Body(g.other)));
       continue;
     }
-    for (int o = 0; o < world_.size(); ++o) {
-      if (Ignored(o)) continue;
-      // A pair whose bounding spheres are farther apart than the best so far cannot decide.
-      if (BoundBeyond(bound, o, report.clearance + g.margin)) continue;
-      ShapeDistanceResult r = ShapeDistance(shape, world_.objects[o].shape);
-      if (fcl_ != nullptr && !object_unbounded_[o]) r.distance = fcl_->Distance(shape, o);
-      consider(g, o, r);
-    }
+    VisitNear(
+        bound, [&] { return report.clearance + g.margin; },
+        [&](int o) {
+          // A pair whose bounding volumes are farther apart than the best so far cannot decide.
+          if (Ignored(o) || BoundBeyond(bound, o, report.clearance + g.margin)) return true;
+          ShapeDistanceResult r = ShapeDistance(shape, world_.objects[o].shape);
+          if (fcl_ != nullptr && !object_unbounded_[o]) r.distance = fcl_->Distance(shape, o);
+          consider(g, o, r);
+          return true;
+        });
   }
   return report;
 }
@@ -385,6 +490,7 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     double t0, t1;
     GroupValues c0, c1;  // clearance lower bounds at the ends
     Levers l0, l1;       // lever arms at the ends
+    GroupObjects o0;     // the deciding objects at t0
     int depth;
   };
   const int n = static_cast<int>(groups_.size());
@@ -404,18 +510,30 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   Levers global{};
   for (auto& lever : global) lever = {kInf, kInf};
   SweepLengths(travel(t0, t1), global, nullptr, &lengths);
-  Piece root{t0, t1, {}, {}, {}, {}, 0};
-  GroupClearances(position(t0), lengths, &root.c0, &root.l0);
+  Piece root{t0, t1, {}, {}, {}, {}, {}, 0};
+  GroupObjects end_objects{};
+  GroupClearances(position(t0), lengths, nullptr, &root.c0, &root.l0, &root.o0);
   if (any_in_collision(root.c0)) return false;
-  GroupClearances(position(t1), lengths, &root.c1, &root.l1);
+  GroupClearances(position(t1), lengths, &root.o0, &root.c1, &root.l1, &end_objects);
   if (any_in_collision(root.c1)) return false;
 
-  // Depth-first, left half first, so pieces are certified in order along t.
+  // With a certified prefix to report: depth-first, left half first, so pieces are certified in
+  // order along t. Without: breadth-first, so the midpoints are evaluated coarse to fine and a
+  // collision anywhere shows up after a few evaluations instead of after certifying everything
+  // before it. A valid motion costs the same either way (the same pieces are split).
+  const bool in_order = last_valid != nullptr;
   std::array<Piece, kMaxDepthLimit + 2> stack;
   int top = 0;
-  stack[top++] = root;
-  while (top > 0) {
-    const Piece piece = stack[--top];
+  std::vector<Piece> queue;
+  size_t head = 0;
+  if (in_order) {
+    stack[top++] = root;
+  } else {
+    queue.reserve(kBreadthFirstReserve);
+    queue.push_back(root);
+  }
+  while (in_order ? top > 0 : head < queue.size()) {
+    const Piece piece = in_order ? stack[--top] : queue[head++];
     SweepLengths(travel(piece.t0, piece.t1), piece.l0, &piece.l1, &lengths);
     bool certified = true;
     for (int g = 0; g < n && certified; ++g) {
@@ -432,12 +550,19 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     SweepLengths(travel(piece.t0, tm), piece.l0, nullptr, &left_sweep);
     SweepLengths(travel(tm, piece.t1), piece.l1, nullptr, &right_sweep);
     for (int g = 0; g < n; ++g) lengths[g] = std::max(left_sweep[g], right_sweep[g]);
-    Piece left{piece.t0, tm, piece.c0, {}, piece.l0, {}, piece.depth + 1};
-    GroupClearances(position(tm), lengths, &left.c1, &left.l1);
-    if (any_in_collision(left.c1)) return false;
-    const Piece right{tm, piece.t1, left.c1, piece.c1, left.l1, piece.l1, piece.depth + 1};
-    stack[top++] = right;
-    stack[top++] = left;
+    Piece left{piece.t0, tm, piece.c0, {}, piece.l0, {}, piece.o0, piece.depth + 1};
+    Piece right{tm, piece.t1, {}, piece.c1, {}, piece.l1, {}, piece.depth + 1};
+    GroupClearances(position(tm), lengths, &piece.o0, &right.c0, &right.l0, &right.o0);
+    if (any_in_collision(right.c0)) return false;
+    left.c1 = right.c0;
+    left.l1 = right.l0;
+    if (in_order) {
+      stack[top++] = right;
+      stack[top++] = left;
+    } else {
+      queue.push_back(left);
+      queue.push_back(right);
+    }
   }
   return true;
 }

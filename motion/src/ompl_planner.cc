@@ -117,7 +117,64 @@ void SilenceAndSeedOmpl(unsigned long seed) {
   });
 }
 
+// Whether every segment of `path` is valid; each distinct segment is checked once per query
+// (detours share their first and last segments).
+class SegmentCache {
+ public:
+  explicit SegmentCache(const CollisionChecker& checker) : checker_(checker) {}
+  bool Valid(const JointVector& a, const JointVector& b) {
+    for (const Entry& e : entries_) {
+      if (e.a == a && e.b == b) return e.valid;
+    }
+    const bool valid = checker_.IsMotionValid(a, b);
+    entries_.push_back({a, b, valid});
+    return valid;
+  }
+  bool PathValid(const std::vector<JointVector>& path) {
+    // The waypoints first: a configuration check is far cheaper than a motion check.
+    for (size_t k = 1; k + 1 < path.size(); ++k) {
+      if (!checker_.IsValid(path[k])) return false;
+    }
+    for (size_t k = 1; k < path.size(); ++k) {
+      if (!Valid(path[k - 1], path[k])) return false;
+    }
+    return true;
+  }
+
+ private:
+  struct Entry {
+    JointVector a, b;
+    bool valid;
+  };
+  const CollisionChecker& checker_;
+  std::vector<Entry> entries_;
+};
+
 }  // namespace
+
+std::vector<Detour> DetourPaths(const RobotModel& model, const JointVector& start,
+                                const JointVector& goal, const Eigen::Vector2d& lift_pitch) {
+  const auto with = [](double yaw, const Eigen::Vector2d& pitch) {
+    return JointVector(yaw, pitch[0], pitch[1]);
+  };
+  Eigen::Vector2d lift = lift_pitch;
+  for (int i = 0; i < 2; ++i) {
+    lift[i] = std::clamp(lift[i], model.joint(i + 1).min, model.joint(i + 1).max);
+  }
+  const Eigen::Vector2d start_pitch = start.tail<2>();
+  const Eigen::Vector2d goal_pitch = goal.tail<2>();
+  std::vector<Detour> detours = {
+      {"yaw first", {start, with(goal[0], start_pitch), goal}},
+      {"yaw last", {start, with(start[0], goal_pitch), goal}},
+      {"lift, then turn and descend", {start, with(start[0], lift), goal}},
+      {"turn and lift, then descend", {start, with(goal[0], lift), goal}},
+      {"lift, turn, descend", {start, with(start[0], lift), with(goal[0], lift), goal}},
+  };
+  std::stable_sort(detours.begin(), detours.end(), [](const Detour& a, const Detour& b) {
+    return PathLength(a.path) < PathLength(b.path);
+  });
+  return detours;
+}
 
 const char* ToString(OmplAlgorithm algorithm) {
   for (const auto& [a, name] : kAlgorithmNames) {
@@ -141,6 +198,10 @@ std::optional<OmplAlgorithm> OmplAlgorithmFromString(std::string_view name) {
 bool OmplPlannerOptions::IsValid(std::string* why) const {
   if (!(range >= 0.0 && range <= kMaxRange)) {
     *why = fmt::format("range must be in [0, {}] rad, got {}", kMaxRange, range);
+    return false;
+  }
+  if (!lift_pitch.allFinite()) {
+    *why = fmt::format("lift_pitch must be finite, got ({}, {}) rad", lift_pitch[0], lift_pitch[1]);
     return false;
   }
   if (!(discrete_resolution > 0.0 && discrete_resolution <= 1.0)) {
@@ -236,6 +297,20 @@ void OmplPlanner::Rebuild() {
   impl_ = std::move(impl);
 }
 
+void OmplPlanner::Simplify(og::PathGeometric& path) const {
+  switch (options_.simplification) {
+    case Simplification::kNone:
+      break;
+    case Simplification::kShortcut:
+      impl_->simplifier->reduceVertices(path);
+      impl_->simplifier->shortcutPath(path);
+      break;
+    case Simplification::kFull:
+      impl_->simplifier->simplifyMax(path);
+      break;
+  }
+}
+
 void OmplPlanner::Clear() {
   if (impl_ != nullptr) impl_->planner->clear();
 }
@@ -251,6 +326,9 @@ std::vector<PlannerParameter> OmplPlanner::Parameters() {
   params.push_back({"try_direct", "try the straight segment first (0 or 1)", 0.0, 1.0,
                     [this] { return options_.try_direct ? 1.0 : 0.0; },
                     [this](double v) { options_.try_direct = v != 0.0; }});
+  params.push_back({"try_detours", "try the fixed detours next (0 or 1)", 0.0, 1.0,
+                    [this] { return options_.try_detours ? 1.0 : 0.0; },
+                    [this](double v) { options_.try_detours = v != 0.0; }});
   params.push_back(
       {"simplification", "0 none, 1 shortcut, 2 full (simplifyMax)", 0.0, 2.0,
        [this] { return static_cast<double>(options_.simplification); },
@@ -287,15 +365,28 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
     return (request.goals[a] - request.start).squaredNorm() <
            (request.goals[b] - request.start).squaredNorm();
   });
+  const auto succeed = [&](std::vector<JointVector> path, int g, const char* how) {
+    result.status = PlanStatus::kSuccess;
+    result.path = std::move(path);
+    result.goal_index = g;
+    result.message = how;
+    result.solve_time_s = total.ElapsedSeconds();
+    return finish(result);
+  };
   if (options_.try_direct) {
     for (int g : valid_goals) {
       if (checker_->IsMotionValid(request.start, request.goals[g])) {
-        result.status = PlanStatus::kSuccess;
-        result.path = {request.start, request.goals[g]};
-        result.goal_index = g;
-        result.message = "direct";
-        result.solve_time_s = total.ElapsedSeconds();
-        return finish(result);
+        return succeed({request.start, request.goals[g]}, g, "direct");
+      }
+    }
+  }
+  if (options_.try_detours) {
+    for (int g : valid_goals) {
+      SegmentCache segments(*checker_);
+      for (Detour& detour :
+           DetourPaths(checker_->robot(), request.start, request.goals[g], options_.lift_pitch)) {
+        if (termination()) break;
+        if (segments.PathValid(detour.path)) return succeed(std::move(detour.path), g, detour.name);
       }
     }
   }
@@ -336,17 +427,7 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
   og::PathGeometric& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
 
   const Stopwatch simplify;
-  switch (options_.simplification) {
-    case Simplification::kNone:
-      break;
-    case Simplification::kShortcut:
-      impl_->simplifier->reduceVertices(path);
-      impl_->simplifier->shortcutPath(path);
-      break;
-    case Simplification::kFull:
-      impl_->simplifier->simplifyMax(path);
-      break;
-  }
+  Simplify(path);
   result.simplify_time_s = simplify.ElapsedSeconds();
 
   for (size_t i = 0; i < path.getStateCount(); ++i)

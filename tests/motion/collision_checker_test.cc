@@ -57,14 +57,20 @@ TEST(CollisionCheckerTest, FclAndPrimitivesAgree) {
   const CollisionChecker ours = Checker(DistanceBackend::kPrimitives);
   const CollisionChecker fcl = Checker(DistanceBackend::kFcl);
   std::mt19937_64 rng(pickplace::testing::TestSeed());
-  int separated = 0;
+  int separated = 0, agree = 0;
   for (int i = 0; i < 2000; ++i) {
     const JointVector q = testing::RandomWithinLimits(Model(), rng);
     const ClearanceReport a = ours.Clearance(q);
     const ClearanceReport b = fcl.Clearance(q);
     if (a.distance > 1e-3) {
-      // FCL's GJK converges to its own tolerance.
-      EXPECT_NEAR(a.clearance, b.clearance, 1e-3) << q.transpose();
+      // GJK's estimate never lies below the true distance, and FCL's box-box GJK sometimes stops
+      // early: at PICKPLACE_SEED=99 it gives 7.95 mm for the gripper against the tilted box at
+      // q = (-1.0742, 1.2785, -1.5351) rad, where ours gives 5.8634 mm and the smallest point-box
+      // distance over a 201 x 201 grid on each of the gripper's faces is 5.8645 mm. So ours may
+      // lie below FCL's, never above, and the two agree to FCL's tolerance nearly always.
+      EXPECT_LE(a.clearance, b.clearance + 1e-3)
+          << q.transpose() << ": " << ours.Describe(a) << " / fcl: " << fcl.Describe(b);
+      if (std::abs(a.clearance - b.clearance) <= 1e-3) ++agree;
       ++separated;
     }
     // Away from the boundary both make the same call.
@@ -73,6 +79,7 @@ TEST(CollisionCheckerTest, FclAndPrimitivesAgree) {
     }
   }
   EXPECT_GT(separated, 500);
+  EXPECT_GE(agree, 0.99 * separated);
 }
 
 TEST(CollisionCheckerTest, ClearanceIsTheSmallestPairDistance) {
@@ -136,12 +143,15 @@ TEST(CollisionCheckerTest, MotionCheckAgreesWithDenseSampling) {
   const CollisionChecker checker = Checker();
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 3);
   int valid = 0, invalid = 0;
-  for (int i = 0; i < 400; ++i) {
+  // About 4 % of random valid pairs collide in between: enough pairs for 20 whatever the seed.
+  for (int i = 0; i < 1000; ++i) {
     const JointVector a = testing::RandomWithinLimits(Model(), rng);
     const JointVector b = testing::RandomWithinLimits(Model(), rng);
     if (!checker.IsValid(a) || !checker.IsValid(b)) continue;
     double last_valid = -1.0;
     const bool certified = checker.IsMotionValid(a, b, &last_valid);
+    // Without a prefix to report the pieces are visited breadth-first: the same verdict.
+    EXPECT_EQ(checker.IsMotionValid(a, b), certified) << a.transpose() << " -> " << b.transpose();
     bool sampled = true;
     double first_invalid = 2.0;
     // Samples no more than a quarter degree apart in any joint.

@@ -83,7 +83,7 @@ TEST(OmplPlannerTest, RandomQueriesGiveValidPaths) {
   SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
   const std::vector<Query> queries = RandomQueries(kOmplQueries, seed);
   OmplPlanner planner;
-  int solved = 0, direct = 0;
+  int solved = 0, direct = 0, detours = 0;
   const CollisionChecker* bound = nullptr;
   for (const Query& q : queries) {
     if (q.checker.get() != bound) {
@@ -98,16 +98,52 @@ TEST(OmplPlannerTest, RandomQueriesGiveValidPaths) {
       continue;
     }
     ++solved;
-    direct += r.path.size() == 2;
+    // The sampling planner's paths carry no message; the direct segment and detours say so.
+    direct += r.message == "direct";
+    detours += !r.message.empty() && r.message != "direct";
+    if (r.message == "direct") {
+      EXPECT_EQ(r.path.size(), 2u);
+    }
     EXPECT_EQ(r.interpolation, PathInterpolation::kLinear);
     ExpectValidResult(q, r);
   }
   RecordProperty("solved", solved);
+  RecordProperty("detours", detours);
   // Random obstacles can wall a start or goal off (3 to 5 % of the queries); the rest is solved.
   EXPECT_GE(solved, kOmplQueries * 90 / 100);
-  // Both the direct segment and the sampling planner were exercised.
-  EXPECT_GT(direct, kOmplQueries / 10);
-  EXPECT_GT(solved - direct, kOmplQueries / 10);
+  // The direct segment, the detours and the sampling planner were all exercised.
+  EXPECT_GT(direct, kOmplQueries / 2);
+  EXPECT_GT(detours, kOmplQueries / 50);
+  EXPECT_GT(solved - direct - detours, kOmplQueries / 50);
+}
+
+TEST(OmplPlannerTest, DetoursJoinStartAndGoalWithinTheLimits) {
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 6);
+  // A lift pitch beyond J3's upper limit is clamped into it.
+  const Eigen::Vector2d lift(0.0, Model().joint(2).max + 1.0);
+  for (int i = 0; i < 200; ++i) {
+    const JointVector a = testing::RandomWithinLimits(Model(), rng);
+    const JointVector b = testing::RandomWithinLimits(Model(), rng);
+    const std::vector<Detour> detours = DetourPaths(Model(), a, b, lift);
+    ASSERT_EQ(detours.size(), 5u);
+    double previous = 0.0;
+    for (const Detour& d : detours) {
+      ASSERT_GE(d.path.size(), 3u) << d.name;
+      EXPECT_EQ(d.path.front(), a) << d.name;
+      EXPECT_EQ(d.path.back(), b) << d.name;
+      for (const JointVector& q : d.path) {
+        EXPECT_TRUE(Model().WithinLimits(q, 0.0)) << d.name << ": " << q.transpose();
+      }
+      // Every waypoint keeps the yaw of the start or of the goal: the turn happens on its own.
+      for (size_t k = 1; k + 1 < d.path.size(); ++k) {
+        EXPECT_TRUE(d.path[k][0] == a[0] || d.path[k][0] == b[0]) << d.name;
+      }
+      const double length = PathLength(d.path);
+      EXPECT_GE(length, previous) << d.name << " is out of order";
+      EXPECT_GE(length, PathLength({a, b}) - 1e-12) << d.name;
+      previous = length;
+    }
+  }
 }
 
 TEST(OmplPlannerTest, TimedTrajectoriesStayValidAndWithinTheLimits) {
@@ -146,6 +182,7 @@ TEST(OmplPlannerTest, OtherAlgorithmsAndMultipleGoals) {
     OmplPlannerOptions options;
     options.algorithm = *algorithm;
     options.try_direct = false;  // make the algorithm do the work
+    options.try_detours = false;
     OmplPlanner planner(options);
     int solved = 0;
     for (const Query& q : queries) {
@@ -200,8 +237,10 @@ TEST(NloptPlannerTest, SmoothingLowersTheCostOfAFeasibleStart) {
   // Started from a spline through the resampled OMPL path that already keeps the asked
   // clearance, the optimiser returns a spline no rougher than its start.
   const std::vector<Query> queries = RandomQueries(200, pickplace::testing::TestSeed() + 4, 6);
+  // Sampled paths only (the direct segment and the detours have nothing to smooth or few knots).
   OmplPlannerOptions no_direct;
   no_direct.try_direct = false;
+  no_direct.try_detours = false;
   OmplPlanner ompl(no_direct);
   // One attempt: a restart from perturbed knots may settle in another, rougher local optimum.
   NloptPlannerOptions one_attempt;

@@ -18,10 +18,12 @@
 // and a motion moves no point of that body farther than c, the motion is free for it. How far a
 // body moves is bounded per piece from its lever arms about J1 and J2 at the piece's ends (plus
 // what the later joints can add), capped by ArmCollisionModel::SweepRate; world objects are
-// rejected by bounding box and bounding sphere before any exact distance. A segment is bisected
-// until every piece is certified from its two ends, or a configuration in collision is found. No
-// resolution parameter can let a thin obstacle through; the cost grows only where the arm passes
-// close to something.
+// rejected through a bounding-box hierarchy, then by box and sphere, before any exact distance,
+// and the objects that decided a piece's end are tried first at its midpoint (so the others fall
+// to their bounds). A segment is bisected until every piece is certified from its two ends, or a
+// configuration in collision is found; pieces are visited breadth-first (coarse to fine, so a
+// collision shows up early) unless the certified prefix is asked for. No resolution parameter can
+// let a thin obstacle through; the cost grows only where the arm passes close to something.
 #pragma once
 
 #include <Eigen/Core>
@@ -136,13 +138,36 @@ class CollisionChecker {
 
   void BuildGroups();
   bool Ignored(int object) const { return object == grasp_.exempt_object || !active_[object]; }
+  // A posed arm body's bounding sphere and axis-aligned box (the box is the tighter one for the
+  // long links, the sphere for the tilted gripper).
+  struct BodyBound {
+    Sphere sphere;
+    Eigen::AlignedBox3d box;
+  };
   // Whether an arm body inside `bound` is farther than `threshold` from object o [mm], by the
   // object's bounding sphere or its bounding box (false for unbounded objects).
-  bool BoundBeyond(const Sphere& bound, int o, double threshold) const;
+  bool BoundBeyond(const BodyBound& bound, int o, double threshold) const;
+  // Calls visit(o) for every unbounded object, then for each bounded one in a subtree of the
+  // object hierarchy whose box is within threshold() of the body's box (threshold() is asked
+  // again at every node: it shrinks as closer objects are found). visit returns false to stop;
+  // then so does this.
+  template <typename Threshold, typename Visit>
+  bool VisitNear(const BodyBound& bound, const Threshold& threshold, const Visit& visit) const;
+  // A bounding-volume hierarchy over the bounded objects: far groups (a bin's five boxes, the
+  // mast's parts) are rejected with one box test.
+  struct BvhNode {
+    Eigen::AlignedBox3d box;
+    int first = 0, count = 0;   // a leaf's objects: bvh_objects_[first, first + count)
+    int left = -1, right = -1;  // children of an inner node
+  };
+  int BuildBvh(int first, int count);
+  // Per group, the world object that decided its clearance (-1: none, or a self pair).
+  using GroupObjects = std::array<int, kMaxGroups>;
   // Lower bounds on every group's clearance at q, exact where below cap[g] (then min(cap, exact)),
-  // and the bodies' lever arms there.
-  void GroupClearances(const JointVector& q, const GroupValues& cap, GroupValues* out,
-                       Levers* levers) const;
+  // the bodies' lever arms there and the deciding objects. `hint` (may be null) names objects to
+  // try first: a nearby configuration's deciding objects, so the rest is rejected by its bounds.
+  void GroupClearances(const JointVector& q, const GroupValues& cap, const GroupObjects* hint,
+                       GroupValues* out, Levers* levers, GroupObjects* deciding) const;
   // How far each group's bodies can move over a motion whose joints travel at most `travel`
   // [rad], given the lever arms at one or both ends (`b` may be null) [mm].
   void SweepLengths(const JointVector& travel, const Levers& a, const Levers* b,
@@ -156,6 +181,9 @@ class CollisionChecker {
   std::vector<Sphere> object_bounds_;
   std::vector<Eigen::AlignedBox3d> object_boxes_;  // axis-aligned bounds of bounded objects
   std::vector<bool> object_unbounded_;
+  std::vector<int> unbounded_objects_;
+  std::vector<int> bvh_objects_;  // bounded objects, in leaf order
+  std::vector<BvhNode> bvh_;      // root first (empty without bounded objects)
   std::vector<bool> active_;
   std::vector<Group> groups_;
   std::array<JointVector, kNumArmBodies> body_rate_{};  // ArmCollisionModel::SweepRate per body

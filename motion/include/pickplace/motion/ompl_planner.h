@@ -8,16 +8,24 @@
 //   const PlanResult r = planner.Solve({q_start, {q_goal}}, Termination(0.01));
 //
 // Before growing trees it tries the straight segment from the start to each goal (most queries
-// in an uncluttered cell need nothing else). The termination condition is evaluated in the
-// calling thread: OMPL's solve(double) would start a watchdog thread for budgets >= 1 s.
+// in an uncluttered cell need nothing else), then a few fixed detours (DetourPaths); the result's
+// message says which ("direct", "yaw first", ...; empty for the sampling planner's paths). The
+// termination condition is evaluated in the calling thread: OMPL's solve(double) would start a
+// watchdog thread for budgets >= 1 s.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "pickplace/motion/planner.h"
+
+namespace ompl::geometric {
+class PathGeometric;
+}  // namespace ompl::geometric
 
 namespace pickplace::motion {
 
@@ -55,6 +63,15 @@ struct OmplPlannerOptions {
   double range = 0.0;
   // First try the straight segment from the start to each goal, nearest goal first.
   bool try_direct = true;
+  // Then, before growing trees, a few fixed detours through one or two waypoints, shortest
+  // first, each segment checked continuously like the straight one (DetourPaths): turn the yaw
+  // first or last, or lift to `lift_pitch`, turn there and descend. Over a table most queries
+  // the straight segment misses fall to one of them in a few checks. Detours are returned as
+  // they are (shortcutting them cost 20-40 us and did not bring them closer to RRT*'s lengths).
+  bool try_detours = true;
+  // (J2, J3) of the lifted posture the lift detours turn at [rad]: the upper arm upright and the
+  // forearm raised 60 deg (the RBE3001's camera-clear pitch, PickPlaceOptions::camera_clear_q).
+  Eigen::Vector2d lift_pitch = Eigen::Vector2d(0.0, -1.0471975511965976);
   Simplification simplification = Simplification::kShortcut;
   MotionCheck motion_check = MotionCheck::kContinuous;
   // kDiscrete only: distance between checked states as a fraction of the space's extent
@@ -69,6 +86,17 @@ struct OmplPlannerOptions {
 
   bool IsValid(std::string* why) const;
 };
+
+// A named candidate path from `start` to `goal` (both included).
+struct Detour {
+  const char* name;  // "yaw first", "yaw last", "lift, turn, descend", ...
+  std::vector<JointVector> path;
+};
+// The detours OmplPlanner tries, shortest (joint-space length) first. Every waypoint is within
+// the joint limits: it takes its joints from the start, the goal or the lift pitch, which is
+// clamped into the limits.
+std::vector<Detour> DetourPaths(const RobotModel& model, const JointVector& start,
+                                const JointVector& goal, const Eigen::Vector2d& lift_pitch);
 
 class OmplPlanner : public Planner {
  public:
@@ -86,6 +114,8 @@ class OmplPlanner : public Planner {
  private:
   struct Impl;
   void Rebuild();
+  // options_.simplification applied to a path in place.
+  void Simplify(ompl::geometric::PathGeometric& path) const;
   OmplPlannerOptions options_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<Impl> impl_;
