@@ -5,9 +5,11 @@
 #include <cmath>
 
 #include "internal/hash_random.h"
+#include "pickplace/calib/work_cell_collision.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
 #include "pickplace/motion/inverse_kinematics.h"
+#include "pickplace/motion/shapes.h"
 
 namespace pickplace::sim {
 namespace {
@@ -92,35 +94,13 @@ double RoundedRectDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& lo,
   return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0) - corner;
 }
 
-// True when a ball (centre p_base, radius r) intersects the solid box of full extents `size`
-// centred at the origin of base_T_box.
-bool BallHitsBox(const Eigen::Isometry3d& base_T_box, const Eigen::Vector3d& size,
-                 const Eigen::Vector3d& p_base, double r) {
-  const Eigen::Vector3d p = base_T_box.inverse() * p_base;
-  return (p.cwiseAbs() - 0.5 * size).cwiseMax(0.0).norm() < r;
-}
-
-bool BallHitsObstacle(const calib::Obstacle& o, const Eigen::Vector3d& p_base, double r) {
-  switch (o.shape) {
-    case calib::ObstacleShape::kBox:
-      return BallHitsBox(o.base_T_obstacle, o.size_mm, p_base, r);
-    case calib::ObstacleShape::kCylinder: {
-      const Eigen::Vector3d p = o.base_T_obstacle.inverse() * p_base;
-      const double radial = std::max(0.0, p.head<2>().norm() - o.radius_mm);
-      const double axial = std::max(0.0, std::abs(p.z()) - 0.5 * o.length_mm);
-      return std::hypot(radial, axial) < r;
-    }
-    case calib::ObstacleShape::kSphere:
-      return (o.base_T_obstacle.inverse() * p_base).norm() < o.radius_mm + r;
-  }
-  return true;
-}
-
 // A place for a sorted ball of radius r left in the camera's view beside the printed sheet (see
 // BallSceneOptions::set_aside_fraction), in the base frame; nullopt when this draw is unusable
 // (over the plate's edge, in a bin, an obstacle or the arm's column, not fully in the image, or
-// hidden). `probe` is the scene without balls, used to measure what the camera sees of it.
+// hidden). `probe` is the scene without balls, used to measure what the camera sees of it;
+// `obstacles` is the cell's collision world (calib::MakeCollisionWorld).
 std::optional<Eigen::Vector3d> SetAsidePosition(const Twin& twin, Scene* probe,
+                                                const motion::CollisionWorld& obstacles,
                                                 const std::string& color, double r, Rng& rng) {
   const Scene& scene = *probe;
   const calib::WorkCell& cell = twin.cell();
@@ -155,13 +135,20 @@ std::optional<Eigen::Vector3d> SetAsidePosition(const Twin& twin, Scene* probe,
   } else {
     return std::nullopt;
   }
+  // Not in a bin (its whole volume, opening included) and clear of every obstacle.
+  const motion::Sphere ball{p_base, r};
   for (const calib::Bin& bin : cell.bins) {
     Eigen::Isometry3d base_T_bin = Eigen::Isometry3d::Identity();
     base_T_bin.translation() << bin.center_mm, cell.table_z_mm + 0.5 * bin.size_mm.z();
-    if (BallHitsBox(base_T_bin, bin.size_mm, p_base, r)) return std::nullopt;
+    if (motion::ShapeDistance(ball, motion::Box{base_T_bin, 0.5 * bin.size_mm}).distance < 0.0) {
+      return std::nullopt;
+    }
   }
-  for (const calib::Obstacle& o : cell.obstacles) {
-    if (BallHitsObstacle(o, p_base, r)) return std::nullopt;
+  for (const motion::CollisionObject& o : obstacles.objects) {
+    if (o.kind == motion::ObjectKind::kObstacle &&
+        motion::ShapeDistance(ball, o.shape).distance < 0.0) {
+      return std::nullopt;
+    }
   }
   // The arm's base column (the links above it stand clear of the table at rest).
   if (!scene.arm_frames.empty() &&
@@ -370,6 +357,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
   } else {
     std::vector<int> on_board;
     Scene probe = scene;  // no balls yet: for what the camera sees of a set-aside ball
+    const motion::CollisionWorld obstacles = calib::MakeCollisionWorld(cell);
     for (int i = 0; i < options.balls; ++i) {
       const std::string& color = options.colors[rng.Index(static_cast<int>(options.colors.size()))];
       const double r = cell.BallRadius(color);
@@ -382,7 +370,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
           Eigen::Vector3d p;
           if (set_aside) {
             const std::optional<Eigen::Vector3d> aside =
-                SetAsidePosition(twin, &probe, color, r, rng);
+                SetAsidePosition(twin, &probe, obstacles, color, r, rng);
             if (!aside) continue;
             p = *aside;
           } else if (bin != nullptr) {
