@@ -16,6 +16,7 @@ pickplace_add_library(NAME motion
     # planning
     src/planner.cc
     src/ompl_planner.cc
+    src/roadmap.cc
     src/nlopt_planner.cc
     src/smooth_planner.cc
     # trajectories and primitives

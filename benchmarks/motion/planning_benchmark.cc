@@ -1,8 +1,10 @@
 // Kernels: exact distances, validity, clearance and motion checks with this library's
 // primitives and with FCL; trajectory generation per segment and sampling per sample.
 //
-// Planning in the lab cell: this project's OMPL planner (the direct segment, then fixed detours,
-// then RRTConnect with shortcut simplification; continuous motion checks) against OMPL's
+// Planning in the lab cell: this project's OMPL planner (the direct segment, then the lab cell's
+// roadmap with per-query obstacles checked lazily, then fixed detours, then RRTConnect with
+// shortcut simplification; continuous motion checks; the roadmap is built once, its time reported
+// as set-up) against OMPL's
 // out-of-the-box RRTConnect + simplifier (SimpleSetup, discrete motion checks at 1% resolution,
 // simplifySolution()), both on the same random feasible queries (planning_workload.h), plus RRT*
 // with 50 ms as the path-length reference, the NLopt optimiser alone and the default OMPL + NLopt
@@ -12,6 +14,9 @@
 //   planning_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //   planning_benchmark --benchmark_filter=none --queries=1000      # the study only
 //   planning_benchmark --benchmark_filter=none --plan_only         # ours and OMPL's default only
+//   planning_benchmark --benchmark_filter=none --ours_only         # ours only
+//   planning_benchmark --benchmark_filter=none --no_nlopt          # with RRT*, without NLopt
+//   planning_benchmark --benchmark_filter=none --no_roadmap        # ours without the roadmap
 //
 // Google Benchmark times one query per iteration, cycling through the workload; the study that
 // follows times every query once and prints medians and the 99th percentile.
@@ -36,6 +41,7 @@
 #include "pickplace/motion/motion_plan.h"
 #include "pickplace/motion/nlopt_planner.h"
 #include "pickplace/motion/ompl_planner.h"
+#include "pickplace/motion/roadmap.h"
 #include "pickplace/motion/smooth_planner.h"
 #include "pickplace/motion/trajectory_generation.h"
 #include "planning_workload.h"
@@ -58,6 +64,24 @@ int g_queries = 1000;
 int g_reference_queries = 1000;  // queries given to RRT* (50 ms each)
 // --plan_only: only ours and OMPL's default (no RRT*, NLopt or smoothness), for quick runs.
 bool g_plan_only = false;
+// --ours_only: skip OMPL's default (a quicker --plan_only).
+bool g_ours_only = false;
+// --no_nlopt: skip the NLopt planners and the smoothness table (RRT* still runs).
+bool g_no_nlopt = false;
+// --no_roadmap: ours without the lab cell's roadmap (direct, detours, then trees).
+bool g_no_roadmap = false;
+
+// The lab cell's roadmap, built once per process (its build time is set-up, reported by the
+// study); null with --no_roadmap.
+std::shared_ptr<const Roadmap> LabRoadmap(RoadmapSummary* summary = nullptr) {
+  static RoadmapSummary built;
+  static const std::shared_ptr<const Roadmap> roadmap = [] {
+    const CollisionChecker cell(Rbe3001Model(), testing::LabWorld());
+    return Roadmap::Build(cell, RoadmapOptions(), &built);
+  }();
+  if (summary != nullptr) *summary = built;
+  return g_no_roadmap ? nullptr : roadmap;
+}
 
 const std::vector<PlanningQuery>& Queries(int count) {
   static std::vector<PlanningQuery> queries;
@@ -116,6 +140,7 @@ void BM_PlanSimplify_Ours(benchmark::State& state) {
   std::vector<std::unique_ptr<OmplPlanner>> planners;
   for (const PlanningQuery& q : queries) {
     planners.push_back(std::make_unique<OmplPlanner>());
+    planners.back()->set_roadmap(LabRoadmap());
     planners.back()->Setup(q.checker);
   }
   size_t i = 0, solved = 0, n = 0;
@@ -329,8 +354,12 @@ void RunStudy() {
   // OMPL warns on every re-setup of a planner for a new problem (OmplPlanner does that by design).
   ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);
   const std::vector<PlanningQuery>& queries = Queries(g_queries);
+  RoadmapSummary roadmap_summary;
+  const std::shared_ptr<const Roadmap> roadmap = LabRoadmap(&roadmap_summary);
+  std::printf("\nSet-up, once per process: lab cell %s%s\n", roadmap_summary.BriefReport().c_str(),
+              roadmap == nullptr ? " (not used: --no_roadmap)" : "");
   std::printf(
-      "\nPlanning study: %zu random feasible queries in the lab cell, 0..%d extra "
+      "Planning study: %zu random feasible queries in the lab cell, 0..%d extra "
       "obstacles (seed %llu), budget %.0f ms\n",
       queries.size(), kMaxExtraObstacles, static_cast<unsigned long long>(kPlanningSeed),
       kPlanBudget * 1e3);
@@ -338,6 +367,7 @@ void RunStudy() {
   Latencies ours, ootb, nlopt_alone, both;
   std::map<std::string, Latencies> by_method;
   std::vector<double> ours_length, ootb_length, ratio_vs_rrtstar;
+  std::map<std::string, std::vector<double>> ratio_by_method;
   int ootb_colliding = 0, within_slack = 0, reference_count = 0, direct = 0;
   // Smoothness on the non-direct paths: peaks per interpolation and the NLopt-smoothed spline.
   struct Smooth {
@@ -351,12 +381,13 @@ void RunStudy() {
     const PlanningRequest request{q.start, {q.goal}, {}};
 
     OmplPlanner planner;
+    planner.set_roadmap(roadmap);
     planner.Setup(q.checker);
     Timer clock;
     const PlanResult r = planner.Solve(request, Termination(kPlanBudget));
     ours.Add(clock);
     ++ours.total;
-    // Per way of solving: "direct", a detour's name, or the sampling planner's.
+    // Per way of solving: "direct", a detour's name, "roadmap", or the sampling planner's.
     Latencies& by = by_method[r.ok() ? (r.message.empty() ? "sampling" : r.message) : "failed"];
     by.us.push_back(ours.us.back());
     by.cpu_us.push_back(ours.cpu_us.back());
@@ -367,7 +398,7 @@ void RunStudy() {
       ours_length.push_back(r.length);
       direct += r.path.size() == 2;
     }
-
+    if (g_ours_only) continue;
     OmplDefault baseline(q.checker);
     clock.Restart();
     const std::vector<JointVector> path = baseline.Solve(q.start, q.goal, kPlanBudget);
@@ -399,10 +430,13 @@ void RunStudy() {
       if (ref.ok()) {
         ++reference_count;
         ratio_vs_rrtstar.push_back(r.length / ref.length);
+        ratio_by_method[r.message.empty() ? "sampling" : r.message].push_back(r.length /
+                                                                              ref.length);
         within_slack += r.length <= kFeasibleLengthSlack * ref.length;
       }
     }
 
+    if (g_no_nlopt) continue;
     NloptPlanner optimiser;
     optimiser.Setup(q.checker);
     clock.Restart();
@@ -449,7 +483,8 @@ void RunStudy() {
   }
 
   std::printf("plan + simplify (budget %.0f ms each):\n", kPlanBudget * 1e3);
-  ours.Print("ours (direct, detours, RRTConnect)");
+  ours.Print(roadmap != nullptr ? "ours (direct, roadmap, detours, RRT)"
+                                : "ours (direct, detours, RRTConnect)");
   ootb.Print("OMPL default (SimpleSetup)");
   std::printf("  ours: %d of %d solved queries were the direct segment\n", direct, ours.solved);
   for (const auto& [method, latencies] : by_method) {
@@ -464,6 +499,14 @@ void RunStudy() {
       "%.2f %%\n",
       kRrtStarBudget * 1e3, reference_count, Median(ratio_vs_rrtstar),
       Percentile(ratio_vs_rrtstar, 0.99), 100.0 * within_slack / std::max(reference_count, 1));
+  for (const auto& [method, ratios] : ratio_by_method) {
+    const auto within = std::count_if(ratios.begin(), ratios.end(),
+                                      [](double r) { return r <= kFeasibleLengthSlack; });
+    std::printf("    %-32s length ratio median %.4f, p90 %.4f; within 10%%: %.1f %% (%zu)\n",
+                method.c_str(), Median(ratios), Percentile(ratios, 0.9),
+                100.0 * within / std::max<size_t>(ratios.size(), 1), ratios.size());
+  }
+  if (g_no_nlopt) return;
   std::printf("trajectory optimisation (budget %.0f ms each):\n", kNloptBudget * 1e3);
   nlopt_alone.Print("NLopt alone (from the line)");
   both.Print("OMPL + NLopt (default)");
@@ -490,6 +533,9 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--queries=", 10) == 0) g_queries = std::atoi(argv[i] + 10);
     if (std::strcmp(argv[i], "--plan_only") == 0) g_plan_only = true;
+    if (std::strcmp(argv[i], "--no_roadmap") == 0) g_no_roadmap = true;
+    if (std::strcmp(argv[i], "--ours_only") == 0) g_ours_only = g_plan_only = true;
+    if (std::strcmp(argv[i], "--no_nlopt") == 0) g_no_nlopt = true;
     if (std::strncmp(argv[i], "--reference_queries=", 20) == 0) {
       g_reference_queries = std::atoi(argv[i] + 20);
     }

@@ -26,6 +26,8 @@ constexpr int kMaxDepthLimit = 60;
 // Pieces a breadth-first motion check holds without reallocating (a median valid segment splits
 // into ~17).
 constexpr size_t kBreadthFirstReserve = 64;
+// Pieces the per-thread queue keeps between checks (~1.5 MB); a larger one is freed.
+constexpr size_t kBreadthFirstKeep = 4096;
 // Objects per leaf of the object hierarchy: below this a box test costs about what it saves.
 constexpr int kBvhLeafSize = 2;
 // Stack of the hierarchy's traversal: a median-split tree over up to 2^32 objects.
@@ -252,6 +254,7 @@ void CollisionChecker::BuildGroups() {
   };
   // Arm-arm pairs: both bodies may move, so their sweeps add up (SweepLengths).
   const auto self_group = [&](ArmBody a, ArmBody b) {
+    if (!options_.self_collision) return;
     groups_.push_back(Group{a, true, b, spec.self_clearance});
   };
   world_group(ArmBody::kUpperArm);
@@ -524,7 +527,26 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   const bool in_order = last_valid != nullptr;
   std::array<Piece, kMaxDepthLimit + 2> stack;
   int top = 0;
-  std::vector<Piece> queue;
+  // The breadth-first queue lives in a per-thread buffer that keeps its memory between checks
+  // (the checker itself is const and may be shared between threads); a check started from inside
+  // a curve callback on the same thread, while the buffer is in use, gets a buffer of its own.
+  thread_local std::vector<Piece> scratch;
+  thread_local bool scratch_in_use = false;
+  std::vector<Piece> own;
+  const bool use_scratch = !in_order && !scratch_in_use;
+  std::vector<Piece>& queue = use_scratch ? scratch : own;
+  struct Release {
+    bool* in_use;
+    ~Release() {
+      if (in_use != nullptr) *in_use = false;
+    }
+  } release{use_scratch ? &scratch_in_use : nullptr};
+  if (use_scratch) {
+    scratch_in_use = true;
+    // A rare very deep check must not pin its memory for the thread's lifetime.
+    if (queue.capacity() > kBreadthFirstKeep) std::vector<Piece>().swap(queue);
+    queue.clear();
+  }
   size_t head = 0;
   if (in_order) {
     stack[top++] = root;

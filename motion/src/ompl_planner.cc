@@ -33,6 +33,7 @@
 
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
+#include "pickplace/motion/roadmap.h"
 
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
@@ -233,6 +234,18 @@ void OmplPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
   if (checker == nullptr) throw Error("OmplPlanner::Setup: no collision checker");
   checker_ = std::move(checker);
   Rebuild();
+  roadmap_search_.reset();
+  roadmap_unused_reason_.clear();
+  if (roadmap_ != nullptr) {
+    if (roadmap_->Covers(*checker_, &roadmap_unused_reason_)) {
+      roadmap_search_ = std::make_unique<RoadmapSearch>(roadmap_, checker_);
+    }
+  }
+}
+
+void OmplPlanner::set_roadmap(std::shared_ptr<const Roadmap> roadmap) {
+  roadmap_ = std::move(roadmap);
+  if (checker_ != nullptr) Setup(checker_);
 }
 
 void OmplPlanner::Rebuild() {
@@ -329,6 +342,9 @@ std::vector<PlannerParameter> OmplPlanner::Parameters() {
   params.push_back({"try_detours", "try the fixed detours next (0 or 1)", 0.0, 1.0,
                     [this] { return options_.try_detours ? 1.0 : 0.0; },
                     [this](double v) { options_.try_detours = v != 0.0; }});
+  params.push_back({"try_roadmap", "search the roadmap, when one is set (0 or 1)", 0.0, 1.0,
+                    [this] { return options_.try_roadmap ? 1.0 : 0.0; },
+                    [this](double v) { options_.try_roadmap = v != 0.0; }});
   params.push_back(
       {"simplification", "0 none, 1 shortcut, 2 full (simplifyMax)", 0.0, 2.0,
        [this] { return static_cast<double>(options_.simplification); },
@@ -378,6 +394,26 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
       if (checker_->IsMotionValid(request.start, request.goals[g])) {
         return succeed({request.start, request.goals[g]}, g, "direct");
       }
+    }
+  }
+  // With a roadmap, before the detours: its shortcut paths come closer to the shortest paths
+  // (within 10 % of RRT*'s for 87-94 % of the queries it solves, the detours' for 9-19 %).
+  if (options_.try_roadmap && roadmap_search_ != nullptr && !termination()) {
+    std::vector<JointVector> goals;
+    for (int g : valid_goals) goals.push_back(request.goals[g]);
+    RoadmapSearchResult found = roadmap_search_->FindPath(request.start, goals, termination);
+    if (found.ok()) {
+      result.solve_time_s = total.ElapsedSeconds();
+      const Stopwatch simplify;
+      // The roadmap's own shortcutting: it checks the added objects first, where OMPL's
+      // simplifier would check the whole world for every candidate.
+      roadmap_search_->Shortcut(&found.path, termination);
+      result.simplify_time_s = simplify.ElapsedSeconds();
+      result.status = PlanStatus::kSuccess;
+      result.path = std::move(found.path);
+      result.goal_index = valid_goals[found.goal_index];
+      result.message = "roadmap";
+      return finish(result);
     }
   }
   if (options_.try_detours) {

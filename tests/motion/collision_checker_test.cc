@@ -214,6 +214,29 @@ TEST(CollisionCheckerTest, GraspExemptsAndCarries) {
   }
 }
 
+TEST(CollisionCheckerTest, WithoutSelfCollisionOnlyTheWorldAndTheLimitsCount) {
+  // In an empty world only arm-arm pairs and the limits can make a configuration invalid.
+  CollisionOptions no_self;
+  no_self.self_collision = false;
+  const CollisionChecker full(Model(), CollisionWorld{});
+  const CollisionChecker world_only(Model(), CollisionWorld{}, no_self);
+  std::mt19937_64 rng(pickplace::testing::TestSeed());
+  int self_colliding = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const JointVector q = testing::RandomWithinLimits(Model(), rng);
+    EXPECT_TRUE(world_only.IsValid(q));
+    if (full.IsValid(q)) continue;
+    ++self_colliding;
+    EXPECT_LT(full.Clearance(q).object, 0);  // an arm-arm pair decided it
+  }
+  EXPECT_GT(self_colliding, 0);  // the folded arm's gripper meets the column or upper arm
+  EXPECT_FALSE(world_only.IsValid(Model().UpperLimits() + JointVector::Constant(0.1)));
+  // With a world, the world still counts.
+  CollisionWorld table;
+  table.Add("table", ObjectKind::kTable, HalfSpace{Vector3d::UnitZ(), 500.0});
+  EXPECT_FALSE(CollisionChecker(Model(), table, no_self).IsValid(JointVector::Zero()));
+}
+
 }  // namespace
 }  // namespace pickplace::motion
 

@@ -50,6 +50,10 @@ struct CollisionOptions {
   // Deepest bisection of a motion check: a piece 2^-depth of the motion that still cannot be
   // certified counts as in collision (it then passes within ~1e-10 mm of an obstacle).
   int max_bisection_depth = 40;
+  // Check the non-adjacent arm-body pairs. Off only for a checker of some objects alone whose
+  // arm-arm pairs another checker has already certified (a roadmap's per-query obstacles,
+  // roadmap.h): it then answers for the world's objects and the joint limits only.
+  bool self_collision = true;
 
   bool IsValid(std::string* why) const;
 };
@@ -117,6 +121,9 @@ class CollisionChecker {
   using CurveSpeedBound = std::function<JointVector(double t0, double t1)>;
   bool IsCurveValid(const CurvePosition& position, const CurveSpeedBound& speed_bound, double t0,
                     double t1, double* last_valid = nullptr) const;
+
+  // World object `object`'s axis-aligned bounding box [mm] (infinite for a half-space).
+  const Eigen::AlignedBox3d& object_box(int object) const { return object_boxes_[object]; }
 
   // Exact distance between one posed arm body and world object `object`, by the backend [mm].
   double PairDistance(ArmBody body, const Shape& body_shape, int object) const;

@@ -8,8 +8,10 @@
 //   const PlanResult r = planner.Solve({q_start, {q_goal}}, Termination(0.01));
 //
 // Before growing trees it tries the straight segment from the start to each goal (most queries
-// in an uncluttered cell need nothing else), then a few fixed detours (DetourPaths); the result's
-// message says which ("direct", "yaw first", ...; empty for the sampling planner's paths). The
+// in an uncluttered cell need nothing else), then, when one is set and covers the checker, a
+// roadmap of the static cell searched lazily for the query's own obstacles (set_roadmap,
+// roadmap.h), then a few fixed detours (DetourPaths); the result's message says which ("direct",
+// "roadmap", "yaw first", ...; empty for the sampling planner's paths). The
 // termination condition is evaluated in the calling thread: OMPL's solve(double) would start a
 // watchdog thread for budgets >= 1 s.
 #pragma once
@@ -63,12 +65,16 @@ struct OmplPlannerOptions {
   double range = 0.0;
   // First try the straight segment from the start to each goal, nearest goal first.
   bool try_direct = true;
-  // Then, before growing trees, a few fixed detours through one or two waypoints, shortest
-  // first, each segment checked continuously like the straight one (DetourPaths): turn the yaw
-  // first or last, or lift to `lift_pitch`, turn there and descend. Over a table most queries
+  // Then (after the roadmap, when one is set) a few fixed detours through one or two waypoints,
+  // shortest first, each segment checked continuously like the straight one (DetourPaths): turn the
+  // yaw first or last, or lift to `lift_pitch`, turn there and descend. Over a table most queries
   // the straight segment misses fall to one of them in a few checks. Detours are returned as
   // they are (shortcutting them cost 20-40 us and did not bring them closer to RRT*'s lengths).
   bool try_detours = true;
+  // After the straight segment, search the roadmap given to set_roadmap(), when there is one and
+  // it covers the checker (its path is then shortcut, RoadmapSearch::Shortcut); without one this
+  // does nothing.
+  bool try_roadmap = true;
   // (J2, J3) of the lifted posture the lift detours turn at [rad]: the upper arm upright and the
   // forearm raised 60 deg (the RBE3001's camera-clear pitch, PickPlaceOptions::camera_clear_q).
   Eigen::Vector2d lift_pitch = Eigen::Vector2d(0.0, -1.0471975511965976);
@@ -98,6 +104,9 @@ struct Detour {
 std::vector<Detour> DetourPaths(const RobotModel& model, const JointVector& start,
                                 const JointVector& goal, const Eigen::Vector2d& lift_pitch);
 
+class Roadmap;
+class RoadmapSearch;
+
 class OmplPlanner : public Planner {
  public:
   explicit OmplPlanner(const OmplPlannerOptions& options = OmplPlannerOptions());
@@ -111,6 +120,13 @@ class OmplPlanner : public Planner {
 
   const OmplPlannerOptions& options() const { return options_; }
 
+  // A roadmap of the static cell (may be null: none), shared between planners. It is used for a
+  // checker it covers (Roadmap::Covers: the checker's world starts with the roadmap's); call
+  // before Setup(), or Setup() again after.
+  void set_roadmap(std::shared_ptr<const Roadmap> roadmap);
+  // Why the roadmap is not used with the current checker: "" when it is used or none is set.
+  const std::string& roadmap_unused_reason() const { return roadmap_unused_reason_; }
+
  private:
   struct Impl;
   void Rebuild();
@@ -119,6 +135,9 @@ class OmplPlanner : public Planner {
   OmplPlannerOptions options_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<Impl> impl_;
+  std::shared_ptr<const Roadmap> roadmap_;
+  std::unique_ptr<RoadmapSearch> roadmap_search_;  // for checker_, when roadmap_ covers it
+  std::string roadmap_unused_reason_;
 };
 
 }  // namespace pickplace::motion

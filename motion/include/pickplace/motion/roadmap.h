@@ -1,0 +1,208 @@
+// A probabilistic roadmap of a static work cell, built once at set-up, and its lazy search for
+// queries in that cell plus per-query obstacles (balls, a box someone put down): Lazy PRM (Bohlin
+// & Kavraki 2000) with the static part certified in advance.
+//
+//   const CollisionChecker cell_checker(model, calib::MakeCollisionWorld(cell));
+//   RoadmapSummary summary;
+//   std::shared_ptr<const Roadmap> roadmap = Roadmap::Build(cell_checker, {}, &summary);
+//   spdlog::info("{}", summary.BriefReport());     // "roadmap: 3000 nodes, 17342 edges, 0.41 s"
+//   // Later, a query world that starts with the cell's objects and adds its own:
+//   RoadmapSearch search(roadmap, query_checker);   // query_checker: shared_ptr<const ...>
+//   const RoadmapSearchResult r = search.FindPath(q_start, {q_goal}, Termination(0.01));
+//
+// Every roadmap node and edge is certified against the cell's world at build time (configuration
+// checks and continuous motion checks, CollisionChecker). A query world covered by the roadmap
+// (Roadmap::Covers: the same arm and margins, no held ball, and its first objects are the cell's)
+// differs only by the objects it adds, so a roadmap edge stays valid for the query when it is
+// clear of those alone: the search checks roadmap nodes and edges against a checker of the added
+// objects only, which costs a fraction of a check against the whole cell. The edges that join the
+// start and the goals to the roadmap are new and are checked against the whole query world. As in
+// Lazy PRM, edges are checked only when they lie on the shortest path found so far; an invalid
+// one is removed and the search repeated. OmplPlanner uses this after the straight segment and
+// before its detours and trees (OmplPlanner::set_roadmap).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pickplace/motion/collision_checker.h"
+#include "pickplace/motion/planner.h"
+
+namespace pickplace::motion {
+
+struct RoadmapOptions {
+  // Valid configurations sampled uniformly in the joint-limit box (fewer when
+  // max_samples_per_node runs out; RoadmapSummary says how many). The RBE3001's box holds 21
+  // rad^3: 1000 nodes are ~0.28 rad apart. planning_benchmark found 600-3000 nodes alike in
+  // speed; 10000 and more only slow the search (its cost grows with the nodes it reaches) and
+  // solve no more of the hardest queries.
+  int nodes = 1000;
+  // Each node is joined to its `neighbors` nearest nodes (joint-space distance) where the
+  // straight segment between them is valid.
+  int neighbors = 15;
+  // Nodes the start and each goal of a query may join, nearest first. Joins are checked lazily
+  // (only those on a candidate path), so a generous number costs only where the near ones fail.
+  int connect_neighbors = 40;
+  // Weight of the distance-to-goal heuristic in the A* search (1: shortest roadmap path; w > 1:
+  // fewer nodes reached, for a path at most w times longer, which Shortcut() then straightens).
+  // 2 and 8 were alike in speed; 2 gives shorter paths.
+  double search_weight = 2.0;
+  // Seed of the node sampler (the roadmap is a deterministic function of it and the cell).
+  uint64_t seed = 20261213;
+  // Uniform samples drawn per requested node before the build gives up on filling the roadmap
+  // (a cell whose free space is a tiny share of the box).
+  int max_samples_per_node = 200;
+
+  bool IsValid(std::string* why) const;
+};
+
+// What Build() did.
+struct RoadmapSummary {
+  int nodes = 0;              // valid configurations kept
+  int samples = 0;            // uniform samples drawn to find them
+  int candidate_edges = 0;    // distinct nearest-neighbour pairs checked
+  int edges = 0;              // those whose segment is valid
+  int components = 0;         // connected components of the roadmap
+  int largest_component = 0;  // nodes in the largest one
+  double build_time_s = 0.0;
+
+  // "roadmap: 3000 nodes (3561 samples), 14012 of 17130 edges valid, 1 component, 0.41 s".
+  std::string BriefReport() const;
+};
+
+class Roadmap {
+ public:
+  // Samples and connects a roadmap certified against `checker`'s world, grasp state and active
+  // objects. Throws pickplace::Error when the options are invalid or the checker holds a ball.
+  static std::shared_ptr<const Roadmap> Build(const CollisionChecker& checker,
+                                              const RoadmapOptions& options = RoadmapOptions(),
+                                              RoadmapSummary* summary = nullptr);
+
+  // Whether the certification carries over to `checker`: the same arm description (DH rows,
+  // limits, collision volumes and margins), no held ball, and its world's first objects are this
+  // roadmap's objects, in order and with the same kinds and shapes (an object it ignores, exempt or
+  // inactive, only removes obstacles). `why` (may be null) receives the first difference.
+  bool Covers(const CollisionChecker& checker, std::string* why = nullptr) const;
+
+  const RoadmapOptions& options() const { return options_; }
+  const RobotModel& robot() const { return robot_; }
+  // The world the roadmap is certified against.
+  const CollisionWorld& world() const { return world_; }
+  int num_nodes() const { return static_cast<int>(nodes_.size()); }
+  int num_edges() const { return static_cast<int>(edges_.size()); }
+  const JointVector& node(int i) const { return nodes_[i]; }
+
+  struct Edge {
+    int a = 0, b = 0;     // node indices, a < b
+    double length = 0.0;  // joint-space length [rad]
+  };
+  const Edge& edge(int e) const { return edges_[e]; }
+  // Node i's incident edges: edge ids adjacency_[offsets_[i] .. offsets_[i + 1]).
+  struct Incidence {
+    int neighbor = 0;
+    int edge = 0;
+  };
+  const Incidence* incidence_begin(int i) const { return adjacency_.data() + offsets_[i]; }
+  const Incidence* incidence_end(int i) const { return adjacency_.data() + offsets_[i + 1]; }
+  // Axis-aligned boxes around the moving bodies (upper arm, forearm, gripper) at node i, and
+  // around everything they sweep along edge e [mm]: an object outside them cannot touch the arm
+  // there, so most checks against a query's added objects end with a box test.
+  static constexpr int kMovingBodies = 3;
+  using BodyBoxes = std::array<Eigen::AlignedBox3d, kMovingBodies>;
+  const BodyBoxes& node_boxes(int i) const { return node_boxes_[i]; }
+  const BodyBoxes& edge_boxes(int e) const { return edge_boxes_[e]; }
+  // The `k` nodes nearest `q` (joint-space distance), nearest first.
+  void Nearest(const JointVector& q, int k, std::vector<int>* out) const;
+
+ private:
+  Roadmap(const RobotModel& robot, CollisionWorld world, const RoadmapOptions& options);
+  RobotModel robot_;
+  CollisionWorld world_;
+  RoadmapOptions options_;
+  std::vector<JointVector> nodes_;
+  std::vector<Edge> edges_;
+  std::vector<int> offsets_;  // size num_nodes() + 1
+  std::vector<Incidence> adjacency_;
+  std::vector<BodyBoxes> node_boxes_, edge_boxes_;
+};
+
+enum class RoadmapSearchStatus {
+  kFound,       // a path, every segment certified for the query world
+  kNoPath,      // the roadmap holds no valid path between them for this query
+  kTerminated,  // the termination condition ended the search
+  kNotCovered,  // the query's checker has changed since set-up and the roadmap no longer covers it
+};
+const char* ToString(RoadmapSearchStatus status);  // "found", "no path", ...
+
+struct RoadmapSearchResult {
+  RoadmapSearchStatus status = RoadmapSearchStatus::kNoPath;
+  std::vector<JointVector> path;  // start, roadmap nodes, the reached goal [rad]
+  int goal_index = -1;            // index into the goals given to FindPath
+  int searches = 0;               // shortest-path searches run (1 + edges found invalid)
+  int nodes_checked = 0;          // roadmap nodes checked against the added objects
+  int edges_checked = 0;          // roadmap edges checked against the added objects
+  int connections_checked = 0;    // start / goal edges checked against the whole query world
+
+  bool ok() const { return status == RoadmapSearchStatus::kFound; }
+};
+
+// Lazy search of one roadmap for queries against one checker. Holds the checker of the added
+// objects and the per-query scratch (marks, queue), so a search allocates little; not thread-safe
+// (one per planner).
+class RoadmapSearch {
+ public:
+  // `checker` must be covered by the roadmap (Roadmap::Covers); throws pickplace::Error otherwise.
+  RoadmapSearch(std::shared_ptr<const Roadmap> roadmap,
+                std::shared_ptr<const CollisionChecker> checker);
+  ~RoadmapSearch();
+
+  // A path from `start` to one of `goals` (all valid configurations of the query world) through
+  // the roadmap; its segments are valid as straight joint-space segments.
+  RoadmapSearchResult FindPath(const JointVector& start, const std::vector<JointVector>& goals,
+                               const Termination& termination);
+
+  // Straightens a path (valid straight segments, e.g. FindPath's) in place: from each kept
+  // waypoint to the farthest later one it reaches with a valid straight segment. Returns the
+  // segments checked.
+  int Shortcut(std::vector<JointVector>* path, const Termination& termination);
+
+  const Roadmap& roadmap() const { return *roadmap_; }
+
+ private:
+  // Builds the added objects' checker and the scratch on first use: a planner whose queries never
+  // reach the roadmap (most are the straight segment) pays nothing for it, not even in cache.
+  void Prepare();
+  // Mirrors the query checker's exempt and inactive added objects into the added objects' checker
+  // and collects the boxes of those in force, grown by the clearance.
+  bool SyncAddedObjects();
+  // Whether any box of `boxes` meets an added object's box (then an exact check is needed).
+  bool NearAdded(const Roadmap::BodyBoxes& boxes) const;
+  // Both stages of a new segment's check: the added objects (cheap, and where most shortcuts
+  // fail), then the whole query world.
+  bool SegmentValid(const JointVector& a, const JointVector& b) const;
+  void ShortcutSplit(const std::vector<JointVector>& path, int i, int j, int* checks,
+                     const Termination& termination, std::vector<JointVector>* out) const;
+  std::shared_ptr<const Roadmap> roadmap_;
+  std::shared_ptr<const CollisionChecker> checker_;
+  std::unique_ptr<CollisionChecker> added_;  // the query world's objects beyond the roadmap's
+  int first_added_ = 0;                      // index of the first added object in checker_'s world
+  // Per node / edge: the query that last checked it and the verdict (a stamp instead of clearing).
+  std::vector<uint32_t> node_stamp_, edge_stamp_;
+  std::vector<uint8_t> node_valid_, edge_valid_;
+  uint32_t query_ = 0;
+  // Scratch of the shortest-path search.
+  std::vector<double> cost_;
+  std::vector<int> parent_, parent_edge_;
+  std::vector<uint32_t> visit_stamp_;  // == search_: cost_ and parent_ hold this search's values
+  uint32_t search_ = 0;
+  std::vector<uint32_t> near_goal_;  // == query_: the node has goal connections
+  std::vector<int> near_;
+  std::vector<std::pair<double, int>> open_;      // the search's priority queue
+  std::vector<Eigen::AlignedBox3d> added_boxes_;  // of the added objects in force, grown
+};
+
+}  // namespace pickplace::motion

@@ -1,0 +1,413 @@
+// The roadmap of the static lab cell and its lazy search for queries with added obstacles: what
+// the build certifies (checked densely and independently), which query worlds it covers, that
+// every path it returns is valid in the whole query world, each non-success status from a case
+// built for it, and OmplPlanner's use of it.
+#include "pickplace/motion/roadmap.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <optional>
+#include <random>
+
+#include "motion_test_worlds.h"
+#include "pickplace/core/error.h"
+#include "pickplace/motion/forward_kinematics.h"
+#include "pickplace/motion/ompl_planner.h"
+#include "pickplace/testing/test_support.h"
+#include "planning_support.h"
+
+namespace pickplace::motion {
+namespace {
+
+using testing::DenselyValid;
+
+// A small roadmap keeps the dense checks of every edge affordable (the default has 1000 nodes).
+constexpr int kTestNodes = 300;
+constexpr int kTestNeighbors = 8;
+constexpr int kQueries = 200;
+constexpr int kMaxExtraObstacles = 10;
+// Generous: the tests are about validity, planning_benchmark about speed [s].
+constexpr double kBudget = 1.0 * pickplace::testing::kTimeScale;
+
+const RobotModel& Model() {
+  static const RobotModel model = RobotModel::Load();
+  return model;
+}
+
+RoadmapOptions TestOptions() {
+  RoadmapOptions options;
+  options.nodes = kTestNodes;
+  options.neighbors = kTestNeighbors;
+  return options;
+}
+
+const std::shared_ptr<const Roadmap>& LabRoadmap() {
+  static const std::shared_ptr<const Roadmap> roadmap =
+      Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), TestOptions());
+  return roadmap;
+}
+
+// The lab world with `extras` random obstacles appended (what a roadmap of the lab covers).
+std::shared_ptr<CollisionChecker> QueryChecker(int extras, std::mt19937_64& rng) {
+  CollisionWorld world = testing::LabWorld();
+  testing::AddRandomObstacles(&world, extras, rng);
+  return std::make_shared<CollisionChecker>(Model(), std::move(world));
+}
+
+bool BoxContains(const Eigen::AlignedBox3d& outer, const Eigen::AlignedBox3d& inner) {
+  constexpr double kRounding = 1e-9;  // [mm]
+  return (inner.min().array() >= outer.min().array() - kRounding).all() &&
+         (inner.max().array() <= outer.max().array() + kRounding).all();
+}
+
+Eigen::AlignedBox3d PointsBox(const Shape& shape) {
+  // The box of a posed capsule or box, from its extreme points (independent of roadmap.cc).
+  Eigen::AlignedBox3d box;
+  if (const auto* c = std::get_if<Capsule>(&shape)) {
+    for (const Eigen::Vector3d& p : {c->a, c->b}) {
+      box.extend(Eigen::Vector3d(p.array() - c->radius));
+      box.extend(Eigen::Vector3d(p.array() + c->radius));
+    }
+  } else {
+    const Box& b = std::get<Box>(shape);
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d sign(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1);
+      box.extend(Eigen::Vector3d(b.base_T_box * b.half_size.cwiseProduct(sign)));
+    }
+  }
+  return box;
+}
+
+TEST(RoadmapTest, BuildCertifiesEveryNodeAndEdge) {
+  const CollisionChecker cell(Model(), testing::LabWorld());
+  RoadmapSummary summary;
+  const std::shared_ptr<const Roadmap> roadmap = Roadmap::Build(cell, TestOptions(), &summary);
+  EXPECT_EQ(summary.nodes, kTestNodes);
+  EXPECT_EQ(roadmap->num_nodes(), kTestNodes);
+  EXPECT_GE(summary.samples, kTestNodes);
+  EXPECT_EQ(summary.edges, roadmap->num_edges());
+  EXPECT_LE(summary.edges, summary.candidate_edges);
+  // At least every node's nearest neighbour pairs are candidates, at most all k of them.
+  EXPECT_GE(summary.candidate_edges, kTestNodes / 2);
+  EXPECT_LE(summary.candidate_edges, kTestNodes * kTestNeighbors);
+  EXPECT_GE(summary.components, 1);
+  EXPECT_LE(summary.largest_component, kTestNodes);
+  // The lab cell's free space is one piece, and the roadmap says so.
+  EXPECT_GT(summary.largest_component, kTestNodes * 9 / 10) << summary.BriefReport();
+
+  std::string why;
+  for (int i = 0; i < roadmap->num_nodes(); ++i) {
+    ASSERT_TRUE(cell.IsValid(roadmap->node(i))) << "node " << i;
+  }
+  std::vector<int> degree(roadmap->num_nodes(), 0);
+  for (int e = 0; e < roadmap->num_edges(); ++e) {
+    const Roadmap::Edge& edge = roadmap->edge(e);
+    ASSERT_LT(edge.a, edge.b);
+    EXPECT_NEAR(edge.length, (roadmap->node(edge.a) - roadmap->node(edge.b)).norm(), 1e-12);
+    ASSERT_TRUE(DenselyValid(cell, {roadmap->node(edge.a), roadmap->node(edge.b)},
+                             PathInterpolation::kLinear, &why))
+        << "edge " << e << ": " << why;
+    ++degree[edge.a];
+    ++degree[edge.b];
+  }
+  // The adjacency lists every edge at both of its nodes.
+  for (int i = 0; i < roadmap->num_nodes(); ++i) {
+    EXPECT_EQ(roadmap->incidence_end(i) - roadmap->incidence_begin(i), degree[i]);
+    for (const Roadmap::Incidence* it = roadmap->incidence_begin(i);
+         it != roadmap->incidence_end(i); ++it) {
+      const Roadmap::Edge& edge = roadmap->edge(it->edge);
+      EXPECT_TRUE((edge.a == i && edge.b == it->neighbor) ||
+                  (edge.b == i && edge.a == it->neighbor));
+    }
+  }
+}
+
+TEST(RoadmapTest, BoxesHoldTheBodiesAtNodesAndAlongEdges) {
+  const Roadmap& roadmap = *LabRoadmap();
+  const ArmCollisionModel arm(Model());
+  const ArmBody bodies[] = {ArmBody::kUpperArm, ArmBody::kForearm, ArmBody::kGripper};
+  const auto check = [&](const JointVector& q, const Roadmap::BodyBoxes& boxes) {
+    const PosedArm posed = arm.Pose(q);
+    for (int b = 0; b < Roadmap::kMovingBodies; ++b) {
+      if (!BoxContains(boxes[b], PointsBox(posed.Body(bodies[b])))) return false;
+    }
+    return true;
+  };
+  for (int i = 0; i < roadmap.num_nodes(); ++i) {
+    EXPECT_TRUE(check(roadmap.node(i), roadmap.node_boxes(i))) << "node " << i;
+  }
+  constexpr int kSamplesPerEdge = 16;
+  for (int e = 0; e < roadmap.num_edges(); ++e) {
+    const Roadmap::Edge& edge = roadmap.edge(e);
+    for (int k = 0; k <= kSamplesPerEdge; ++k) {
+      const double s = static_cast<double>(k) / kSamplesPerEdge;
+      const JointVector q =
+          roadmap.node(edge.a) + s * (roadmap.node(edge.b) - roadmap.node(edge.a));
+      ASSERT_TRUE(check(q, roadmap.edge_boxes(e))) << "edge " << e << " at " << s;
+    }
+  }
+}
+
+TEST(RoadmapTest, BuildIsDeterministicAndNearestIsExact) {
+  const CollisionChecker cell(Model(), testing::LabWorld());
+  RoadmapOptions options = TestOptions();
+  options.nodes = 100;
+  const auto a = Roadmap::Build(cell, options);
+  const auto b = Roadmap::Build(cell, options);
+  ASSERT_EQ(a->num_nodes(), b->num_nodes());
+  ASSERT_EQ(a->num_edges(), b->num_edges());
+  for (int i = 0; i < a->num_nodes(); ++i) EXPECT_EQ(a->node(i), b->node(i));
+  options.seed += 1;
+  const auto c = Roadmap::Build(cell, options);
+  EXPECT_NE(a->node(0), c->node(0));
+
+  std::mt19937_64 rng(pickplace::testing::TestSeed());
+  std::vector<int> nearest, order(a->num_nodes());
+  for (int trial = 0; trial < 50; ++trial) {
+    const JointVector q = testing::RandomWithinLimits(Model(), rng);
+    const int k = 1 + trial % 20;
+    a->Nearest(q, k, &nearest);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
+      return (a->node(x) - q).squaredNorm() < (a->node(y) - q).squaredNorm();
+    });
+    ASSERT_EQ(static_cast<int>(nearest.size()), k);
+    for (int i = 0; i < k; ++i) {
+      EXPECT_DOUBLE_EQ((a->node(nearest[i]) - q).squaredNorm(),
+                       (a->node(order[i]) - q).squaredNorm());
+    }
+  }
+}
+
+TEST(RoadmapTest, CoversOnlyTheSameArmAndWorldsThatStartWithItsObjects) {
+  const Roadmap& roadmap = *LabRoadmap();
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 1);
+  std::string why;
+  EXPECT_TRUE(roadmap.Covers(*QueryChecker(0, rng), &why)) << why;
+  EXPECT_TRUE(roadmap.Covers(*QueryChecker(kMaxExtraObstacles, rng), &why)) << why;
+
+  // An object missing, or one moved by a micrometre.
+  CollisionWorld fewer = testing::LabWorld();
+  fewer.objects.pop_back();
+  EXPECT_FALSE(roadmap.Covers(CollisionChecker(Model(), fewer), &why));
+  EXPECT_NE(why.find("fewer"), std::string::npos) << why;
+  CollisionWorld moved = testing::LabWorld();
+  const int o = moved.size() - 1;
+  std::visit(
+      [](auto& shape) {
+        using T = std::decay_t<decltype(shape)>;
+        if constexpr (std::is_same_v<T, Sphere>) shape.center.x() += 1e-3;
+        if constexpr (std::is_same_v<T, Capsule>) shape.a.x() += 1e-3;
+        if constexpr (std::is_same_v<T, Box>) shape.base_T_box.translation().x() += 1e-3;
+        if constexpr (std::is_same_v<T, Cylinder>) shape.base_T_cylinder.translation().x() += 1e-3;
+        if constexpr (std::is_same_v<T, HalfSpace>) shape.offset += 1e-3;
+      },
+      moved.objects[o].shape);
+  EXPECT_FALSE(roadmap.Covers(CollisionChecker(Model(), moved), &why));
+  EXPECT_NE(why.find(moved.objects[o].name), std::string::npos) << why;
+
+  // A larger margin, or a held ball.
+  RobotDescription wider = Model().description();
+  wider.collision.clearance += 1.0;
+  EXPECT_FALSE(roadmap.Covers(CollisionChecker(RobotModel(wider), testing::LabWorld()), &why));
+  EXPECT_NE(why.find("arm"), std::string::npos) << why;
+  auto holding = QueryChecker(2, rng);
+  holding->set_grasp({-1, 10.0});
+  EXPECT_FALSE(roadmap.Covers(*holding, &why));
+  EXPECT_NE(why.find("holds a ball"), std::string::npos) << why;
+  EXPECT_THROW({ RoadmapSearch search(LabRoadmap(), holding); }, Error);
+}
+
+TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
+  const uint64_t seed = pickplace::testing::TestSeed();
+  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
+  std::mt19937_64 rng(seed);
+  int found = 0, needed_added_checks = 0;
+  for (int i = 0; i < kQueries; ++i) {
+    const auto checker = QueryChecker(i % (kMaxExtraObstacles + 1), rng);
+    const auto start = testing::RandomValidConfiguration(*checker, rng);
+    const auto goal = testing::RandomValidConfiguration(*checker, rng);
+    if (!start || !goal) continue;
+    RoadmapSearch search(LabRoadmap(), checker);
+    const RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
+    ASSERT_TRUE(r.status == RoadmapSearchStatus::kFound || r.status == RoadmapSearchStatus::kNoPath)
+        << ToString(r.status);
+    if (!r.ok()) continue;
+    ++found;
+    needed_added_checks += r.nodes_checked > 0;
+    ASSERT_GE(r.path.size(), 3u);
+    EXPECT_EQ(r.path.front(), *start);
+    EXPECT_EQ(r.path.back(), *goal);
+    EXPECT_EQ(r.goal_index, 0);
+    EXPECT_GE(r.searches, 1);
+    EXPECT_GE(r.connections_checked, 2);
+    std::string why;
+    EXPECT_TRUE(DenselyValid(*checker, r.path, PathInterpolation::kLinear, &why))
+        << "query " << i << ": " << why;
+
+    std::vector<JointVector> straight = r.path;
+    search.Shortcut(&straight, Termination(kBudget));
+    ASSERT_GE(straight.size(), 2u);
+    EXPECT_LE(straight.size(), r.path.size());
+    EXPECT_EQ(straight.front(), *start);
+    EXPECT_EQ(straight.back(), *goal);
+    EXPECT_LE(PathLength(straight), PathLength(r.path) + 1e-9);
+    EXPECT_TRUE(DenselyValid(*checker, straight, PathInterpolation::kLinear, &why))
+        << "query " << i << " shortcut: " << why;
+  }
+  RecordProperty("found", found);
+  // Random obstacles can wall a start or goal off; most queries are connected.
+  EXPECT_GE(found, kQueries * 3 / 4);
+  EXPECT_GT(needed_added_checks, kQueries / 2);
+}
+
+TEST(RoadmapSearchTest, SeveralGoalsAndTheExemptBall) {
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 2);
+  // A world with room for the arm (an obstacle over the shoulder leaves none).
+  std::shared_ptr<CollisionChecker> checker;
+  std::optional<JointVector> touch;
+  for (int attempt = 0; attempt < 20 && !touch; ++attempt) {
+    checker = QueryChecker(4, rng);
+    touch = testing::RandomValidConfiguration(*checker, rng);
+  }
+  ASSERT_TRUE(touch.has_value());
+  // A ball in the added objects, exempt: configurations touching it are valid, and so is a path.
+  const JointVector q_touch = *touch;
+  const PosedArm posed = checker->arm().Pose(q_touch);
+  CollisionWorld world = checker->world();
+  const int ball = world.AddBall("ball", posed.gripper.base_T_box.translation(), 12.0);
+  auto with_ball = std::make_shared<CollisionChecker>(Model(), std::move(world));
+  ASSERT_FALSE(with_ball->IsValid(q_touch));
+  with_ball->set_grasp({ball, 0.0});
+  ASSERT_TRUE(with_ball->IsValid(q_touch));
+  RoadmapSearch search(LabRoadmap(), with_ball);
+  const auto start = testing::RandomValidConfiguration(*with_ball, rng);
+  const auto other = testing::RandomValidConfiguration(*with_ball, rng);
+  ASSERT_TRUE(start && other);
+  const RoadmapSearchResult r = search.FindPath(*start, {*other, q_touch}, Termination(kBudget));
+  ASSERT_TRUE(r.ok()) << ToString(r.status);
+  ASSERT_TRUE(r.goal_index == 0 || r.goal_index == 1);
+  EXPECT_EQ(r.path.back(), r.goal_index == 0 ? *other : q_touch);
+  std::string why;
+  EXPECT_TRUE(DenselyValid(*with_ball, r.path, PathInterpolation::kLinear, &why)) << why;
+}
+
+TEST(RoadmapSearchTest, EachFailureHasACaseBuiltForIt) {
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 3);
+  auto checker = QueryChecker(0, rng);  // the lab cell alone: plenty of room
+  const auto q_start = testing::RandomValidConfiguration(*checker, rng);
+  const auto q_goal = testing::RandomValidConfiguration(*checker, rng);
+  ASSERT_TRUE(q_start && q_goal);
+  const JointVector start = *q_start, goal = *q_goal;
+  {  // No time at all.
+    RoadmapSearch search(LabRoadmap(), checker);
+    EXPECT_EQ(search.FindPath(start, {goal}, Termination(0.0)).status,
+              RoadmapSearchStatus::kTerminated);
+  }
+  {  // The arm picked a ball up after set-up: the roadmap no longer covers the checker.
+    RoadmapSearch search(LabRoadmap(), checker);
+    checker->set_grasp({-1, 10.0});
+    EXPECT_EQ(search.FindPath(start, {goal}, Termination(kBudget)).status,
+              RoadmapSearchStatus::kNotCovered);
+    checker->set_grasp({});
+    EXPECT_TRUE(search.FindPath(start, {goal}, Termination(kBudget)).ok());
+  }
+  {  // A two-node roadmap whose nodes an added obstacle blocks: every path needs one of them.
+    RoadmapOptions tiny;
+    tiny.nodes = 2;
+    tiny.neighbors = 1;
+    const auto roadmap = Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), tiny);
+    CollisionWorld world = testing::LabWorld();
+    const ArmCollisionModel arm(Model());
+    for (int i = 0; i < 2; ++i) {
+      world.Add("blocker", ObjectKind::kObstacle,
+                Sphere{arm.Pose(roadmap->node(i)).gripper.base_T_box.translation(), 5.0});
+    }
+    auto blocked = std::make_shared<CollisionChecker>(Model(), std::move(world));
+    const auto a = testing::RandomValidConfiguration(*blocked, rng);
+    const auto b = testing::RandomValidConfiguration(*blocked, rng);
+    ASSERT_TRUE(a && b);
+    RoadmapSearch search(roadmap, blocked);
+    const RoadmapSearchResult r = search.FindPath(*a, {*b}, Termination(kBudget));
+    EXPECT_EQ(r.status, RoadmapSearchStatus::kNoPath);
+    EXPECT_TRUE(r.path.empty());
+    EXPECT_EQ(r.nodes_checked, 2);
+  }
+}
+
+TEST(RoadmapOptionsTest, RejectsBadValuesNamingTheField) {
+  const auto expect_invalid = [](RoadmapOptions o, const std::string& field) {
+    std::string why;
+    EXPECT_FALSE(o.IsValid(&why)) << field;
+    EXPECT_NE(why.find(field), std::string::npos) << why;
+    EXPECT_THROW(Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), o), Error);
+  };
+  RoadmapOptions o;
+  std::string why;
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  o.nodes = 1;
+  expect_invalid(o, "nodes");
+  o = {};
+  o.neighbors = 0;
+  expect_invalid(o, "neighbors");
+  o = {};
+  o.connect_neighbors = 1000;
+  expect_invalid(o, "connect_neighbors");
+  o = {};
+  o.search_weight = std::nan("");
+  expect_invalid(o, "search_weight");
+  o = {};
+  o.search_weight = 0.5;
+  expect_invalid(o, "search_weight");
+  o = {};
+  o.max_samples_per_node = 0;
+  expect_invalid(o, "max_samples_per_node");
+  // A checker that ignores an object cannot certify for one that does not.
+  CollisionChecker partial(Model(), testing::LabWorld());
+  partial.SetObjectActive(0, false);
+  EXPECT_THROW(Roadmap::Build(partial, TestOptions()), Error);
+}
+
+TEST(OmplPlannerRoadmapTest, UsedWhereItCoversAndValidEverywhere) {
+  const uint64_t seed = pickplace::testing::TestSeed();
+  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
+  std::mt19937_64 rng(seed + 4);
+  OmplPlanner planner;
+  planner.set_roadmap(LabRoadmap());
+  int by_roadmap = 0;
+  constexpr int kPlannerQueries = kQueries / 2;  // each also runs the direct check and detours
+  for (int i = 0; i < kPlannerQueries; ++i) {
+    const auto checker = QueryChecker(kMaxExtraObstacles / 2 + i % 6, rng);
+    planner.Setup(checker);
+    EXPECT_EQ(planner.roadmap_unused_reason(), "");
+    const auto start = testing::RandomValidConfiguration(*checker, rng);
+    const auto goal = testing::RandomValidConfiguration(*checker, rng);
+    if (!start || !goal) continue;
+    const PlanResult r = planner.Solve({*start, {*goal}, {}}, Termination(kBudget / 10));
+    if (!r.ok()) continue;
+    by_roadmap += r.message == "roadmap";
+    EXPECT_EQ(r.path.front(), *start);
+    EXPECT_EQ(r.path.back(), *goal);
+    std::string why;
+    EXPECT_TRUE(DenselyValid(*checker, r.path, r.interpolation, &why))
+        << r.BriefReport() << ": " << why;
+  }
+  EXPECT_GT(by_roadmap, kPlannerQueries / 20);
+
+  // A world the roadmap does not cover: the planner says why and plans without it.
+  CollisionWorld other;
+  other.Add("table", ObjectKind::kTable, HalfSpace{Eigen::Vector3d::UnitZ(), -6.0});
+  planner.Setup(std::make_shared<CollisionChecker>(Model(), std::move(other)));
+  EXPECT_NE(planner.roadmap_unused_reason(), "");
+  const JointVector a(-1.0, 0.2, 0.1), b(1.0, 0.2, 0.1);
+  const PlanResult r = planner.Solve({a, {b}, {}}, Termination(kBudget));
+  EXPECT_TRUE(r.ok()) << r.BriefReport();
+  EXPECT_NE(r.message, "roadmap");
+}
+
+}  // namespace
+}  // namespace pickplace::motion
