@@ -73,34 +73,6 @@ double SphereGap(const Sphere& a, const Sphere& b) {
   return (a.center - b.center).norm() - a.radius - b.radius;
 }
 
-// The axis-aligned box around a bounded shape. Tall and flat objects (the mast, the plate) have
-// bounding spheres far larger than themselves; their boxes are tight.
-Eigen::AlignedBox3d BoundingBox(const Shape& shape) {
-  struct Visitor {
-    Eigen::AlignedBox3d operator()(const Sphere& s) const {
-      return {s.center.array() - s.radius, s.center.array() + s.radius};
-    }
-    Eigen::AlignedBox3d operator()(const Capsule& c) const {
-      return {c.a.cwiseMin(c.b).array() - c.radius, c.a.cwiseMax(c.b).array() + c.radius};
-    }
-    Eigen::AlignedBox3d operator()(const Box& b) const {
-      const Vector3d extent = b.base_T_box.linear().cwiseAbs() * b.half_size;
-      return {b.base_T_box.translation() - extent, b.base_T_box.translation() + extent};
-    }
-    Eigen::AlignedBox3d operator()(const Cylinder& c) const {
-      // Along base axis i the axis contributes |z_i| h, the disc r sqrt(1 - z_i^2).
-      const Vector3d z = c.base_T_cylinder.linear().col(2);
-      const Vector3d disc = (Vector3d::Ones() - z.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
-      const Vector3d extent = c.half_length * z.cwiseAbs() + c.radius * disc;
-      return {c.base_T_cylinder.translation() - extent, c.base_T_cylinder.translation() + extent};
-    }
-    Eigen::AlignedBox3d operator()(const HalfSpace&) const {
-      return {Vector3d::Constant(-kInf), Vector3d::Constant(kInf)};
-    }
-  };
-  return std::visit(Visitor{}, shape);
-}
-
 // Whether two axis-aligned boxes are farther apart than `threshold` [mm] (squared, no square
 // roots; disjoint boxes beat any negative threshold).
 bool BoxesBeyond(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b, double threshold) {

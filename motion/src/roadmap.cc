@@ -76,21 +76,14 @@ std::string ArmDifference(const RobotDescription& a, const RobotDescription& b) 
   return "";
 }
 
-Eigen::AlignedBox3d CapsuleBox(const Capsule& c) {
-  return {c.a.cwiseMin(c.b).array() - c.radius, c.a.cwiseMax(c.b).array() + c.radius};
-}
-
-Eigen::AlignedBox3d BoxBox(const Box& b) {
-  const Eigen::Vector3d extent = b.base_T_box.linear().cwiseAbs() * b.half_size;
-  return {b.base_T_box.translation() - extent, b.base_T_box.translation() + extent};
-}
-
 constexpr std::array<ArmBody, Roadmap::kMovingBodies> kMoving = {
     ArmBody::kUpperArm, ArmBody::kForearm, ArmBody::kGripper};
 
 Roadmap::BodyBoxes PosedBoxes(const ArmCollisionModel& arm, const JointVector& q) {
   const PosedArm posed = arm.Pose(q);
-  return {CapsuleBox(posed.upper_arm), CapsuleBox(posed.forearm), BoxBox(posed.gripper)};
+  Roadmap::BodyBoxes boxes;
+  for (int b = 0; b < Roadmap::kMovingBodies; ++b) boxes[b] = BoundingBox(posed.Body(kMoving[b]));
+  return boxes;
 }
 
 int Find(std::vector<int>& parent, int i) {

@@ -324,4 +324,32 @@ Sphere BoundingSphere(const Shape& shape) {
   return std::visit(Visitor{}, shape);
 }
 
+Eigen::AlignedBox3d BoundingBox(const Shape& shape) {
+  struct Visitor {
+    Eigen::AlignedBox3d operator()(const Sphere& s) const {
+      return {s.center.array() - s.radius, s.center.array() + s.radius};
+    }
+    Eigen::AlignedBox3d operator()(const Capsule& c) const {
+      return {c.a.cwiseMin(c.b).array() - c.radius, c.a.cwiseMax(c.b).array() + c.radius};
+    }
+    Eigen::AlignedBox3d operator()(const Box& b) const {
+      const Eigen::Vector3d extent = b.base_T_box.linear().cwiseAbs() * b.half_size;
+      return {b.base_T_box.translation() - extent, b.base_T_box.translation() + extent};
+    }
+    Eigen::AlignedBox3d operator()(const Cylinder& c) const {
+      // Along base axis i the axis contributes |z_i| h, the disc r sqrt(1 - z_i^2).
+      const Eigen::Vector3d z = c.base_T_cylinder.linear().col(2);
+      const Eigen::Vector3d disc =
+          (Eigen::Vector3d::Ones() - z.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+      const Eigen::Vector3d extent = c.half_length * z.cwiseAbs() + c.radius * disc;
+      return {c.base_T_cylinder.translation() - extent, c.base_T_cylinder.translation() + extent};
+    }
+    Eigen::AlignedBox3d operator()(const HalfSpace&) const {
+      return {Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity()),
+              Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity())};
+    }
+  };
+  return std::visit(Visitor{}, shape);
+}
+
 }  // namespace pickplace::motion

@@ -69,5 +69,9 @@ ShapeDistanceResult ShapeDistance(const Shape& a, const Shape& b);
 
 // The smallest sphere this code knows that contains the shape; a half-space's is infinite.
 Sphere BoundingSphere(const Shape& shape);
+// The axis-aligned box around the shape in the base frame [mm]; a half-space's is infinite. Tall
+// and flat objects (the mast, the plate) have bounding spheres far larger than themselves; their
+// boxes are tight.
+Eigen::AlignedBox3d BoundingBox(const Shape& shape);
 
 }  // namespace pickplace::motion
