@@ -151,6 +151,9 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
   if (checker.grasp().held_radius > 0.0) {
     throw Error("Roadmap::Build: the checker holds a ball; build on the empty-handed arm");
   }
+  if (!checker.options().self_collision) {
+    throw Error("Roadmap::Build: the checker ignores arm-arm pairs (self_collision off)");
+  }
   for (int o = 0; o < checker.world().size(); ++o) {
     if (o == checker.grasp().exempt_object || !checker.object_active(o)) {
       throw Error(fmt::format(
@@ -160,6 +163,7 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
   }
   const Stopwatch clock;
   std::shared_ptr<Roadmap> map(new Roadmap(checker.robot(), checker.world(), options));
+  map->backend_ = checker.options().backend;
   RoadmapSummary s;
 
   // Nodes: uniform samples within the limits that the cell's checker accepts.
@@ -274,6 +278,11 @@ bool Roadmap::Covers(const CollisionChecker& checker, std::string* why) const {
   const std::string arm = ArmDifference(robot_.description(), checker.robot().description());
   if (!arm.empty()) return fail("the arm differs from the roadmap's: " + arm);
   if (checker.grasp().held_radius > 0.0) return fail("the arm holds a ball");
+  // Backends may differ slightly where they are close (FCL's box-box GJK can overestimate).
+  if (checker.options().backend != backend_) {
+    return fail(fmt::format("the distance backend is {}, the roadmap's {}",
+                            ToString(checker.options().backend), ToString(backend_)));
+  }
   if (checker.world().size() < world_.size()) {
     return fail(fmt::format("the world has {} objects, fewer than the roadmap's {}",
                             checker.world().size(), world_.size()));

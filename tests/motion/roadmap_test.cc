@@ -215,6 +215,10 @@ TEST(RoadmapTest, CoversOnlyTheSameArmAndWorldsThatStartWithItsObjects) {
   wider.collision.clearance += 1.0;
   EXPECT_FALSE(roadmap.Covers(CollisionChecker(RobotModel(wider), testing::LabWorld()), &why));
   EXPECT_NE(why.find("arm"), std::string::npos) << why;
+  CollisionOptions fcl;
+  fcl.backend = DistanceBackend::kFcl;
+  EXPECT_FALSE(roadmap.Covers(CollisionChecker(Model(), testing::LabWorld(), fcl), &why));
+  EXPECT_NE(why.find("backend"), std::string::npos) << why;
   auto holding = QueryChecker(2, rng);
   holding->set_grasp({-1, 10.0});
   EXPECT_FALSE(roadmap.Covers(*holding, &why));
@@ -370,6 +374,11 @@ TEST(RoadmapOptionsTest, RejectsBadValuesNamingTheField) {
   CollisionChecker partial(Model(), testing::LabWorld());
   partial.SetObjectActive(0, false);
   EXPECT_THROW(Roadmap::Build(partial, TestOptions()), Error);
+  CollisionOptions no_self;
+  no_self.self_collision = false;
+  EXPECT_THROW(
+      Roadmap::Build(CollisionChecker(Model(), testing::LabWorld(), no_self), TestOptions()),
+      Error);
 }
 
 TEST(OmplPlannerRoadmapTest, UsedWhereItCoversAndValidEverywhere) {

@@ -76,16 +76,18 @@ struct RoadmapSummary {
 
 class Roadmap {
  public:
-  // Samples and connects a roadmap certified against `checker`'s world, grasp state and active
-  // objects. Throws pickplace::Error when the options are invalid or the checker holds a ball.
+  // Samples and connects a roadmap certified against `checker`'s world. Throws pickplace::Error
+  // when the options are invalid, or when the checker holds a ball, ignores an object or the
+  // arm-arm pairs (what it certifies must hold for every checker Covers() accepts).
   static std::shared_ptr<const Roadmap> Build(const CollisionChecker& checker,
                                               const RoadmapOptions& options = RoadmapOptions(),
                                               RoadmapSummary* summary = nullptr);
 
   // Whether the certification carries over to `checker`: the same arm description (DH rows,
-  // limits, collision volumes and margins), no held ball, and its world's first objects are this
-  // roadmap's objects, in order and with the same kinds and shapes (an object it ignores, exempt or
-  // inactive, only removes obstacles). `why` (may be null) receives the first difference.
+  // limits, collision volumes and margins) and distance backend, no held ball, and its world's
+  // first objects are this roadmap's objects, in order and with the same kinds and shapes (an
+  // object it ignores, exempt or inactive, only removes obstacles). `why` (may be null) receives
+  // the first difference.
   bool Covers(const CollisionChecker& checker, std::string* why = nullptr) const;
 
   const RoadmapOptions& options() const { return options_; }
@@ -123,6 +125,7 @@ class Roadmap {
   RobotModel robot_;
   CollisionWorld world_;
   RoadmapOptions options_;
+  DistanceBackend backend_ = DistanceBackend::kPrimitives;  // of the certifying checker
   std::vector<JointVector> nodes_;
   std::vector<Edge> edges_;
   std::vector<int> offsets_;  // size num_nodes() + 1
