@@ -30,14 +30,18 @@ inline const RobotModel& Rbe3001Model() {
 }
 
 inline std::vector<PlanningQuery> MakePlanningQueries(int count, uint64_t seed = kPlanningSeed) {
-  std::mt19937_64 rng(seed);
   std::vector<PlanningQuery> queries;
   // The sampling planner alone (as when the workload was defined): detours would admit the same
-  // feasible queries, but the set must not change with the planner being measured.
+  // feasible queries, but the set must not change with the planner being measured. OMPL is seeded
+  // (when this is the process's first planner; OMPL seeds globally) so certification repeats.
   OmplPlannerOptions certifier_options;
   certifier_options.try_detours = false;
+  certifier_options.seed = seed;
   OmplPlanner certifier(certifier_options);
-  while (static_cast<int>(queries.size()) < count) {
+  for (uint64_t draw = 0; static_cast<int>(queries.size()) < count; ++draw) {
+    // Each draw its own stream: a world redrawn because certification failed (it is timed, so a
+    // hard query can pass in one run and not in another) changes no other query.
+    std::mt19937_64 rng(seed + draw);
     PlanningQuery q;
     q.extra_obstacles = static_cast<int>(queries.size()) % (kMaxExtraObstacles + 1);
     CollisionWorld world = testing::LabWorld();

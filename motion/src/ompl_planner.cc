@@ -405,9 +405,11 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
     if (found.ok()) {
       result.solve_time_s = total.ElapsedSeconds();
       const Stopwatch simplify;
-      // The roadmap's own shortcutting: it checks the added objects first, where OMPL's
-      // simplifier would check the whole world for every candidate.
-      roadmap_search_->Shortcut(&found.path, termination);
+      // The roadmap's own shortcutting (halving, then farthest-visible: a roadmap path's many
+      // short edges go in a few checks); the start-goal segment is known to collide when the
+      // direct check ran.
+      roadmap_search_->Shortcut(&found.path, termination, /*ends_known_invalid=*/
+                                options_.try_direct);
       result.simplify_time_s = simplify.ElapsedSeconds();
       result.status = PlanStatus::kSuccess;
       result.path = std::move(found.path);

@@ -24,6 +24,11 @@ constexpr int kMaxNeighbors = 64;
 constexpr int kPopsPerTerminationCheck = 64;
 // Beyond this the weighted search is a greedy best-first search in all but name.
 constexpr double kMaxSearchWeight = 10.0;
+// Pieces an edge's bounding boxes are built from: the bodies are posed at the ends of each, and
+// the boxes grown by how far a point can get within half a piece, an eighth of the edge's sweep
+// bound with 4 pieces (the bodies' whole sweep bound before: most edges near an added object
+// then failed the box test for nothing). More poses add set-up time for little.
+constexpr int kEdgeBoxPieces = 4;
 
 // Exact equality of two shapes' parameters: the roadmap's certification holds only for the very
 // same object.
@@ -215,8 +220,10 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
     map->adjacency_[fill[edge.b]++] = {edge.a, e};
   }
 
-  // Bounding boxes: a node's bodies; an edge's bodies at both ends, grown by how far any of their
-  // points can move along it (ArmCollisionModel::SweepRate).
+  // Bounding boxes: a node's bodies; an edge's bodies at kEdgeBoxPieces + 1 evenly spaced
+  // configurations along it, grown by how far any of their points can get from the nearer of
+  // them: a point that moves at most L along the edge (ArmCollisionModel::SweepRate) stays within
+  // L / (2 kEdgeBoxPieces) of one of them.
   const ArmCollisionModel arm(model);
   map->node_boxes_.reserve(n);
   for (const JointVector& q : map->nodes_) map->node_boxes_.push_back(PosedBoxes(arm, q));
@@ -224,13 +231,21 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
   for (int b = 0; b < kMovingBodies; ++b) rates[b] = arm.SweepRate(kMoving[b]);
   map->edge_boxes_.reserve(map->num_edges());
   for (const Edge& e : map->edges_) {
-    const JointVector travel = (map->nodes_[e.a] - map->nodes_[e.b]).cwiseAbs();
-    BodyBoxes boxes;
+    const JointVector& qa = map->nodes_[e.a];
+    const JointVector& qb = map->nodes_[e.b];
+    const JointVector travel = (qa - qb).cwiseAbs();
+    BodyBoxes boxes = map->node_boxes_[e.a];
+    for (int k = 1; k <= kEdgeBoxPieces; ++k) {
+      const BodyBoxes at = k == kEdgeBoxPieces
+                               ? map->node_boxes_[e.b]
+                               : PosedBoxes(arm, qa + (static_cast<double>(k) / kEdgeBoxPieces) *
+                                                          (qb - qa));
+      for (int b = 0; b < kMovingBodies; ++b) boxes[b].extend(at[b]);
+    }
     for (int b = 0; b < kMovingBodies; ++b) {
-      const double sweep = rates[b].dot(travel);
-      boxes[b] = map->node_boxes_[e.a][b].merged(map->node_boxes_[e.b][b]);
-      boxes[b].min().array() -= sweep;
-      boxes[b].max().array() += sweep;
+      const double reach = rates[b].dot(travel) / (2.0 * kEdgeBoxPieces);
+      boxes[b].min().array() -= reach;
+      boxes[b].max().array() += reach;
     }
     map->edge_boxes_.push_back(boxes);
   }
@@ -255,6 +270,13 @@ void Roadmap::Nearest(const JointVector& q, int k, std::vector<int>* out) const 
   k = std::min(k, num_nodes());
   out->clear();
   if (k <= 0) return;
+  if (k > kMaxNeighbors) {  // more than the options allow (a caller's own use): sort them all
+    std::vector<std::pair<double, int>> all(num_nodes());
+    for (int i = 0; i < num_nodes(); ++i) all[i] = {(nodes_[i] - q).squaredNorm(), i};
+    std::partial_sort(all.begin(), all.begin() + k, all.end());
+    for (int i = 0; i < k; ++i) out->push_back(all[i].second);
+    return;
+  }
   std::array<std::pair<double, int>, kMaxNeighbors + 1> best;
   int count = 0;
   for (int i = 0; i < num_nodes(); ++i) {
@@ -357,11 +379,6 @@ bool RoadmapSearch::NearAdded(const Roadmap::BodyBoxes& boxes) const {
   return false;
 }
 
-bool RoadmapSearch::SegmentValid(const JointVector& a, const JointVector& b) const {
-  if (!added_boxes_.empty() && !added_->IsMotionValid(a, b)) return false;
-  return checker_->IsMotionValid(a, b);
-}
-
 RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
                                             const std::vector<JointVector>& goals,
                                             const Termination& termination) {
@@ -406,9 +423,13 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     for (const JointVector& goal : goals) h = std::min(h, (goal - q).norm());
     return weight * h;
   };
-  // Nodes are checked against the added objects when the search first reaches them: an
-  // obstacle's whole neighbourhood then drops out in one search (checked lazily along paths
-  // instead, each search would remove a few of its nodes and the searches would multiply).
+  // Nodes are checked against the added objects when the search first pops them (reached nodes
+  // outnumber popped ones by about the roadmap's degree): an obstacle's whole neighbourhood then
+  // drops out in one search (checked only along found paths instead, each search would remove a
+  // few of its nodes and the searches would multiply).
+  const auto node_known_invalid = [&](int v) {
+    return node_stamp_[v] == query_ && node_valid_[v] == 0;
+  };
   const auto node_invalid = [&](int v) {
     if (nothing_added) return false;
     if (node_stamp_[v] != query_) {
@@ -454,7 +475,7 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     open.clear();
     for (size_t c = 0; c < first_goal_connection; ++c) {
       const Connection& con = connections[c];
-      if (con.state != 0 && !node_invalid(con.node)) {
+      if (con.state != 0 && !node_known_invalid(con.node)) {
         reach(con.node, con.length, -1, -1 - static_cast<int>(c));
       }
     }
@@ -471,6 +492,7 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
       open.pop_back();
       if (u < 0) break;  // a goal: the first one popped is the best path's
       if (f > cost_[u] + heuristic(map.node(u))) continue;  // a stale entry
+      if (node_invalid(u)) continue;
       if (near_goal_[u] == query_) {
         for (size_t c = first_goal_connection; c < connections.size(); ++c) {
           const Connection& con = connections[c];
@@ -486,7 +508,7 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
       }
       for (const Roadmap::Incidence* it = map.incidence_begin(u); it != map.incidence_end(u);
            ++it) {
-        if (edge_known_invalid(it->edge) || node_invalid(it->neighbor)) continue;
+        if (edge_known_invalid(it->edge) || node_known_invalid(it->neighbor)) continue;
         reach(it->neighbor, cost_[u] + map.edge(it->edge).length, u, it->edge);
       }
     }
@@ -536,43 +558,45 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
   }
 }
 
-void RoadmapSearch::ShortcutSplit(const std::vector<JointVector>& path, int i, int j, int* checks,
-                                  const Termination& termination,
+void RoadmapSearch::ShortcutSplit(const std::vector<JointVector>& path, int i, int j,
+                                  bool known_invalid, int* checks, const Termination& termination,
                                   std::vector<JointVector>* out) const {
   if (j > i + 1 && !termination()) {
-    ++*checks;
-    if (!SegmentValid(path[i], path[j])) {
+    if (!known_invalid) ++*checks;
+    if (known_invalid || !checker_->IsMotionValid(path[i], path[j])) {
       const int m = (i + j) / 2;
-      ShortcutSplit(path, i, m, checks, termination, out);
-      ShortcutSplit(path, m, j, checks, termination, out);
+      ShortcutSplit(path, i, m, false, checks, termination, out);
+      ShortcutSplit(path, m, j, false, checks, termination, out);
       return;
     }
   }
   out->push_back(path[j]);
 }
 
-int RoadmapSearch::Shortcut(std::vector<JointVector>* path, const Termination& termination) {
+int RoadmapSearch::Shortcut(std::vector<JointVector>* path, const Termination& termination,
+                            bool ends_known_invalid) {
   std::vector<JointVector>& p = *path;
   const int n = static_cast<int>(p.size());
   if (n <= 2) return 0;
-  Prepare();
-  // Not covered (a ball held since set-up): the added objects' pre-check is skipped, every
-  // candidate is checked against the whole world alone.
-  if (!SyncAddedObjects()) added_boxes_.clear();
+  // Each candidate is checked against the whole query world at once. Checking the added objects
+  // first, where most candidates fail, cost 9 % more over the lab study's roadmap queries (paired
+  // median): the full check finds those collisions nearly as fast (breadth-first), and a candidate
+  // that passes was checked twice.
   // First halving: the whole path, else each half, and so on (a few checks remove most of a
   // roadmap path's many short edges); then, on what is left, from each kept waypoint to the
   // farthest later one it sees.
   int checks = 0;
   std::vector<JointVector> halved = {p[0]};
-  ShortcutSplit(p, 0, n - 1, &checks, termination, &halved);
+  ShortcutSplit(p, 0, n - 1, ends_known_invalid, &checks, termination, &halved);
   const int m = static_cast<int>(halved.size());
   std::vector<JointVector> out = {halved[0]};
   int i = 0;
   while (i < m - 1) {
     int next = i + 1;
     for (int j = m - 1; j > i + 1 && !termination(); --j) {
+      if (i == 0 && j == m - 1) continue;  // the halving found it invalid (else m == 2)
       ++checks;
-      if (SegmentValid(halved[i], halved[j])) {
+      if (checker_->IsMotionValid(halved[i], halved[j])) {
         next = j;
         break;
       }

@@ -127,7 +127,14 @@ TEST(RoadmapTest, BuildCertifiesEveryNodeAndEdge) {
 }
 
 TEST(RoadmapTest, BoxesHoldTheBodiesAtNodesAndAlongEdges) {
-  const Roadmap& roadmap = *LabRoadmap();
+  // The lab roadmap's short edges, and a sparse roadmap's long ones (over a radian a link's arc
+  // bulges out of its end boxes by more than the growth a box built from the ends alone would
+  // have).
+  RoadmapOptions sparse = TestOptions();
+  sparse.nodes = 8;
+  sparse.neighbors = 7;
+  const auto sparse_roadmap =
+      Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), sparse);
   const ArmCollisionModel arm(Model());
   const ArmBody bodies[] = {ArmBody::kUpperArm, ArmBody::kForearm, ArmBody::kGripper};
   const auto check = [&](const JointVector& q, const Roadmap::BodyBoxes& boxes) {
@@ -137,19 +144,25 @@ TEST(RoadmapTest, BoxesHoldTheBodiesAtNodesAndAlongEdges) {
     }
     return true;
   };
-  for (int i = 0; i < roadmap.num_nodes(); ++i) {
-    EXPECT_TRUE(check(roadmap.node(i), roadmap.node_boxes(i))) << "node " << i;
-  }
-  constexpr int kSamplesPerEdge = 16;
-  for (int e = 0; e < roadmap.num_edges(); ++e) {
-    const Roadmap::Edge& edge = roadmap.edge(e);
-    for (int k = 0; k <= kSamplesPerEdge; ++k) {
-      const double s = static_cast<double>(k) / kSamplesPerEdge;
-      const JointVector q =
-          roadmap.node(edge.a) + s * (roadmap.node(edge.b) - roadmap.node(edge.a));
-      ASSERT_TRUE(check(q, roadmap.edge_boxes(e))) << "edge " << e << " at " << s;
+  double longest_edge = 0.0;
+  for (const Roadmap* roadmap : {LabRoadmap().get(), sparse_roadmap.get()}) {
+    for (int i = 0; i < roadmap->num_nodes(); ++i) {
+      EXPECT_TRUE(check(roadmap->node(i), roadmap->node_boxes(i))) << "node " << i;
+    }
+    constexpr int kSamplesPerEdge = 64;
+    for (int e = 0; e < roadmap->num_edges(); ++e) {
+      const Roadmap::Edge& edge = roadmap->edge(e);
+      longest_edge = std::max(longest_edge, edge.length);
+      for (int k = 0; k <= kSamplesPerEdge; ++k) {
+        const double s = static_cast<double>(k) / kSamplesPerEdge;
+        const JointVector q =
+            roadmap->node(edge.a) + s * (roadmap->node(edge.b) - roadmap->node(edge.a));
+        ASSERT_TRUE(check(q, roadmap->edge_boxes(e)))
+            << roadmap->num_nodes() << "-node roadmap, edge " << e << " at " << s;
+      }
     }
   }
+  EXPECT_GT(longest_edge, 2.0);  // the long edges are there [rad]
 }
 
 TEST(RoadmapTest, BuildIsDeterministicAndNearestIsExact) {
@@ -167,16 +180,18 @@ TEST(RoadmapTest, BuildIsDeterministicAndNearestIsExact) {
 
   std::mt19937_64 rng(pickplace::testing::TestSeed());
   std::vector<int> nearest, order(a->num_nodes());
-  for (int trial = 0; trial < 50; ++trial) {
+  for (int trial = 0; trial < 60; ++trial) {
     const JointVector q = testing::RandomWithinLimits(Model(), rng);
-    const int k = 1 + trial % 20;
+    // Up to the options' limit (64 neighbours) by insertion, beyond it by sorting, and more than
+    // there are nodes.
+    const int k = trial < 50 ? 1 + trial % 20 : (trial < 55 ? 65 + trial : a->num_nodes() + trial);
     a->Nearest(q, k, &nearest);
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
       return (a->node(x) - q).squaredNorm() < (a->node(y) - q).squaredNorm();
     });
-    ASSERT_EQ(static_cast<int>(nearest.size()), k);
-    for (int i = 0; i < k; ++i) {
+    ASSERT_EQ(static_cast<int>(nearest.size()), std::min(k, a->num_nodes())) << "k " << k;
+    for (int i = 0; i < std::min(k, a->num_nodes()); ++i) {
       EXPECT_DOUBLE_EQ((a->node(nearest[i]) - q).squaredNorm(),
                        (a->node(order[i]) - q).squaredNorm());
     }
@@ -230,7 +245,7 @@ TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
   const uint64_t seed = pickplace::testing::TestSeed();
   SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
   std::mt19937_64 rng(seed);
-  int found = 0, needed_added_checks = 0;
+  int found = 0, needed_added_checks = 0, ends_invalid = 0;
   for (int i = 0; i < kQueries; ++i) {
     const auto checker = QueryChecker(i % (kMaxExtraObstacles + 1), rng);
     const auto start = testing::RandomValidConfiguration(*checker, rng);
@@ -254,7 +269,17 @@ TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
         << "query " << i << ": " << why;
 
     std::vector<JointVector> straight = r.path;
-    search.Shortcut(&straight, Termination(kBudget));
+    const int checks = search.Shortcut(&straight, Termination(kBudget));
+    // Told that the start-goal segment collides, the shortcut skips exactly that check and keeps
+    // the same path.
+    if (!checker->IsMotionValid(*start, *goal)) {
+      ++ends_invalid;
+      std::vector<JointVector> told = r.path;
+      EXPECT_EQ(search.Shortcut(&told, Termination(kBudget), /*ends_known_invalid=*/true),
+                checks - 1)
+          << "query " << i;
+      EXPECT_EQ(told, straight) << "query " << i;
+    }
     ASSERT_GE(straight.size(), 2u);
     EXPECT_LE(straight.size(), r.path.size());
     EXPECT_EQ(straight.front(), *start);
@@ -267,6 +292,7 @@ TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
   // Random obstacles can wall a start or goal off; most queries are connected.
   EXPECT_GE(found, kQueries * 3 / 4);
   EXPECT_GT(needed_added_checks, kQueries / 2);
+  EXPECT_GE(ends_invalid, 10);  // the cases the flag is for do occur
 }
 
 TEST(RoadmapSearchTest, SeveralGoalsAndTheExemptBall) {

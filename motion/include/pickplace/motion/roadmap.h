@@ -170,8 +170,11 @@ class RoadmapSearch {
 
   // Straightens a path (valid straight segments, e.g. FindPath's) in place: from each kept
   // waypoint to the farthest later one it reaches with a valid straight segment. Returns the
-  // segments checked.
-  int Shortcut(std::vector<JointVector>* path, const Termination& termination);
+  // segments checked. `ends_known_invalid`: the caller has already found the straight segment
+  // from the path's first to its last waypoint invalid (OmplPlanner's direct check), so it is
+  // not checked again.
+  int Shortcut(std::vector<JointVector>* path, const Termination& termination,
+               bool ends_known_invalid = false);
 
   const Roadmap& roadmap() const { return *roadmap_; }
 
@@ -184,11 +187,11 @@ class RoadmapSearch {
   bool SyncAddedObjects();
   // Whether any box of `boxes` meets an added object's box (then an exact check is needed).
   bool NearAdded(const Roadmap::BodyBoxes& boxes) const;
-  // Both stages of a new segment's check: the added objects (cheap, and where most shortcuts
-  // fail), then the whole query world.
-  bool SegmentValid(const JointVector& a, const JointVector& b) const;
-  void ShortcutSplit(const std::vector<JointVector>& path, int i, int j, int* checks,
-                     const Termination& termination, std::vector<JointVector>* out) const;
+  // The halving stage of Shortcut() on path[i..j]: the segment i -> j (unless known invalid),
+  // else each half; appends the kept waypoints after i.
+  void ShortcutSplit(const std::vector<JointVector>& path, int i, int j, bool known_invalid,
+                     int* checks, const Termination& termination,
+                     std::vector<JointVector>* out) const;
   std::shared_ptr<const Roadmap> roadmap_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<CollisionChecker> added_;  // the query world's objects beyond the roadmap's
