@@ -369,6 +369,7 @@ void RunStudy() {
   std::vector<double> ours_length, ootb_length, ratio_vs_rrtstar;
   std::map<std::string, std::vector<double>> ratio_by_method;
   int ootb_colliding = 0, within_slack = 0, reference_count = 0, direct = 0;
+  int ours_late = 0, ootb_late = 0;  // paths found after the budget
   // Smoothness on the non-direct paths: peaks per interpolation and the NLopt-smoothed spline.
   struct Smooth {
     std::vector<double> duration, acc, jerk, acc_at_common, jerk_at_common;
@@ -393,8 +394,12 @@ void RunStudy() {
     by.cpu_us.push_back(ours.cpu_us.back());
     ++by.total;
     by.solved += r.ok();
+    // "Success within 10 ms": a path found after the budget (the simplification that follows the
+    // trees can overrun it) counts as a failure in the overall rate.
+    const bool in_time = ours.us.back() <= kPlanBudget * 1e6;
+    ours_late += r.ok() && !in_time;
     if (r.ok()) {
-      ++ours.solved;
+      ours.solved += in_time;
       ours_length.push_back(r.length);
       direct += r.path.size() == 2;
     }
@@ -404,8 +409,9 @@ void RunStudy() {
     const std::vector<JointVector> path = baseline.Solve(q.start, q.goal, kPlanBudget);
     ootb.Add(clock);
     ++ootb.total;
+    ootb_late += !path.empty() && ootb.us.back() > kPlanBudget * 1e6;
     if (!path.empty()) {
-      ++ootb.solved;
+      ootb.solved += ootb.us.back() <= kPlanBudget * 1e6;
       ootb_length.push_back(PathLength(path));
       // Does the default discrete check let a collision through between its states?
       for (size_t k = 1; k < path.size(); ++k) {
@@ -446,6 +452,7 @@ void RunStudy() {
     nlopt_alone.solved += n.ok();
 
     SmoothPlanner combined;
+    combined.set_roadmap(roadmap);
     combined.Setup(q.checker);
     clock.Restart();
     const PlanResult c = combined.Solve(request, Termination(kNloptBudget));
@@ -486,7 +493,10 @@ void RunStudy() {
   ours.Print(roadmap != nullptr ? "ours (direct, roadmap, detours, RRT)"
                                 : "ours (direct, detours, RRTConnect)");
   ootb.Print("OMPL default (SimpleSetup)");
-  std::printf("  ours: %d of %d solved queries were the direct segment\n", direct, ours.solved);
+  std::printf("  paths found after the 10 ms budget (not counted as successes): ours %d, OMPL %d\n",
+              ours_late, ootb_late);
+  std::printf("  ours: %d of %d solved queries were the direct segment\n", direct,
+              ours.solved + ours_late);
   for (const auto& [method, latencies] : by_method) {
     latencies.Print(("  ours, " + method).c_str());
   }

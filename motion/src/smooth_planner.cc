@@ -56,8 +56,9 @@ PlanResult SmoothPlanner::Solve(const PlanningRequest& request, const Terminatio
   smooth.goal_index = feasible.goal_index;
   smooth.solve_time_s = feasible.solve_time_s;
   smooth.simplify_time_s = feasible.simplify_time_s + smooth.total_time_s;
-  smooth.message =
-      fmt::format("OMPL path of {} waypoints smoothed: {}", feasible.path.size(), smooth.message);
+  smooth.message = fmt::format("OMPL path ({}) of {} waypoints smoothed: {}",
+                               feasible.message.empty() ? "sampling" : feasible.message,
+                               feasible.path.size(), smooth.message);
   smooth.total_time_s = total.ElapsedSeconds();
   return smooth;
 }

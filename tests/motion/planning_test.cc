@@ -14,6 +14,7 @@
 #include "pickplace/motion/nlopt_planner.h"
 #include "pickplace/motion/ompl_planner.h"
 #include "pickplace/motion/planner.h"
+#include "pickplace/motion/roadmap.h"
 #include "pickplace/motion/smooth_planner.h"
 #include "pickplace/testing/test_support.h"
 #include "planning_support.h"
@@ -312,6 +313,32 @@ TEST(SmoothPlannerTest, DefaultPlannerResultsAreValid) {
   }
   EXPECT_GE(solved, kOptimiserQueries * 90 / 100);
   EXPECT_GT(smoothed, 0);
+}
+
+TEST(SmoothPlannerTest, WithTheCellsRoadmapResultsAreValidAndUseIt) {
+  const std::vector<Query> queries =
+      RandomQueries(kOptimiserQueries, pickplace::testing::TestSeed() + 6);
+  RoadmapOptions options;
+  options.nodes = 300;  // enough for these queries, and quick under the sanitizers
+  SmoothPlanner planner;
+  planner.set_roadmap(Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), options));
+  int solved = 0, through_roadmap = 0;
+  for (const Query& q : queries) {
+    planner.Setup(q.checker);
+    const MotionResult m = PlanMotion(planner, *q.checker, {q.start, {q.goal}, {}},
+                                      TrajectoryOptions(), Termination(kOptimiserBudget));
+    if (!m.ok()) {
+      EXPECT_EQ(m.plan.status, PlanStatus::kNoPathWithinBudget) << m.message;
+      continue;
+    }
+    ++solved;
+    through_roadmap += m.plan.message.find("(roadmap)") != std::string::npos;
+    ExpectValidResult(q, m.plan);
+    std::string why;
+    EXPECT_TRUE(DenselyValid(*q.checker, m.trajectory, &why)) << why;
+  }
+  EXPECT_GE(solved, kOptimiserQueries * 90 / 100);
+  EXPECT_GT(through_roadmap, 0);
 }
 
 // ---- Failure reasons, each from a case built for it ----

@@ -6,7 +6,9 @@
 //   planner.Setup(checker);
 //   const PlanResult r = planner.Solve(request, Termination(0.05));
 //
-// MakePlanner() builds any of the three by kind, as the plan command's --planner selects them.
+// The OMPL stage's message says how it found the path ("direct", "roadmap", a detour's name, or
+// "sampling"). MakePlanner() builds any of the three by kind, as the plan command's --planner
+// selects them.
 #pragma once
 
 #include <memory>
@@ -34,6 +36,11 @@ class SmoothPlanner : public Planner {
   void Clear() override;
   // The OMPL planner's parameters prefixed "ompl.", the optimiser's "nlopt.".
   std::vector<PlannerParameter> Parameters() override;
+  // A roadmap of the static cell for the OMPL stage (OmplPlanner::set_roadmap); call before
+  // Setup(), or Setup() again after.
+  void set_roadmap(std::shared_ptr<const Roadmap> roadmap) {
+    ompl_.set_roadmap(std::move(roadmap));
+  }
 
  private:
   OmplPlanner ompl_;
