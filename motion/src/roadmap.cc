@@ -236,10 +236,10 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
     const JointVector travel = (qa - qb).cwiseAbs();
     BodyBoxes boxes = map->node_boxes_[e.a];
     for (int k = 1; k <= kEdgeBoxPieces; ++k) {
-      const BodyBoxes at = k == kEdgeBoxPieces
-                               ? map->node_boxes_[e.b]
-                               : PosedBoxes(arm, qa + (static_cast<double>(k) / kEdgeBoxPieces) *
-                                                          (qb - qa));
+      const BodyBoxes at =
+          k == kEdgeBoxPieces
+              ? map->node_boxes_[e.b]
+              : PosedBoxes(arm, qa + (static_cast<double>(k) / kEdgeBoxPieces) * (qb - qa));
       for (int b = 0; b < kMovingBodies; ++b) boxes[b].extend(at[b]);
     }
     for (int b = 0; b < kMovingBodies; ++b) {
@@ -561,7 +561,11 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
 void RoadmapSearch::ShortcutSplit(const std::vector<JointVector>& path, int i, int j,
                                   bool known_invalid, int* checks, const Termination& termination,
                                   std::vector<JointVector>* out) const {
-  if (j > i + 1 && !termination()) {
+  if (j > i + 1) {
+    if (termination()) {  // out of time: the waypoints stay (their segments are valid)
+      out->insert(out->end(), path.begin() + i + 1, path.begin() + j + 1);
+      return;
+    }
     if (!known_invalid) ++*checks;
     if (known_invalid || !checker_->IsMotionValid(path[i], path[j])) {
       const int m = (i + j) / 2;

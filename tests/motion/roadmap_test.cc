@@ -326,6 +326,45 @@ TEST(RoadmapSearchTest, SeveralGoalsAndTheExemptBall) {
   EXPECT_TRUE(DenselyValid(*with_ball, r.path, PathInterpolation::kLinear, &why)) << why;
 }
 
+TEST(RoadmapSearchTest, ShortcutOutOfTimeStillGivesAValidPath) {
+  // Stopped after every number of termination polls in turn, the shortcut must return a valid
+  // path: what it has not checked stays as it was.
+  const uint64_t seed = pickplace::testing::TestSeed() + 4;
+  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
+  std::mt19937_64 rng(seed);
+  int paths = 0, stops = 0;
+  for (int i = 0; i < 40 && paths < 8; ++i) {
+    const auto checker = QueryChecker(kMaxExtraObstacles, rng);
+    const auto start = testing::RandomValidConfiguration(*checker, rng);
+    const auto goal = testing::RandomValidConfiguration(*checker, rng);
+    if (!start || !goal || checker->IsMotionValid(*start, *goal)) continue;
+    RoadmapSearch search(LabRoadmap(), checker);
+    const RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
+    if (!r.ok() || r.path.size() < 5) continue;
+    ++paths;
+    std::vector<JointVector> full = r.path;
+    const int all_checks = search.Shortcut(&full, Termination(kBudget));
+    for (int polls = 0; polls <= all_checks + 2; ++polls) {
+      int count = 0;
+      const Termination stop(kBudget, [&] { return count++ >= polls; });
+      std::vector<JointVector> cut = r.path;
+      search.Shortcut(&cut, stop);
+      ++stops;
+      ASSERT_GE(cut.size(), 2u);
+      EXPECT_EQ(cut.front(), *start);
+      EXPECT_EQ(cut.back(), *goal);
+      std::string why;
+      EXPECT_TRUE(DenselyValid(*checker, cut, PathInterpolation::kLinear, &why))
+          << "query " << i << ", stopped after " << polls << " polls: " << why;
+      if (polls == 0) {
+        EXPECT_EQ(cut, r.path);  // no time at all: nothing changes
+      }
+    }
+  }
+  EXPECT_GE(paths, 3);
+  RecordProperty("stops", stops);
+}
+
 TEST(RoadmapSearchTest, EachFailureHasACaseBuiltForIt) {
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 3);
   auto checker = QueryChecker(0, rng);  // the lab cell alone: plenty of room
