@@ -26,8 +26,8 @@ constexpr int kPopsPerTerminationCheck = 64;
 constexpr double kMaxSearchWeight = 10.0;
 // Pieces an edge's bounding boxes are built from: the bodies are posed at the ends of each, and
 // the boxes grown by how far a point can get within half a piece, an eighth of the edge's sweep
-// bound with 4 pieces (the bodies' whole sweep bound before: most edges near an added object
-// then failed the box test for nothing). More poses add set-up time for little.
+// bound with 4 pieces (the two ends grown by the whole bound before). Its share of the search's
+// speed-up was not measured alone; the edges a search checks still mostly pass the box test.
 constexpr int kEdgeBoxPieces = 4;
 
 // Exact equality of two shapes' parameters: the roadmap's certification holds only for the very
