@@ -2,9 +2,9 @@
 // primitives and with FCL; trajectory generation per segment and sampling per sample.
 //
 // Planning in the lab cell: this project's OMPL planner (the direct segment, then the lab cell's
-// roadmap with per-query obstacles checked lazily, then fixed detours, then RRTConnect with
-// shortcut simplification; continuous motion checks; the roadmap is built once, its time reported
-// as set-up) against OMPL's
+// roadmaps, coarse then fine, with per-query obstacles checked lazily, then fixed detours, then
+// RRTConnect with shortcut simplification; continuous motion checks; the roadmaps are built once,
+// their time reported as set-up) against OMPL's
 // out-of-the-box RRTConnect + simplifier (SimpleSetup, discrete motion checks at 1% resolution,
 // simplifySolution()), both on the same random feasible queries (planning_workload.h), plus RRT*
 // with 50 ms as the path-length reference, the NLopt optimiser alone and the default OMPL + NLopt
@@ -68,19 +68,32 @@ bool g_plan_only = false;
 bool g_ours_only = false;
 // --no_nlopt: skip the NLopt planners and the smoothness table (RRT* still runs).
 bool g_no_nlopt = false;
-// --no_roadmap: ours without the lab cell's roadmap (direct, detours, then trees).
+// --no_roadmap: ours without the lab cell's roadmaps (direct, detours, then trees).
 bool g_no_roadmap = false;
 
-// The lab cell's roadmap, built once per process (its build time is set-up, reported by the
-// study); null with --no_roadmap.
-std::shared_ptr<const Roadmap> LabRoadmap(RoadmapSummary* summary = nullptr) {
-  static RoadmapSummary built;
-  static const std::shared_ptr<const Roadmap> roadmap = [] {
+// The lab cell's roadmaps, coarse and fine (OmplPlanner::set_roadmaps), built once per process
+// (their build time is set-up, reported by the study); empty with --no_roadmap.
+constexpr int kCoarseRoadmapNodes = 1000;  // RoadmapOptions' default: fastest on most queries
+// The fallback where the coarse one holds no path: of the 7 study queries the coarse one does
+// not solve, 10,000 nodes solve 5 (4,000: 3), in 1-9 ms; a single 10,000-node roadmap would be
+// 1.5x slower on the others (paired medians 255 vs 394 us).
+constexpr int kFineRoadmapNodes = 10000;
+std::vector<std::shared_ptr<const Roadmap>> LabRoadmaps(
+    std::vector<RoadmapSummary>* summaries = nullptr) {
+  static std::vector<RoadmapSummary> built;
+  static const std::vector<std::shared_ptr<const Roadmap>> roadmaps = [] {
     const CollisionChecker cell(Rbe3001Model(), testing::LabWorld());
-    return Roadmap::Build(cell, RoadmapOptions(), &built);
+    std::vector<std::shared_ptr<const Roadmap>> maps;
+    for (int nodes : {kCoarseRoadmapNodes, kFineRoadmapNodes}) {
+      RoadmapOptions options;
+      options.nodes = nodes;
+      maps.push_back(Roadmap::Build(cell, options, &built.emplace_back()));
+    }
+    return maps;
   }();
-  if (summary != nullptr) *summary = built;
-  return g_no_roadmap ? nullptr : roadmap;
+  if (summaries != nullptr) *summaries = built;
+  if (g_no_roadmap) return {};
+  return roadmaps;
 }
 
 const std::vector<PlanningQuery>& Queries(int count) {
@@ -140,7 +153,7 @@ void BM_PlanSimplify_Ours(benchmark::State& state) {
   std::vector<std::unique_ptr<OmplPlanner>> planners;
   for (const PlanningQuery& q : queries) {
     planners.push_back(std::make_unique<OmplPlanner>());
-    planners.back()->set_roadmap(LabRoadmap());
+    planners.back()->set_roadmaps(LabRoadmaps());
     planners.back()->Setup(q.checker);
   }
   size_t i = 0, solved = 0, n = 0;
@@ -354,10 +367,13 @@ void RunStudy() {
   // OMPL warns on every re-setup of a planner for a new problem (OmplPlanner does that by design).
   ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);
   const std::vector<PlanningQuery>& queries = Queries(g_queries);
-  RoadmapSummary roadmap_summary;
-  const std::shared_ptr<const Roadmap> roadmap = LabRoadmap(&roadmap_summary);
-  std::printf("\nSet-up, once per process: lab cell %s%s\n", roadmap_summary.BriefReport().c_str(),
-              roadmap == nullptr ? " (not used: --no_roadmap)" : "");
+  std::vector<RoadmapSummary> roadmap_summaries;
+  const std::vector<std::shared_ptr<const Roadmap>> roadmaps = LabRoadmaps(&roadmap_summaries);
+  std::printf("\nSet-up, once per process%s:\n",
+              roadmaps.empty() ? " (not used: --no_roadmap)" : "");
+  for (const RoadmapSummary& summary : roadmap_summaries) {
+    std::printf("  lab cell %s\n", summary.BriefReport().c_str());
+  }
   std::printf(
       "Planning study: %zu random feasible queries in the lab cell, 0..%d extra "
       "obstacles (seed %llu), budget %.0f ms\n",
@@ -382,7 +398,7 @@ void RunStudy() {
     const PlanningRequest request{q.start, {q.goal}, {}};
 
     OmplPlanner planner;
-    planner.set_roadmap(roadmap);
+    planner.set_roadmaps(roadmaps);
     planner.Setup(q.checker);
     Timer clock;
     const PlanResult r = planner.Solve(request, Termination(kPlanBudget));
@@ -452,7 +468,7 @@ void RunStudy() {
     nlopt_alone.solved += n.ok();
 
     SmoothPlanner combined;
-    combined.set_roadmap(roadmap);
+    combined.set_roadmaps(roadmaps);
     combined.Setup(q.checker);
     clock.Restart();
     const PlanResult c = combined.Solve(request, Termination(kNloptBudget));
@@ -490,8 +506,8 @@ void RunStudy() {
   }
 
   std::printf("plan + simplify (budget %.0f ms each):\n", kPlanBudget * 1e3);
-  ours.Print(roadmap != nullptr ? "ours (direct, roadmap, detours, RRT)"
-                                : "ours (direct, detours, RRTConnect)");
+  ours.Print(!roadmaps.empty() ? "ours (direct, roadmap, detours, RRT)"
+                               : "ours (direct, detours, RRTConnect)");
   ootb.Print("OMPL default (SimpleSetup)");
   std::printf("  paths found after the 10 ms budget (not counted as successes): ours %d, OMPL %d\n",
               ours_late, ootb_late);

@@ -234,17 +234,27 @@ void OmplPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
   if (checker == nullptr) throw Error("OmplPlanner::Setup: no collision checker");
   checker_ = std::move(checker);
   Rebuild();
-  roadmap_search_.reset();
+  roadmap_searches_.clear();
   roadmap_unused_reason_.clear();
-  if (roadmap_ != nullptr) {
-    if (roadmap_->Covers(*checker_, &roadmap_unused_reason_)) {
-      roadmap_search_ = std::make_unique<RoadmapSearch>(roadmap_, checker_);
+  for (size_t k = 0; k < roadmaps_.size(); ++k) {
+    std::unique_ptr<RoadmapSearch>& search = roadmap_searches_.emplace_back();
+    std::string why;
+    if (roadmaps_[k] == nullptr) continue;
+    if (roadmaps_[k]->Covers(*checker_, &why)) {
+      search = std::make_unique<RoadmapSearch>(roadmaps_[k], checker_);
+    } else if (roadmap_unused_reason_.empty()) {
+      roadmap_unused_reason_ =
+          roadmaps_.size() == 1 ? why : fmt::format("roadmap {}: {}", k + 1, why);
     }
   }
 }
 
 void OmplPlanner::set_roadmap(std::shared_ptr<const Roadmap> roadmap) {
-  roadmap_ = std::move(roadmap);
+  set_roadmaps({std::move(roadmap)});
+}
+
+void OmplPlanner::set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps) {
+  roadmaps_ = std::move(roadmaps);
   if (checker_ != nullptr) Setup(checker_);
 }
 
@@ -398,25 +408,30 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
   }
   // With a roadmap, before the detours: its shortcut paths come closer to the shortest paths
   // (within 10 % of RRT*'s for 87-94 % of the queries it solves, the detours' for 9-19 %).
-  if (options_.try_roadmap && roadmap_search_ != nullptr && !termination()) {
+  // Several: the next only where the ones before hold no path (not when time ran out, or the
+  // checker changed since Setup(): that would end a finer one's search too).
+  for (size_t k = 0; options_.try_roadmap && k < roadmap_searches_.size(); ++k) {
+    RoadmapSearch* search = roadmap_searches_[k].get();
+    if (search == nullptr) continue;
+    if (termination()) break;
     std::vector<JointVector> goals;
     for (int g : valid_goals) goals.push_back(request.goals[g]);
-    RoadmapSearchResult found = roadmap_search_->FindPath(request.start, goals, termination);
+    RoadmapSearchResult found = search->FindPath(request.start, goals, termination);
     if (found.ok()) {
       result.solve_time_s = total.ElapsedSeconds();
       const Stopwatch simplify;
       // The roadmap's own shortcutting (halving, then farthest-visible: a roadmap path's many
       // short edges go in a few checks); the start-goal segment is known to collide when the
       // direct check ran.
-      roadmap_search_->Shortcut(&found.path, termination, /*ends_known_invalid=*/
-                                options_.try_direct);
+      search->Shortcut(&found.path, termination, /*ends_known_invalid=*/options_.try_direct);
       result.simplify_time_s = simplify.ElapsedSeconds();
       result.status = PlanStatus::kSuccess;
       result.path = std::move(found.path);
       result.goal_index = valid_goals[found.goal_index];
-      result.message = "roadmap";
+      result.message = k == 0 ? "roadmap" : fmt::format("roadmap {}", k + 1);
       return finish(result);
     }
+    if (found.status != RoadmapSearchStatus::kNoPath) break;
   }
   if (options_.try_detours) {
     for (int g : valid_goals) {

@@ -216,8 +216,8 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
   std::vector<int> fill(map->offsets_.begin(), map->offsets_.end() - 1);
   for (int e = 0; e < map->num_edges(); ++e) {
     const Edge& edge = map->edges_[e];
-    map->adjacency_[fill[edge.a]++] = {edge.b, e};
-    map->adjacency_[fill[edge.b]++] = {edge.a, e};
+    map->adjacency_[fill[edge.a]++] = {edge.b, e, edge.length};
+    map->adjacency_[fill[edge.b]++] = {edge.a, e, edge.length};
   }
 
   // Bounding boxes: a node's bodies; an edge's bodies at kEdgeBoxPieces + 1 evenly spaced
@@ -337,16 +337,8 @@ void RoadmapSearch::Prepare() {
   CollisionOptions options = checker_->options();
   options.self_collision = false;  // the roadmap certified the arm-arm pairs
   added_ = std::make_unique<CollisionChecker>(checker_->robot(), std::move(added), options);
-  const int n = roadmap_->num_nodes();
-  node_stamp_.assign(n, 0);
-  node_valid_.assign(n, 0);
-  edge_stamp_.assign(roadmap_->num_edges(), 0);
-  edge_valid_.assign(roadmap_->num_edges(), 0);
-  visit_stamp_.assign(n, 0);
-  near_goal_.assign(n, 0);
-  cost_.assign(n, kInf);
-  parent_.assign(n, -1);
-  parent_edge_.assign(n, -1);
+  node_.assign(roadmap_->num_nodes(), NodeState());
+  edge_.assign(roadmap_->num_edges(), EdgeState());
 }
 
 RoadmapSearch::~RoadmapSearch() = default;
@@ -390,11 +382,10 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
   }
   if (goals.empty()) return result;
   if (++query_ == 0) {  // the stamps wrapped: forget every mark
-    std::fill(node_stamp_.begin(), node_stamp_.end(), 0);
-    std::fill(edge_stamp_.begin(), edge_stamp_.end(), 0);
-    std::fill(visit_stamp_.begin(), visit_stamp_.end(), 0);
-    std::fill(near_goal_.begin(), near_goal_.end(), 0);
+    std::fill(node_.begin(), node_.end(), NodeState());
+    std::fill(edge_.begin(), edge_.end(), EdgeState());
     query_ = 1;
+    search_ = 0;
   }
   const Roadmap& map = *roadmap_;
   const bool nothing_added = added_boxes_.empty();
@@ -418,33 +409,40 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     }
   }
   const double weight = map.options().search_weight;
-  const auto heuristic = [&](const JointVector& q) {
-    double h = kInf;
-    for (const JointVector& goal : goals) h = std::min(h, (goal - q).norm());
-    return weight * h;
+  // Computed once per node and query (a node is reached from each of its neighbours).
+  const auto heuristic = [&](int v) {
+    NodeState& state = node_[v];
+    if (state.heuristic_query != query_) {
+      double h = kInf;
+      for (const JointVector& goal : goals) h = std::min(h, (goal - map.node(v)).norm());
+      state.heuristic = weight * h;
+      state.heuristic_query = query_;
+    }
+    return state.heuristic;
   };
   // Nodes are checked against the added objects when the search first pops them (reached nodes
   // outnumber popped ones by about the roadmap's degree): an obstacle's whole neighbourhood then
   // drops out in one search (checked only along found paths instead, each search would remove a
   // few of its nodes and the searches would multiply).
-  const auto node_known_invalid = [&](int v) {
-    return node_stamp_[v] == query_ && node_valid_[v] == 0;
+  const auto node_known_invalid = [&](const NodeState& state) {
+    return state.checked_query == query_ && state.valid == 0;
   };
   const auto node_invalid = [&](int v) {
     if (nothing_added) return false;
-    if (node_stamp_[v] != query_) {
-      node_stamp_[v] = query_;
-      node_valid_[v] = !NearAdded(map.node_boxes(v)) || added_->IsValid(map.node(v));
+    NodeState& state = node_[v];
+    if (state.checked_query != query_) {
+      state.checked_query = query_;
+      state.valid = !NearAdded(map.node_boxes(v)) || added_->IsValid(map.node(v));
       ++result.nodes_checked;
     }
-    return node_valid_[v] == 0;
+    return state.valid == 0;
   };
   const auto edge_known_invalid = [&](int e) {
-    return edge_stamp_[e] == query_ && edge_valid_[e] == 0;
+    return edge_[e].checked_query == query_ && edge_[e].valid == 0;
   };
   // Which roadmap nodes have goal connections (scanned only for those).
   for (size_t c = first_goal_connection; c < connections.size(); ++c) {
-    near_goal_[connections[c].node] = query_;
+    node_[connections[c].node].near_goal_query = query_;
   }
 
   // Weighted A* over the roadmap from the start (entered through its connections) to any goal,
@@ -460,22 +458,23 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     }
     ++result.searches;
     if (++search_ == 0) {
-      std::fill(visit_stamp_.begin(), visit_stamp_.end(), 0);
+      for (NodeState& state : node_) state.visit = 0;
       search_ = 1;
     }
     const auto reach = [&](int v, double cost, int parent, int edge) {
-      if (visit_stamp_[v] == search_ && cost_[v] <= cost) return;
-      visit_stamp_[v] = search_;
-      cost_[v] = cost;
-      parent_[v] = parent;
-      parent_edge_[v] = edge;
-      open.emplace_back(cost + heuristic(map.node(v)), v);
+      NodeState& state = node_[v];
+      if (state.visit == search_ && state.cost <= cost) return;
+      state.visit = search_;
+      state.cost = cost;
+      state.parent = parent;
+      state.parent_edge = edge;
+      open.emplace_back(cost + heuristic(v), v);
       std::push_heap(open.begin(), open.end(), std::greater<>());
     };
     open.clear();
     for (size_t c = 0; c < first_goal_connection; ++c) {
       const Connection& con = connections[c];
-      if (con.state != 0 && !node_known_invalid(con.node)) {
+      if (con.state != 0 && !node_known_invalid(node_[con.node])) {
         reach(con.node, con.length, -1, -1 - static_cast<int>(c));
       }
     }
@@ -491,13 +490,14 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
       const auto [f, u] = open.back();
       open.pop_back();
       if (u < 0) break;  // a goal: the first one popped is the best path's
-      if (f > cost_[u] + heuristic(map.node(u))) continue;  // a stale entry
+      const NodeState& at = node_[u];
+      if (f > at.cost + at.heuristic) continue;  // a stale entry
       if (node_invalid(u)) continue;
-      if (near_goal_[u] == query_) {
+      if (at.near_goal_query == query_) {
         for (size_t c = first_goal_connection; c < connections.size(); ++c) {
           const Connection& con = connections[c];
           if (con.node != u || con.state == 0) continue;
-          const double cost = cost_[u] + con.length;
+          const double cost = at.cost + con.length;
           if (cost < best_goal_cost) {
             best_goal_cost = cost;
             best_goal_connection = static_cast<int>(c);
@@ -508,8 +508,8 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
       }
       for (const Roadmap::Incidence* it = map.incidence_begin(u); it != map.incidence_end(u);
            ++it) {
-        if (edge_known_invalid(it->edge) || node_known_invalid(it->neighbor)) continue;
-        reach(it->neighbor, cost_[u] + map.edge(it->edge).length, u, it->edge);
+        if (edge_known_invalid(it->edge) || node_known_invalid(node_[it->neighbor])) continue;
+        reach(it->neighbor, at.cost + it->length, u, it->edge);
       }
     }
     if (best_goal_connection < 0) {
@@ -521,18 +521,19 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     // its two connections against the whole world.
     Connection& goal_con = connections[best_goal_connection];
     chain.clear();
-    for (int v = goal_con.node; v >= 0; v = parent_[v]) chain.push_back(v);
-    const int start_connection = -1 - parent_edge_[chain.back()];
+    for (int v = goal_con.node; v >= 0; v = node_[v].parent) chain.push_back(v);
+    const int start_connection = -1 - node_[chain.back()].parent_edge;
     bool valid = true;
     if (!nothing_added) {
       for (size_t i = 0; i + 1 < chain.size() && valid; ++i) {
-        const int e = parent_edge_[chain[i]];
-        if (edge_stamp_[e] == query_) continue;
-        edge_stamp_[e] = query_;
-        edge_valid_[e] = !NearAdded(map.edge_boxes(e)) ||
-                         added_->IsMotionValid(map.node(chain[i + 1]), map.node(chain[i]));
+        const int e = node_[chain[i]].parent_edge;
+        EdgeState& edge = edge_[e];
+        if (edge.checked_query == query_) continue;
+        edge.checked_query = query_;
+        edge.valid = !NearAdded(map.edge_boxes(e)) ||
+                     added_->IsMotionValid(map.node(chain[i + 1]), map.node(chain[i]));
         ++result.edges_checked;
-        valid = edge_valid_[e] != 0;
+        valid = edge.valid != 0;
       }
     }
     if (!valid) continue;

@@ -483,5 +483,73 @@ TEST(OmplPlannerRoadmapTest, UsedWhereItCoversAndValidEverywhere) {
   EXPECT_NE(r.message, "roadmap");
 }
 
+// Several roadmaps: the second is searched where the first holds no path, and only there.
+TEST(OmplPlannerRoadmapTest, AFinerRoadmapAnswersWhereTheCoarseOneHoldsNoPath) {
+  const uint64_t seed = pickplace::testing::TestSeed();
+  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
+  std::mt19937_64 rng(seed + 5);
+  // The coarse roadmap: two nodes, each blocked by an added obstacle, so it holds no path.
+  RoadmapOptions tiny;
+  tiny.nodes = 2;
+  tiny.neighbors = 1;
+  const auto coarse = Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), tiny);
+  CollisionWorld world = testing::LabWorld();
+  const ArmCollisionModel arm(Model());
+  for (int i = 0; i < 2; ++i) {
+    world.Add("blocker", ObjectKind::kObstacle,
+              Sphere{arm.Pose(coarse->node(i)).gripper.base_T_box.translation(), 5.0});
+  }
+  const auto checker = std::make_shared<CollisionChecker>(Model(), std::move(world));
+  // A query the fine roadmap (the 300-node lab one) solves.
+  std::optional<JointVector> start, goal;
+  for (int attempt = 0; attempt < 100 && !goal; ++attempt) {
+    start = testing::RandomValidConfiguration(*checker, rng);
+    goal = testing::RandomValidConfiguration(*checker, rng);
+    if (!start || !goal) continue;
+    RoadmapSearch fine(LabRoadmap(), checker);
+    if (!fine.FindPath(*start, {*goal}, Termination(kBudget)).ok()) goal.reset();
+  }
+  ASSERT_TRUE(start && goal);
+  {
+    RoadmapSearch search(coarse, checker);
+    ASSERT_EQ(search.FindPath(*start, {*goal}, Termination(kBudget)).status,
+              RoadmapSearchStatus::kNoPath);
+  }
+  OmplPlannerOptions options;
+  options.try_direct = false;  // so that every query reaches the roadmaps
+  options.try_detours = false;
+  const auto solve = [&](std::vector<std::shared_ptr<const Roadmap>> roadmaps) {
+    OmplPlanner planner(options);
+    planner.set_roadmaps(std::move(roadmaps));
+    planner.Setup(checker);
+    EXPECT_EQ(planner.roadmap_unused_reason(), "");
+    return planner.Solve({*start, {*goal}, {}}, Termination(kBudget));
+  };
+  const PlanResult fallback = solve({coarse, LabRoadmap()});
+  ASSERT_TRUE(fallback.ok()) << fallback.BriefReport();
+  EXPECT_EQ(fallback.message, "roadmap 2");
+  EXPECT_EQ(solve({coarse, nullptr, LabRoadmap()}).message, "roadmap 3");  // named by position
+  EXPECT_EQ(fallback.path.front(), *start);
+  EXPECT_EQ(fallback.path.back(), *goal);
+  std::string why;
+  EXPECT_TRUE(DenselyValid(*checker, fallback.path, fallback.interpolation, &why)) << why;
+  // The first roadmap that holds a path answers; the coarse one alone leaves it to the trees.
+  EXPECT_EQ(solve({LabRoadmap(), coarse}).message, "roadmap");
+  const PlanResult alone = solve({coarse});
+  EXPECT_EQ(alone.message.find("roadmap"), std::string::npos) << alone.BriefReport();
+
+  // A roadmap that does not cover the checker is named in the reason and skipped: one of a world
+  // whose table plane lies lower than the lab's.
+  CollisionWorld other = testing::LabWorld();
+  std::get<HalfSpace>(other.objects.front().shape).offset -= 1.0;
+  const auto other_roadmap = Roadmap::Build(CollisionChecker(Model(), std::move(other)), tiny);
+  OmplPlanner planner(options);
+  planner.set_roadmaps({coarse, other_roadmap, LabRoadmap()});
+  planner.Setup(checker);
+  EXPECT_EQ(planner.roadmap_unused_reason().rfind("roadmap 2: ", 0), 0u)
+      << planner.roadmap_unused_reason();
+  EXPECT_EQ(planner.Solve({*start, {*goal}, {}}, Termination(kBudget)).message, "roadmap 3");
+}
+
 }  // namespace
 }  // namespace pickplace::motion

@@ -9,11 +9,11 @@
 //
 // Before growing trees it tries the straight segment from the start to each goal (most queries
 // in an uncluttered cell need nothing else), then, when one is set and covers the checker, a
-// roadmap of the static cell searched lazily for the query's own obstacles (set_roadmap,
-// roadmap.h), then a few fixed detours (DetourPaths); the result's message says which ("direct",
-// "roadmap", "yaw first", ...; empty for the sampling planner's paths). The
-// termination condition is evaluated in the calling thread: OMPL's solve(double) would start a
-// watchdog thread for budgets >= 1 s.
+// roadmap of the static cell searched lazily for the query's own obstacles (set_roadmap, or
+// set_roadmaps for a coarse one and finer fallbacks; roadmap.h), then a few fixed detours
+// (DetourPaths); the result's message says which ("direct", "roadmap", "yaw first", ...; empty for
+// the sampling planner's paths). The termination condition is evaluated in the calling thread:
+// OMPL's solve(double) would start a watchdog thread for budgets >= 1 s.
 #pragma once
 
 #include <Eigen/Core>
@@ -124,7 +124,14 @@ class OmplPlanner : public Planner {
   // checker it covers (Roadmap::Covers: the checker's world starts with the roadmap's); call
   // before Setup(), or Setup() again after.
   void set_roadmap(std::shared_ptr<const Roadmap> roadmap);
-  // Why the roadmap is not used with the current checker: "" when it is used or none is set.
+  // Roadmaps of the static cell, coarse to fine (a null entry is skipped): each is searched
+  // only when the ones before it hold no path for the query (RoadmapSearchStatus::kNoPath). A
+  // coarse roadmap answers most queries fastest; a fine one holds the narrow passages that many
+  // added obstacles leave and the coarse one has no node in. The result's message says which
+  // found the path: "roadmap" for the first entry, "roadmap 2", ... for the later ones.
+  void set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps);
+  // Why a roadmap is not used with the current checker ("roadmap 2: ..." when several are set):
+  // "" when every one set is used or none is set.
   const std::string& roadmap_unused_reason() const { return roadmap_unused_reason_; }
 
  private:
@@ -135,8 +142,9 @@ class OmplPlanner : public Planner {
   OmplPlannerOptions options_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<Impl> impl_;
-  std::shared_ptr<const Roadmap> roadmap_;
-  std::unique_ptr<RoadmapSearch> roadmap_search_;  // for checker_, when roadmap_ covers it
+  std::vector<std::shared_ptr<const Roadmap>> roadmaps_;
+  // One per roadmap, for checker_; null where the roadmap does not cover it.
+  std::vector<std::unique_ptr<RoadmapSearch>> roadmap_searches_;
   std::string roadmap_unused_reason_;
 };
 

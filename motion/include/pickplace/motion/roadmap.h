@@ -38,8 +38,9 @@ struct RoadmapOptions {
   // Valid configurations sampled uniformly in the joint-limit box (fewer when
   // max_samples_per_node runs out; RoadmapSummary says how many). The RBE3001's box holds 21
   // rad^3: 1000 nodes are ~0.28 rad apart. planning_benchmark found 600-3000 nodes alike in
-  // speed; 10000 and more only slow the search (its cost grows with the nodes it reaches) and
-  // solve no more of the hardest queries.
+  // speed. 10000 nodes solve 5 of the 7 study queries 1000 leave (narrow passages among many
+  // added obstacles) but make the rest 1.5x slower (the search's cost grows with the nodes it
+  // reaches): set one behind a 1000-node roadmap (OmplPlanner::set_roadmaps).
   int nodes = 1000;
   // Each node is joined to its `neighbors` nearest nodes (joint-space distance) where the
   // straight segment between them is valid.
@@ -107,6 +108,7 @@ class Roadmap {
   struct Incidence {
     int neighbor = 0;
     int edge = 0;
+    double length = 0.0;  // edge(edge).length, here so the search reads one array [rad]
   };
   const Incidence* incidence_begin(int i) const { return adjacency_.data() + offsets_[i]; }
   const Incidence* incidence_end(int i) const { return adjacency_.data() + offsets_[i + 1]; }
@@ -196,16 +198,30 @@ class RoadmapSearch {
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<CollisionChecker> added_;  // the query world's objects beyond the roadmap's
   int first_added_ = 0;                      // index of the first added object in checker_'s world
-  // Per node / edge: the query that last checked it and the verdict (a stamp instead of clearing).
-  std::vector<uint32_t> node_stamp_, edge_stamp_;
-  std::vector<uint8_t> node_valid_, edge_valid_;
+  // Per node, together so that the search's visit of a neighbour reads one cache line: the
+  // query that last checked it and the verdict, its heuristic and the query that computed it,
+  // whether it has goal connections, and the search's cost and parents (valid when visit ==
+  // search_). Stamps instead of clearing.
+  struct NodeState {
+    double cost = 0.0;
+    double heuristic = 0.0;
+    uint32_t visit = 0;
+    uint32_t heuristic_query = 0;
+    uint32_t checked_query = 0;
+    uint32_t near_goal_query = 0;
+    int parent = -1;
+    int parent_edge = -1;
+    uint8_t valid = 0;
+  };
+  // Per edge: the query that last checked it and the verdict.
+  struct EdgeState {
+    uint32_t checked_query = 0;
+    uint8_t valid = 0;
+  };
+  std::vector<NodeState> node_;
+  std::vector<EdgeState> edge_;
   uint32_t query_ = 0;
-  // Scratch of the shortest-path search.
-  std::vector<double> cost_;
-  std::vector<int> parent_, parent_edge_;
-  std::vector<uint32_t> visit_stamp_;  // == search_: cost_ and parent_ hold this search's values
   uint32_t search_ = 0;
-  std::vector<uint32_t> near_goal_;  // == query_: the node has goal connections
   std::vector<int> near_;
   std::vector<std::pair<double, int>> open_;      // the search's priority queue
   std::vector<Eigen::AlignedBox3d> added_boxes_;  // of the added objects in force, grown

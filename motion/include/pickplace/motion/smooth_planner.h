@@ -41,6 +41,10 @@ class SmoothPlanner : public Planner {
   void set_roadmap(std::shared_ptr<const Roadmap> roadmap) {
     ompl_.set_roadmap(std::move(roadmap));
   }
+  // Coarse to fine (OmplPlanner::set_roadmaps).
+  void set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps) {
+    ompl_.set_roadmaps(std::move(roadmaps));
+  }
 
  private:
   OmplPlanner ompl_;
