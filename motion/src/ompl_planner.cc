@@ -410,13 +410,15 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
   // (within 10 % of RRT*'s for 87-94 % of the queries it solves, the detours' for 9-19 %).
   // Several: the next only where the ones before hold no path (not when time ran out, or the
   // checker changed since Setup(): that would end a finer one's search too).
+  std::vector<JointVector> roadmap_goals;  // the valid goals, nearest first
   for (size_t k = 0; options_.try_roadmap && k < roadmap_searches_.size(); ++k) {
     RoadmapSearch* search = roadmap_searches_[k].get();
     if (search == nullptr) continue;
     if (termination()) break;
-    std::vector<JointVector> goals;
-    for (int g : valid_goals) goals.push_back(request.goals[g]);
-    RoadmapSearchResult found = search->FindPath(request.start, goals, termination);
+    if (roadmap_goals.empty()) {
+      for (int g : valid_goals) roadmap_goals.push_back(request.goals[g]);
+    }
+    RoadmapSearchResult found = search->FindPath(request.start, roadmap_goals, termination);
     if (found.ok()) {
       result.solve_time_s = total.ElapsedSeconds();
       const Stopwatch simplify;

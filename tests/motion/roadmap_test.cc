@@ -365,6 +365,32 @@ TEST(RoadmapSearchTest, ShortcutOutOfTimeStillGivesAValidPath) {
   RecordProperty("stops", stops);
 }
 
+// A two-node roadmap of the lab cell and a query world whose added obstacles block both nodes:
+// every path through the roadmap needs one of them, so its search holds none.
+RoadmapOptions TwoNodeOptions() {
+  RoadmapOptions tiny;
+  tiny.nodes = 2;
+  tiny.neighbors = 1;
+  return tiny;
+}
+struct BlockedRoadmap {
+  std::shared_ptr<const Roadmap> roadmap;
+  std::shared_ptr<CollisionChecker> checker;
+};
+BlockedRoadmap TwoBlockedNodes() {
+  BlockedRoadmap blocked;
+  blocked.roadmap =
+      Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), TwoNodeOptions());
+  CollisionWorld world = testing::LabWorld();
+  const ArmCollisionModel arm(Model());
+  for (int i = 0; i < 2; ++i) {
+    world.Add("blocker", ObjectKind::kObstacle,
+              Sphere{arm.Pose(blocked.roadmap->node(i)).gripper.base_T_box.translation(), 5.0});
+  }
+  blocked.checker = std::make_shared<CollisionChecker>(Model(), std::move(world));
+  return blocked;
+}
+
 TEST(RoadmapSearchTest, EachFailureHasACaseBuiltForIt) {
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 3);
   auto checker = QueryChecker(0, rng);  // the lab cell alone: plenty of room
@@ -386,17 +412,7 @@ TEST(RoadmapSearchTest, EachFailureHasACaseBuiltForIt) {
     EXPECT_TRUE(search.FindPath(start, {goal}, Termination(kBudget)).ok());
   }
   {  // A two-node roadmap whose nodes an added obstacle blocks: every path needs one of them.
-    RoadmapOptions tiny;
-    tiny.nodes = 2;
-    tiny.neighbors = 1;
-    const auto roadmap = Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), tiny);
-    CollisionWorld world = testing::LabWorld();
-    const ArmCollisionModel arm(Model());
-    for (int i = 0; i < 2; ++i) {
-      world.Add("blocker", ObjectKind::kObstacle,
-                Sphere{arm.Pose(roadmap->node(i)).gripper.base_T_box.translation(), 5.0});
-    }
-    auto blocked = std::make_shared<CollisionChecker>(Model(), std::move(world));
+    const auto [roadmap, blocked] = TwoBlockedNodes();
     const auto a = testing::RandomValidConfiguration(*blocked, rng);
     const auto b = testing::RandomValidConfiguration(*blocked, rng);
     ASSERT_TRUE(a && b);
@@ -489,17 +505,7 @@ TEST(OmplPlannerRoadmapTest, AFinerRoadmapAnswersWhereTheCoarseOneHoldsNoPath) {
   SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
   std::mt19937_64 rng(seed + 5);
   // The coarse roadmap: two nodes, each blocked by an added obstacle, so it holds no path.
-  RoadmapOptions tiny;
-  tiny.nodes = 2;
-  tiny.neighbors = 1;
-  const auto coarse = Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), tiny);
-  CollisionWorld world = testing::LabWorld();
-  const ArmCollisionModel arm(Model());
-  for (int i = 0; i < 2; ++i) {
-    world.Add("blocker", ObjectKind::kObstacle,
-              Sphere{arm.Pose(coarse->node(i)).gripper.base_T_box.translation(), 5.0});
-  }
-  const auto checker = std::make_shared<CollisionChecker>(Model(), std::move(world));
+  const auto [coarse, checker] = TwoBlockedNodes();
   // A query the fine roadmap (the 300-node lab one) solves.
   std::optional<JointVector> start, goal;
   for (int attempt = 0; attempt < 100 && !goal; ++attempt) {
@@ -542,7 +548,8 @@ TEST(OmplPlannerRoadmapTest, AFinerRoadmapAnswersWhereTheCoarseOneHoldsNoPath) {
   // whose table plane lies lower than the lab's.
   CollisionWorld other = testing::LabWorld();
   std::get<HalfSpace>(other.objects.front().shape).offset -= 1.0;
-  const auto other_roadmap = Roadmap::Build(CollisionChecker(Model(), std::move(other)), tiny);
+  const auto other_roadmap =
+      Roadmap::Build(CollisionChecker(Model(), std::move(other)), TwoNodeOptions());
   OmplPlanner planner(options);
   planner.set_roadmaps({coarse, other_roadmap, LabRoadmap()});
   planner.Setup(checker);
