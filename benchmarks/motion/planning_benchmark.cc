@@ -9,14 +9,15 @@
 // simplifySolution()), both on the same random feasible queries (planning_workload.h), plus RRT*
 // with 50 ms as the path-length reference, the NLopt optimiser alone and the default OMPL + NLopt
 // combination, and the smoothness of cubic, quintic, spline and NLopt-smoothed trajectories on the
-// same paths.
+// same paths. Then carrying motions (a ball held) on the same worlds, with and without roadmaps
+// built holding the ball.
 //
 //   planning_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //   planning_benchmark --benchmark_filter=none --queries=1000      # the study only
 //   planning_benchmark --benchmark_filter=none --plan_only         # ours and OMPL's default only
 //   planning_benchmark --benchmark_filter=none --ours_only         # ours only
 //   planning_benchmark --benchmark_filter=none --no_nlopt          # with RRT*, without NLopt
-//   planning_benchmark --benchmark_filter=none --no_roadmap        # ours without the roadmap
+//   planning_benchmark --benchmark_filter=none --no_roadmap        # ours without the roadmaps
 //
 // Google Benchmark times one query per iteration, cycling through the workload; the study that
 // follows times every query once and prints medians and the 99th percentile.
@@ -78,19 +79,25 @@ constexpr int kCoarseRoadmapNodes = 1000;  // RoadmapOptions' default: fastest o
 // not solve, 10,000 nodes solve 5 (4,000: 3), in 1-9 ms; a single 10,000-node roadmap would be
 // 1.5x slower on the others (paired medians 255 vs 394 us).
 constexpr int kFineRoadmapNodes = 10000;
+// The coarse and the fine roadmap of the lab cell, built with the arm holding a ball of
+// `held_radius` [mm] (0: empty-handed).
+std::vector<std::shared_ptr<const Roadmap>> BuildLabRoadmaps(double held_radius,
+                                                             std::vector<RoadmapSummary>* built) {
+  CollisionChecker cell(Rbe3001Model(), testing::LabWorld());
+  cell.set_grasp({-1, held_radius});
+  std::vector<std::shared_ptr<const Roadmap>> maps;
+  for (int nodes : {kCoarseRoadmapNodes, kFineRoadmapNodes}) {
+    RoadmapOptions options;
+    options.nodes = nodes;
+    maps.push_back(Roadmap::Build(cell, options, &built->emplace_back()));
+  }
+  return maps;
+}
+
 std::vector<std::shared_ptr<const Roadmap>> LabRoadmaps(
     std::vector<RoadmapSummary>* summaries = nullptr) {
   static std::vector<RoadmapSummary> built;
-  static const std::vector<std::shared_ptr<const Roadmap>> roadmaps = [] {
-    const CollisionChecker cell(Rbe3001Model(), testing::LabWorld());
-    std::vector<std::shared_ptr<const Roadmap>> maps;
-    for (int nodes : {kCoarseRoadmapNodes, kFineRoadmapNodes}) {
-      RoadmapOptions options;
-      options.nodes = nodes;
-      maps.push_back(Roadmap::Build(cell, options, &built.emplace_back()));
-    }
-    return maps;
-  }();
+  static const std::vector<std::shared_ptr<const Roadmap>> roadmaps = BuildLabRoadmaps(0.0, &built);
   if (summaries != nullptr) *summaries = built;
   if (g_no_roadmap) return {};
   return roadmaps;
@@ -551,6 +558,73 @@ void RunStudy() {
   }
 }
 
+// Carrying motions: the lab's balls (config/colors.yaml radius_mm) [mm].
+constexpr double kCarriedBallRadius = 10.0;
+// Start and goal draws for the carrying queries (their own stream: the study's are untouched).
+constexpr uint64_t kCarrySeed = 777;
+
+// Carrying a ball: on each of the study's worlds a start and a goal valid with the ball held
+// (those joined by the straight segment skipped), planned with the empty-handed roadmaps alone
+// (which do not cover a held ball: detours and trees do the work) and with roadmaps built holding
+// the ball after them. Not certified feasible: some have no path at all.
+void RunCarryStudy() {
+  const std::vector<PlanningQuery>& queries = Queries(g_queries);
+  std::vector<RoadmapSummary> summaries;
+  const std::vector<std::shared_ptr<const Roadmap>> empty = LabRoadmaps();
+  std::vector<std::shared_ptr<const Roadmap>> with_held = empty;
+  for (const auto& map : BuildLabRoadmaps(kCarriedBallRadius, &summaries)) {
+    with_held.push_back(map);
+  }
+  std::printf("\nCarrying a %.0f mm ball, set-up once per process:\n", kCarriedBallRadius);
+  for (const RoadmapSummary& summary : summaries) {
+    std::printf("  lab cell %s\n", summary.BriefReport().c_str());
+  }
+  Latencies alone, both;
+  int skipped_direct = 0, solved_by_both = 0, longer = 0;
+  double length_alone = 0.0, length_both = 0.0;
+  for (size_t i = 0; i < queries.size(); ++i) {
+    auto checker = std::make_shared<CollisionChecker>(*queries[i].checker);
+    checker->set_grasp({-1, kCarriedBallRadius});
+    std::mt19937_64 rng(kCarrySeed + i);
+    const auto start = testing::RandomValidConfiguration(*checker, rng);
+    const auto goal = testing::RandomValidConfiguration(*checker, rng);
+    if (!start || !goal) continue;
+    if (checker->IsMotionValid(*start, *goal)) {
+      ++skipped_direct;
+      continue;
+    }
+    double length[2] = {0.0, 0.0};
+    bool ok[2] = {false, false};
+    for (int variant = 0; variant < 2; ++variant) {
+      OmplPlanner planner;
+      planner.set_roadmaps(variant == 0 ? empty : with_held);
+      planner.Setup(checker);
+      Timer clock;
+      const PlanResult r = planner.Solve({*start, {*goal}, {}}, Termination(kPlanBudget));
+      Latencies& l = variant == 0 ? alone : both;
+      l.Add(clock);
+      ++l.total;
+      ok[variant] = r.ok() && l.us.back() <= kPlanBudget * 1e6;
+      l.solved += ok[variant];
+      length[variant] = r.length;
+    }
+    if (ok[0] && ok[1]) {
+      ++solved_by_both;
+      length_alone += length[0];
+      length_both += length[1];
+      longer += length[0] > kFeasibleLengthSlack * length[1];
+    }
+  }
+  std::printf("  %d queries (%d joined by the straight segment skipped), budget %.0f ms:\n",
+              alone.total, skipped_direct, kPlanBudget * 1e3);
+  alone.Print("ours, empty-handed roadmaps only");
+  both.Print("ours, + roadmaps holding the ball");
+  std::printf(
+      "  solved by both: %d; path length %.1f rad without the held-ball roadmaps, %.1f with; "
+      "over 10%% longer without: %d\n",
+      solved_by_both, length_alone, length_both, longer);
+}
+
 }  // namespace
 }  // namespace pickplace::motion::bench
 
@@ -570,5 +644,6 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   RunStudy();
+  if (!g_no_roadmap) RunCarryStudy();
   return 0;
 }

@@ -408,8 +408,8 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
   }
   // With a roadmap, before the detours: its shortcut paths come closer to the shortest paths
   // (within 10 % of RRT*'s for 87-94 % of the queries it solves, the detours' for 9-19 %).
-  // Several: the next only where the ones before hold no path (not when time ran out, or the
-  // checker changed since Setup(): that would end a finer one's search too).
+  // Several: the next where the ones before hold no path or no longer cover the checker (it
+  // picked a ball up since Setup(): a roadmap built holding one may), not when time ran out.
   std::vector<JointVector> roadmap_goals;  // the valid goals, nearest first
   for (size_t k = 0; options_.try_roadmap && k < roadmap_searches_.size(); ++k) {
     RoadmapSearch* search = roadmap_searches_[k].get();
@@ -433,7 +433,7 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
       result.message = k == 0 ? "roadmap" : fmt::format("roadmap {}", k + 1);
       return finish(result);
     }
-    if (found.status != RoadmapSearchStatus::kNoPath) break;
+    if (found.status == RoadmapSearchStatus::kTerminated) break;
   }
   if (options_.try_detours) {
     for (int g : valid_goals) {

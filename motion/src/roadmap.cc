@@ -84,10 +84,16 @@ std::string ArmDifference(const RobotDescription& a, const RobotDescription& b) 
 constexpr std::array<ArmBody, Roadmap::kMovingBodies> kMoving = {
     ArmBody::kUpperArm, ArmBody::kForearm, ArmBody::kGripper};
 
-Roadmap::BodyBoxes PosedBoxes(const ArmCollisionModel& arm, const JointVector& q) {
-  const PosedArm posed = arm.Pose(q);
+// The held ball (held_radius > 0) goes into the gripper's box: it moves with the gripper.
+constexpr int kHeldWith = 2;
+static_assert(kMoving[kHeldWith] == ArmBody::kGripper);
+
+Roadmap::BodyBoxes PosedBoxes(const ArmCollisionModel& arm, const JointVector& q,
+                              double held_radius) {
+  const PosedArm posed = arm.Pose(q, held_radius);
   Roadmap::BodyBoxes boxes;
   for (int b = 0; b < Roadmap::kMovingBodies; ++b) boxes[b] = BoundingBox(posed.Body(kMoving[b]));
+  if (posed.holding) boxes[kHeldWith].extend(BoundingBox(posed.Body(ArmBody::kHeld)));
   return boxes;
 }
 
@@ -153,9 +159,6 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
                                               RoadmapSummary* summary) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("RoadmapOptions: " + why);
-  if (checker.grasp().held_radius > 0.0) {
-    throw Error("Roadmap::Build: the checker holds a ball; build on the empty-handed arm");
-  }
   if (!checker.options().self_collision) {
     throw Error("Roadmap::Build: the checker ignores arm-arm pairs (self_collision off)");
   }
@@ -169,6 +172,7 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
   const Stopwatch clock;
   std::shared_ptr<Roadmap> map(new Roadmap(checker.robot(), checker.world(), options));
   map->backend_ = checker.options().backend;
+  map->held_radius_ = checker.grasp().held_radius;
   RoadmapSummary s;
 
   // Nodes: uniform samples within the limits that the cell's checker accepts.
@@ -226,9 +230,11 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
   // L / (2 kEdgeBoxPieces) of one of them.
   const ArmCollisionModel arm(model);
   map->node_boxes_.reserve(n);
-  for (const JointVector& q : map->nodes_) map->node_boxes_.push_back(PosedBoxes(arm, q));
+  const double held = map->held_radius_;
+  for (const JointVector& q : map->nodes_) map->node_boxes_.push_back(PosedBoxes(arm, q, held));
   std::array<JointVector, kMovingBodies> rates;
   for (int b = 0; b < kMovingBodies; ++b) rates[b] = arm.SweepRate(kMoving[b]);
+  if (held > 0.0) rates[kHeldWith] = rates[kHeldWith].cwiseMax(arm.SweepRate(ArmBody::kHeld, held));
   map->edge_boxes_.reserve(map->num_edges());
   for (const Edge& e : map->edges_) {
     const JointVector& qa = map->nodes_[e.a];
@@ -239,7 +245,7 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
       const BodyBoxes at =
           k == kEdgeBoxPieces
               ? map->node_boxes_[e.b]
-              : PosedBoxes(arm, qa + (static_cast<double>(k) / kEdgeBoxPieces) * (qb - qa));
+              : PosedBoxes(arm, qa + (static_cast<double>(k) / kEdgeBoxPieces) * (qb - qa), held);
       for (int b = 0; b < kMovingBodies; ++b) boxes[b].extend(at[b]);
     }
     for (int b = 0; b < kMovingBodies; ++b) {
@@ -299,7 +305,13 @@ bool Roadmap::Covers(const CollisionChecker& checker, std::string* why) const {
   };
   const std::string arm = ArmDifference(robot_.description(), checker.robot().description());
   if (!arm.empty()) return fail("the arm differs from the roadmap's: " + arm);
-  if (checker.grasp().held_radius > 0.0) return fail("the arm holds a ball");
+  if (checker.grasp().held_radius > held_radius_) {
+    return fail(held_radius_ > 0.0
+                    ? fmt::format("the arm holds a ball of radius {} mm, larger than the "
+                                  "roadmap's {} mm",
+                                  checker.grasp().held_radius, held_radius_)
+                    : "the arm holds a ball (the roadmap was built empty-handed)");
+  }
   // Backends may differ slightly where they are close (FCL's box-box GJK can overestimate).
   if (checker.options().backend != backend_) {
     return fail(fmt::format("the distance backend is {}, the roadmap's {}",
@@ -343,11 +355,12 @@ void RoadmapSearch::Prepare() {
 
 RoadmapSearch::~RoadmapSearch() = default;
 
-bool RoadmapSearch::SyncAddedObjects() {
+void RoadmapSearch::SyncAddedObjects() {
   const GraspState& grasp = checker_->grasp();
-  if (grasp.held_radius > 0.0) return false;
   const int exempt = grasp.exempt_object >= first_added_ ? grasp.exempt_object - first_added_ : -1;
-  if (added_->grasp().exempt_object != exempt) added_->set_grasp({exempt, 0.0});
+  if (added_->grasp().exempt_object != exempt || added_->grasp().held_radius != grasp.held_radius) {
+    added_->set_grasp({exempt, grasp.held_radius});
+  }
   added_boxes_.clear();
   const double margin = checker_->arm().spec().clearance;
   for (int o = 0; o < added_->world().size(); ++o) {
@@ -359,7 +372,6 @@ bool RoadmapSearch::SyncAddedObjects() {
     box.max().array() += margin;
     added_boxes_.push_back(box);
   }
-  return true;
 }
 
 bool RoadmapSearch::NearAdded(const Roadmap::BodyBoxes& boxes) const {
@@ -375,11 +387,14 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
                                             const std::vector<JointVector>& goals,
                                             const Termination& termination) {
   RoadmapSearchResult result;
-  Prepare();
-  if (!SyncAddedObjects()) {
+  // The one way a checker can change after set-up so that the roadmap's certification no longer
+  // holds: a larger ball in the gripper (arm, world prefix and backend are fixed at construction).
+  if (checker_->grasp().held_radius > roadmap_->held_radius()) {
     result.status = RoadmapSearchStatus::kNotCovered;
     return result;
   }
+  Prepare();
+  SyncAddedObjects();
   if (goals.empty()) return result;
   if (++query_ == 0) {  // the stamps wrapped: forget every mark
     std::fill(node_.begin(), node_.end(), NodeState());

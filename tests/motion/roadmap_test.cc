@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <numeric>
@@ -48,6 +49,19 @@ RoadmapOptions TestOptions() {
 const std::shared_ptr<const Roadmap>& LabRoadmap() {
   static const std::shared_ptr<const Roadmap> roadmap =
       Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), TestOptions());
+  return roadmap;
+}
+
+// A ball as the lab's (config/colors.yaml: radius_mm 10) [mm].
+constexpr double kHeldRadius = 10.0;
+
+// The lab roadmap built holding a ball: for carrying motions.
+const std::shared_ptr<const Roadmap>& HeldBallRoadmap() {
+  static const std::shared_ptr<const Roadmap> roadmap = [] {
+    CollisionChecker cell(Model(), testing::LabWorld());
+    cell.set_grasp({-1, kHeldRadius});
+    return Roadmap::Build(cell, TestOptions());
+  }();
   return roadmap;
 }
 
@@ -163,6 +177,72 @@ TEST(RoadmapTest, BoxesHoldTheBodiesAtNodesAndAlongEdges) {
     }
   }
   EXPECT_GT(longest_edge, 2.0);  // the long edges are there [rad]
+}
+
+// Built holding a ball, the roadmap certifies the ball too, and covers a ball as large or
+// smaller, or none.
+TEST(RoadmapTest, AHeldBallRoadmapCertifiesTheBallAndCoversSmallerOnes) {
+  const Roadmap& roadmap = *HeldBallRoadmap();
+  EXPECT_EQ(roadmap.held_radius(), kHeldRadius);
+  EXPECT_EQ(LabRoadmap()->held_radius(), 0.0);
+  CollisionChecker held(Model(), testing::LabWorld());
+  held.set_grasp({-1, kHeldRadius});
+  for (int i = 0; i < roadmap.num_nodes(); ++i) {
+    ASSERT_TRUE(held.IsValid(roadmap.node(i))) << "node " << i;
+  }
+  std::string why;
+  constexpr int kEdgeStride = 7;  // a sample of the edges keeps the dense checks affordable
+  for (int e = 0; e < roadmap.num_edges(); e += kEdgeStride) {
+    const Roadmap::Edge& edge = roadmap.edge(e);
+    ASSERT_TRUE(DenselyValid(held, {roadmap.node(edge.a), roadmap.node(edge.b)},
+                             PathInterpolation::kLinear, &why))
+        << "edge " << e << ": " << why;
+  }
+  // The ball moves with the gripper: its box is in the gripper's, at nodes and along edges; also
+  // on a sparse roadmap holding a ball so large that its points outrun the gripper's.
+  const ArmCollisionModel arm(Model());
+  constexpr int kGripperBox = 2;
+  constexpr double kLargeBall = 40.0;  // [mm]
+  RoadmapOptions sparse = TestOptions();
+  sparse.nodes = 8;
+  sparse.neighbors = 7;
+  CollisionChecker large(Model(), testing::LabWorld());
+  large.set_grasp({-1, kLargeBall});
+  const auto large_roadmap = Roadmap::Build(large, sparse);
+  for (const Roadmap* map : {&roadmap, large_roadmap.get()}) {
+    const double r = map->held_radius();
+    const auto ball_in = [&](const JointVector& q, const Roadmap::BodyBoxes& boxes) {
+      const PosedArm posed = arm.Pose(q, r);
+      return BoxContains(boxes[kGripperBox], PointsBox(posed.Body(ArmBody::kGripper))) &&
+             BoxContains(boxes[kGripperBox], BoundingBox(posed.Body(ArmBody::kHeld)));
+    };
+    for (int i = 0; i < map->num_nodes(); ++i) {
+      EXPECT_TRUE(ball_in(map->node(i), map->node_boxes(i))) << r << " mm, node " << i;
+    }
+    constexpr int kSamplesPerEdge = 16;
+    for (int e = 0; e < map->num_edges(); ++e) {
+      const Roadmap::Edge& edge = map->edge(e);
+      for (int k = 0; k <= kSamplesPerEdge; ++k) {
+        const double s = static_cast<double>(k) / kSamplesPerEdge;
+        ASSERT_TRUE(ball_in(map->node(edge.a) + s * (map->node(edge.b) - map->node(edge.a)),
+                            map->edge_boxes(e)))
+            << r << " mm, edge " << e << " at " << s;
+      }
+    }
+  }
+  // Covers: no ball, a smaller one, the same; not a larger one (nor the empty-handed roadmap a
+  // ball at all).
+  CollisionChecker query(Model(), testing::LabWorld());
+  for (const double radius : {0.0, kHeldRadius / 2, kHeldRadius}) {
+    query.set_grasp({-1, radius});
+    EXPECT_TRUE(roadmap.Covers(query, &why)) << radius << " mm: " << why;
+  }
+  query.set_grasp({-1, kHeldRadius + 0.5});
+  EXPECT_FALSE(roadmap.Covers(query, &why));
+  EXPECT_NE(why.find("larger than the roadmap's"), std::string::npos) << why;
+  query.set_grasp({-1, kHeldRadius / 2});
+  EXPECT_FALSE(LabRoadmap()->Covers(query, &why));
+  EXPECT_NE(why.find("holds a ball"), std::string::npos) << why;
 }
 
 TEST(RoadmapTest, BuildIsDeterministicAndNearestIsExact) {
@@ -295,6 +375,66 @@ TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
   EXPECT_GE(ends_invalid, 10);  // the cases the flag is for do occur
 }
 
+// Carrying motions: a roadmap built holding a ball gives paths valid with the ball the query's
+// arm holds, the one being carried exempt; the planner goes to it where the empty-handed one does
+// not cover the checker.
+TEST(RoadmapSearchTest, CarryingQueriesOnAHeldBallRoadmapGiveValidPaths) {
+  const uint64_t seed = pickplace::testing::TestSeed();
+  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
+  std::mt19937_64 rng(seed + 6);
+  int found = 0, tried = 0, by_held_roadmap = 0, by_empty_roadmap = 0;
+  constexpr int kCarryQueries = kQueries / 2;
+  for (int i = 0; i < kCarryQueries; ++i) {
+    const auto checker = QueryChecker(i % (kMaxExtraObstacles + 1), rng);
+    // The planner with both, set up empty-handed, as PickPlacePlanner's is: the empty-handed
+    // roadmap first, which then stops covering the checker when it picks the ball up.
+    OmplPlannerOptions options;
+    options.try_direct = false;
+    options.try_detours = false;
+    OmplPlanner planner(options);
+    planner.set_roadmaps({LabRoadmap(), HeldBallRoadmap()});
+    planner.Setup(checker);
+    // The ball carried: the held radius, the smaller one or none, cycling; an added object
+    // stands for the ball being carried, exempt, as PickPlacePlanner does.
+    const double radius = std::array<double, 3>{kHeldRadius, kHeldRadius / 2, 0.0}[i % 3];
+    const int first_extra = LabRoadmap()->world().size();
+    const bool has_extra = checker->world().size() > first_extra;
+    checker->set_grasp({has_extra ? first_extra : -1, radius});
+    const auto start = testing::RandomValidConfiguration(*checker, rng);
+    const auto goal = testing::RandomValidConfiguration(*checker, rng);
+    if (!start || !goal) continue;
+    ++tried;
+    RoadmapSearch search(HeldBallRoadmap(), checker);
+    RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
+    ASSERT_TRUE(r.status == RoadmapSearchStatus::kFound || r.status == RoadmapSearchStatus::kNoPath)
+        << ToString(r.status);
+    if (r.ok()) {
+      ++found;
+      std::string why;
+      EXPECT_TRUE(DenselyValid(*checker, r.path, PathInterpolation::kLinear, &why))
+          << "query " << i << " (ball " << radius << " mm): " << why;
+      search.Shortcut(&r.path, Termination(kBudget));
+      EXPECT_TRUE(DenselyValid(*checker, r.path, PathInterpolation::kLinear, &why))
+          << "query " << i << " (ball " << radius << " mm) shortcut: " << why;
+    }
+    const PlanResult p = planner.Solve({*start, {*goal}, {}}, Termination(kBudget / 10));
+    if (radius > 0.0) {
+      EXPECT_NE(p.message, "roadmap") << "query " << i;
+    }
+    by_held_roadmap += p.message == "roadmap 2";
+    by_empty_roadmap += p.message == "roadmap";
+    if (p.ok()) {
+      std::string why;
+      EXPECT_TRUE(DenselyValid(*checker, p.path, p.interpolation, &why))
+          << "query " << i << " (ball " << radius << " mm, " << p.message << "): " << why;
+    }
+  }
+  RecordProperty("found", found);
+  EXPECT_GE(found, tried * 3 / 4);
+  EXPECT_GT(by_held_roadmap, tried / 2);
+  EXPECT_GT(by_empty_roadmap, 0);
+}
+
 TEST(RoadmapSearchTest, SeveralGoalsAndTheExemptBall) {
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 2);
   // A world with room for the arm (an obstacle over the shoulder leaves none).
@@ -422,6 +562,50 @@ TEST(RoadmapSearchTest, EachFailureHasACaseBuiltForIt) {
     EXPECT_TRUE(r.path.empty());
     EXPECT_EQ(r.nodes_checked, 2);
   }
+}
+
+// Added objects are checked with the ball the query's arm holds: a two-node roadmap built holding
+// a ball, and at each node an obstacle only the ball (not the gripper) comes too close to.
+TEST(RoadmapSearchTest, AddedObjectsAreCheckedWithTheHeldBall) {
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 7);
+  CollisionChecker cell(Model(), testing::LabWorld());
+  cell.set_grasp({-1, kHeldRadius});
+  const auto roadmap = Roadmap::Build(cell, TwoNodeOptions());
+  const ArmCollisionModel arm(Model());
+  const double clearance = Model().collision().clearance;
+  constexpr double kBlockerRadius = 1.0;  // [mm]
+  CollisionWorld world = testing::LabWorld();
+  for (int i = 0; i < 2; ++i) {
+    const JointVector& q = roadmap->node(i);
+    const Eigen::Vector3d center = arm.Pose(q, kHeldRadius).held.center;
+    bool placed = false;
+    // A direction out of the ball along which the gripper stays clear of the blocker.
+    for (int d = 0; d < 27 && !placed; ++d) {
+      const Eigen::Vector3d u = Eigen::Vector3d(d % 3 - 1, d / 3 % 3 - 1, d / 9 - 1).normalized();
+      if (!u.allFinite()) continue;
+      CollisionWorld trial = world;
+      trial.Add(
+          "ball-only blocker", ObjectKind::kObstacle,
+          Sphere{center + (kHeldRadius + kBlockerRadius + clearance / 2) * u, kBlockerRadius});
+      CollisionChecker holding(Model(), trial), empty_handed(Model(), trial);
+      holding.set_grasp({-1, kHeldRadius});
+      if (empty_handed.IsValid(q) && !holding.IsValid(q)) {
+        world = std::move(trial);
+        placed = true;
+      }
+    }
+    ASSERT_TRUE(placed) << "node " << i;
+  }
+  auto checker = std::make_shared<CollisionChecker>(Model(), std::move(world));
+  checker->set_grasp({-1, kHeldRadius});
+  const auto a = testing::RandomValidConfiguration(*checker, rng);
+  const auto b = testing::RandomValidConfiguration(*checker, rng);
+  ASSERT_TRUE(a && b);
+  RoadmapSearch search(roadmap, checker);
+  const RoadmapSearchResult r = search.FindPath(*a, {*b}, Termination(kBudget));
+  EXPECT_EQ(r.status, RoadmapSearchStatus::kNoPath);
+  EXPECT_EQ(r.nodes_checked, 2);
+  EXPECT_EQ(r.connections_checked, 0);  // both nodes found invalid: nothing left to join
 }
 
 TEST(RoadmapOptionsTest, RejectsBadValuesNamingTheField) {

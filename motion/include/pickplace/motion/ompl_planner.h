@@ -125,9 +125,10 @@ class OmplPlanner : public Planner {
   // before Setup(), or Setup() again after.
   void set_roadmap(std::shared_ptr<const Roadmap> roadmap);
   // Roadmaps of the static cell, coarse to fine (a null entry is skipped): each is searched
-  // only when the ones before it hold no path for the query (RoadmapSearchStatus::kNoPath). A
+  // only when the ones before it hold no path for the query or do not cover its checker. A
   // coarse roadmap answers most queries fastest; a fine one holds the narrow passages that many
-  // added obstacles leave and the coarse one has no node in. The result's message says which
+  // added obstacles leave and the coarse one has no node in; one built holding a ball answers
+  // the carrying motions an empty-handed one does not cover. The result's message says which
   // found the path: "roadmap" for the first entry, "roadmap 2", ... for the later ones.
   void set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps);
   // Why a roadmap is not used with the current checker ("roadmap 2: ..." when several are set):

@@ -12,7 +12,8 @@
 //
 // Every roadmap node and edge is certified against the cell's world at build time (configuration
 // checks and continuous motion checks, CollisionChecker). A query world covered by the roadmap
-// (Roadmap::Covers: the same arm and margins, no held ball, and its first objects are the cell's)
+// (Roadmap::Covers: the same arm and margins, no larger held ball than the roadmap's, and its
+// first objects are the cell's)
 // differs only by the objects it adds, so a roadmap edge stays valid for the query when it is
 // clear of those alone: the search checks roadmap nodes and edges against a checker of the added
 // objects only, which costs a fraction of a check against the whole cell. The edges that join the
@@ -77,21 +78,26 @@ struct RoadmapSummary {
 
 class Roadmap {
  public:
-  // Samples and connects a roadmap certified against `checker`'s world. Throws pickplace::Error
-  // when the options are invalid, or when the checker holds a ball, ignores an object or the
-  // arm-arm pairs (what it certifies must hold for every checker Covers() accepts).
+  // Samples and connects a roadmap certified against `checker`'s world, with the ball the checker
+  // holds, if any (a roadmap for carrying motions: it covers checkers that hold a ball as large
+  // or smaller, or none, since a smaller ball at the same tool point lies inside the larger).
+  // Throws pickplace::Error when the options are invalid, or when the checker ignores an object
+  // or the arm-arm pairs (what it certifies must hold for every checker Covers() accepts).
   static std::shared_ptr<const Roadmap> Build(const CollisionChecker& checker,
                                               const RoadmapOptions& options = RoadmapOptions(),
                                               RoadmapSummary* summary = nullptr);
 
   // Whether the certification carries over to `checker`: the same arm description (DH rows,
-  // limits, collision volumes and margins) and distance backend, no held ball, and its world's
+  // limits, collision volumes and margins) and distance backend, a held ball no larger than the
+  // roadmap's (none when it was built empty-handed), and its world's
   // first objects are this roadmap's objects, in order and with the same kinds and shapes (an
   // object it ignores, exempt or inactive, only removes obstacles). `why` (may be null) receives
   // the first difference.
   bool Covers(const CollisionChecker& checker, std::string* why = nullptr) const;
 
   const RoadmapOptions& options() const { return options_; }
+  // Radius of the ball the certifying checker held [mm]; 0 when it held none.
+  double held_radius() const { return held_radius_; }
   const RobotModel& robot() const { return robot_; }
   // The world the roadmap is certified against.
   const CollisionWorld& world() const { return world_; }
@@ -112,9 +118,10 @@ class Roadmap {
   };
   const Incidence* incidence_begin(int i) const { return adjacency_.data() + offsets_[i]; }
   const Incidence* incidence_end(int i) const { return adjacency_.data() + offsets_[i + 1]; }
-  // Axis-aligned boxes around the moving bodies (upper arm, forearm, gripper) at node i, and
-  // around everything they sweep along edge e [mm]: an object outside them cannot touch the arm
-  // there, so most checks against a query's added objects end with a box test.
+  // Axis-aligned boxes around the moving bodies (upper arm, forearm, gripper and, on a roadmap
+  // built holding a ball, the ball with it) at node i, and around everything they sweep along
+  // edge e [mm]: an object outside them cannot touch the arm there, so most checks against a
+  // query's added objects end with a box test.
   static constexpr int kMovingBodies = 3;
   using BodyBoxes = std::array<Eigen::AlignedBox3d, kMovingBodies>;
   const BodyBoxes& node_boxes(int i) const { return node_boxes_[i]; }
@@ -128,6 +135,7 @@ class Roadmap {
   CollisionWorld world_;
   RoadmapOptions options_;
   DistanceBackend backend_ = DistanceBackend::kPrimitives;  // of the certifying checker
+  double held_radius_ = 0.0;                                // [mm], of the certifying checker
   std::vector<JointVector> nodes_;
   std::vector<Edge> edges_;
   std::vector<int> offsets_;  // size num_nodes() + 1
@@ -139,7 +147,8 @@ enum class RoadmapSearchStatus {
   kFound,       // a path, every segment certified for the query world
   kNoPath,      // the roadmap holds no valid path between them for this query
   kTerminated,  // the termination condition ended the search
-  kNotCovered,  // the query's checker has changed since set-up and the roadmap no longer covers it
+  kNotCovered,  // the query's checker has changed since set-up (it holds a larger ball than the
+                // roadmap's) and the roadmap no longer covers it
 };
 const char* ToString(RoadmapSearchStatus status);  // "found", "no path", ...
 
@@ -184,9 +193,9 @@ class RoadmapSearch {
   // Builds the added objects' checker and the scratch on first use: a planner whose queries never
   // reach the roadmap (most are the straight segment) pays nothing for it, not even in cache.
   void Prepare();
-  // Mirrors the query checker's exempt and inactive added objects into the added objects' checker
-  // and collects the boxes of those in force, grown by the clearance.
-  bool SyncAddedObjects();
+  // Mirrors the query checker's held ball and exempt and inactive added objects into the added
+  // objects' checker and collects the boxes of those in force, grown by the clearance.
+  void SyncAddedObjects();
   // Whether any box of `boxes` meets an added object's box (then an exact check is needed).
   bool NearAdded(const Roadmap::BodyBoxes& boxes) const;
   // The halving stage of Shortcut() on path[i..j]: the segment i -> j (unless known invalid),
