@@ -207,7 +207,8 @@ class RoadmapSearch {
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<CollisionChecker> added_;  // the query world's objects beyond the roadmap's
   int first_added_ = 0;                      // index of the first added object in checker_'s world
-  // Per node, together so that the search's visit of a neighbour reads one cache line: the
+  // Per node, in one 48-byte struct rather than six arrays, so that the search's visit of a
+  // neighbour touches one or two cache lines instead of six: the
   // query that last checked it and the verdict, its heuristic and the query that computed it,
   // whether it has goal connections, and the search's cost and parents (valid when visit ==
   // search_). Stamps instead of clearing.
