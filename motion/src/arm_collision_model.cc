@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace pickplace::motion {
 namespace {
@@ -11,6 +12,8 @@ using Eigen::Vector3d;
 // The joints that move each body: the column with J1, the upper arm with J1 and J2, the rest
 // with all three.
 constexpr std::array<int, kNumArmBodies> kDrivingJoints = {1, 2, 3, 3, 3};
+// Pitch axes count as perpendicular to J1 and parallel to each other within this (unit vectors).
+constexpr double kAxisTolerance = 1e-9;
 
 // Length of DH row r's translation (from frame T(r) to T(r+1)) [mm].
 double RowLength(const RobotModel& model, int row) {
@@ -124,6 +127,28 @@ ArmCollisionModel::ArmCollisionModel(const RobotModel& model) : model_(model) {
   // The held ball's centre is the tool point, l3 from the elbow; its surface is `radius` more.
   sweep_rate_[static_cast<int>(ArmBody::kHeld)] = chain(l3);
   held_rate_per_radius_ = JointVector::Ones();
+
+  // The arm plane at home (a point's distance from it does not change with q: J1 turns the plane
+  // with the arm, and J2 and J3 turn points about its normal).
+  const Vector3d z1 = home[1].linear().col(2);  // J1 turns about T1's z, J2 about T2's, J3 T3's
+  const Vector3d normal = home[2].linear().col(2);
+  const bool planar = std::abs(z1.dot(normal)) < kAxisTolerance &&
+                      normal.cross(home[3].linear().col(2)).norm() < kAxisTolerance;
+  const PosedArm posed = Pose(JointVector::Zero());
+  const Vector3d o1 = home[1].translation();
+  const auto offset = [&](const Vector3d& p) { return std::abs(normal.dot(p - o1)); };
+  const auto capsule_offset = [&](const Capsule& capsule) {
+    return std::max(offset(capsule.a), offset(capsule.b)) + capsule.radius;
+  };
+  const Box& box = posed.gripper;
+  const Vector3d box_axes_along_normal = (box.base_T_box.linear().transpose() * normal).cwiseAbs();
+  // The column's base end is fixed in the base frame, so its distance from the plane changes with
+  // J1 unless it is on the axis; J1 alone moves it, so it needs none (infinite: the plain sum).
+  plane_offset_ = {std::numeric_limits<double>::infinity(), capsule_offset(posed.upper_arm),
+                   capsule_offset(posed.forearm),
+                   offset(box.base_T_box.translation()) + box_axes_along_normal.dot(box.half_size),
+                   offset(posed.held.center)};
+  if (!planar) plane_offset_.fill(std::numeric_limits<double>::infinity());
 }
 
 PosedArm ArmCollisionModel::Pose(const JointVector& q, double held_radius) const {
@@ -140,6 +165,11 @@ PosedArm ArmCollisionModel::Pose(const JointVector& q, double held_radius) const
   arm.held = Sphere{f[kToolFrame].translation(), std::max(held_radius, 0.0)};
   arm.holding = held_radius > 0.0;
   return arm;
+}
+
+double ArmCollisionModel::PlaneOffset(ArmBody body, double held_radius) const {
+  const double offset = plane_offset_[static_cast<int>(body)];
+  return body == ArmBody::kHeld ? offset + std::max(held_radius, 0.0) : offset;
 }
 
 JointVector ArmCollisionModel::SweepRate(ArmBody body, double held_radius) const {

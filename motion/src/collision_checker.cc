@@ -189,7 +189,8 @@ CollisionChecker::CollisionChecker(const CollisionChecker& other)
       bvh_(other.bvh_),
       active_(other.active_),
       groups_(other.groups_),
-      body_rate_(other.body_rate_) {
+      body_rate_(other.body_rate_),
+      body_offset_(other.body_offset_) {
   if (options_.backend == DistanceBackend::kFcl) fcl_ = std::make_unique<FclBackend>(world_);
 }
 
@@ -220,7 +221,10 @@ void CollisionChecker::BuildGroups() {
   const ArmCollisionSpec& spec = arm_.spec();
   const double held = grasp_.held_radius;
   const bool holding = held > 0.0;
-  for (int b = 0; b < kNumArmBodies; ++b) body_rate_[b] = arm_.SweepRate(ArmBody(b), held);
+  for (int b = 0; b < kNumArmBodies; ++b) {
+    body_rate_[b] = arm_.SweepRate(ArmBody(b), held);
+    body_offset_[b] = arm_.PlaneOffset(ArmBody(b), held);
+  }
   const auto world_group = [&](ArmBody body) {
     groups_.push_back(Group{body, false, body, spec.clearance});
   };
@@ -295,8 +299,8 @@ bool CollisionChecker::BoundBeyond(const BodyBound& bound, int o, double thresho
 }
 
 void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& cap,
-                                       const GroupObjects* hint, GroupValues* out, Levers* levers,
-                                       GroupObjects* deciding) const {
+                                       const GroupObjects* hint, GroupMask groups, GroupValues* out,
+                                       Levers* levers, GroupObjects* deciding) const {
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   // Each body's shape and bounds once (several groups share a body).
   std::array<Shape, kNumArmBodies> shapes;
@@ -306,6 +310,11 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
     bounds[b] = {arm.Bound(ArmBody(b)), BoundingBox(shapes[b])};
   }
   for (size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (!(groups & (GroupMask{1} << gi))) {  // not asked for: +infinity
+      (*out)[gi] = kInf;
+      (*deciding)[gi] = -1;
+      continue;
+    }
     const Group& g = groups_[gi];
     const Shape& shape = shapes[static_cast<int>(g.body)];
     const BodyBound& bound = bounds[static_cast<int>(g.body)];
@@ -373,7 +382,8 @@ void CollisionChecker::SweepLengths(const JointVector& travel, const Levers& a, 
     const double r3 = rate[2];
     const double r2 = std::min(rate[1], lever2 + r3 * travel[2]);
     const double r1 = std::min(rate[0], lever1 + r2 * travel[1] + r3 * travel[2]);
-    body_length[k] = r1 * travel[0] + r2 * travel[1] + r3 * travel[2];
+    body_length[k] =
+        ArmCollisionModel::SweepLength(JointVector(r1, r2, r3), travel, body_offset_[k]);
   }
   for (size_t g = 0; g < groups_.size(); ++g) {
     const Group& group = groups_[g];
@@ -467,6 +477,10 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     Levers l0, l1;       // lever arms at the ends
     GroupObjects o0;     // the deciding objects at t0
     int depth;
+    // The groups not certified over the piece yet: a group certified over a piece is free over
+    // its halves, so the midpoints below skip it (most pieces deep in a check have one group
+    // near an object and the others far; 15 % of the study's roadmap query time).
+    GroupMask pending;
   };
   const int n = static_cast<int>(groups_.size());
   const auto travel = [&](double a, double b) -> JointVector {
@@ -485,11 +499,12 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   Levers global{};
   for (auto& lever : global) lever = {kInf, kInf};
   SweepLengths(travel(t0, t1), global, nullptr, &lengths);
-  Piece root{t0, t1, {}, {}, {}, {}, {}, 0};
+  const GroupMask all = (GroupMask{1} << n) - 1;
+  Piece root{t0, t1, {}, {}, {}, {}, {}, 0, all};
   GroupObjects end_objects{};
-  GroupClearances(position(t0), lengths, nullptr, &root.c0, &root.l0, &root.o0);
+  GroupClearances(position(t0), lengths, nullptr, all, &root.c0, &root.l0, &root.o0);
   if (any_in_collision(root.c0)) return false;
-  GroupClearances(position(t1), lengths, &root.o0, &root.c1, &root.l1, &end_objects);
+  GroupClearances(position(t1), lengths, &root.o0, all, &root.c1, &root.l1, &end_objects);
   if (any_in_collision(root.c1)) return false;
 
   // With a certified prefix to report: depth-first, left half first, so pieces are certified in
@@ -527,13 +542,12 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     queue.push_back(root);
   }
   while (in_order ? top > 0 : head < queue.size()) {
-    const Piece piece = in_order ? stack[--top] : queue[head++];
+    Piece piece = in_order ? stack[--top] : queue[head++];
     SweepLengths(travel(piece.t0, piece.t1), piece.l0, &piece.l1, &lengths);
-    bool certified = true;
-    for (int g = 0; g < n && certified; ++g) {
-      certified = lengths[g] < piece.c0[g] + piece.c1[g];
+    for (int g = 0; g < n; ++g) {
+      if (lengths[g] < piece.c0[g] + piece.c1[g]) piece.pending &= ~(GroupMask{1} << g);
     }
-    if (certified) {
+    if (piece.pending == 0) {
       if (last_valid != nullptr) *last_valid = piece.t1;
       continue;
     }
@@ -544,9 +558,10 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     SweepLengths(travel(piece.t0, tm), piece.l0, nullptr, &left_sweep);
     SweepLengths(travel(tm, piece.t1), piece.l1, nullptr, &right_sweep);
     for (int g = 0; g < n; ++g) lengths[g] = std::max(left_sweep[g], right_sweep[g]);
-    Piece left{piece.t0, tm, piece.c0, {}, piece.l0, {}, piece.o0, piece.depth + 1};
-    Piece right{tm, piece.t1, {}, piece.c1, {}, piece.l1, {}, piece.depth + 1};
-    GroupClearances(position(tm), lengths, &piece.o0, &right.c0, &right.l0, &right.o0);
+    Piece left{piece.t0, tm, piece.c0, {}, piece.l0, {}, piece.o0, piece.depth + 1, piece.pending};
+    Piece right{tm, piece.t1, {}, piece.c1, {}, piece.l1, {}, piece.depth + 1, piece.pending};
+    GroupClearances(position(tm), lengths, &piece.o0, piece.pending, &right.c0, &right.l0,
+                    &right.o0);
     if (any_in_collision(right.c0)) return false;
     left.c1 = right.c0;
     left.l1 = right.l0;

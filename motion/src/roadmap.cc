@@ -226,15 +226,20 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
 
   // Bounding boxes: a node's bodies; an edge's bodies at kEdgeBoxPieces + 1 evenly spaced
   // configurations along it, grown by how far any of their points can get from the nearer of
-  // them: a point that moves at most L along the edge (ArmCollisionModel::SweepRate) stays within
-  // L / (2 kEdgeBoxPieces) of one of them.
+  // them: a point that moves at most L along the edge (ArmCollisionModel::SweepLength of the
+  // body's SweepRate) stays within L / (2 kEdgeBoxPieces) of one of them.
   const ArmCollisionModel arm(model);
   map->node_boxes_.reserve(n);
   const double held = map->held_radius_;
   for (const JointVector& q : map->nodes_) map->node_boxes_.push_back(PosedBoxes(arm, q, held));
   std::array<JointVector, kMovingBodies> rates;
   for (int b = 0; b < kMovingBodies; ++b) rates[b] = arm.SweepRate(kMoving[b]);
-  if (held > 0.0) rates[kHeldWith] = rates[kHeldWith].cwiseMax(arm.SweepRate(ArmBody::kHeld, held));
+  std::array<double, kMovingBodies> offsets;
+  for (int b = 0; b < kMovingBodies; ++b) offsets[b] = arm.PlaneOffset(kMoving[b]);
+  if (held > 0.0) {
+    rates[kHeldWith] = rates[kHeldWith].cwiseMax(arm.SweepRate(ArmBody::kHeld, held));
+    offsets[kHeldWith] = std::max(offsets[kHeldWith], arm.PlaneOffset(ArmBody::kHeld, held));
+  }
   map->edge_boxes_.reserve(map->num_edges());
   for (const Edge& e : map->edges_) {
     const JointVector& qa = map->nodes_[e.a];
@@ -249,7 +254,8 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
       for (int b = 0; b < kMovingBodies; ++b) boxes[b].extend(at[b]);
     }
     for (int b = 0; b < kMovingBodies; ++b) {
-      const double reach = rates[b].dot(travel) / (2.0 * kEdgeBoxPieces);
+      const double reach =
+          ArmCollisionModel::SweepLength(rates[b], travel, offsets[b]) / (2.0 * kEdgeBoxPieces);
       boxes[b].min().array() -= reach;
       boxes[b].max().array() += reach;
     }

@@ -11,6 +11,8 @@ pickplace_add_test(NAME fast_math_test SOURCES fast_math_test.cc DEPS pickplace:
 target_include_directories(fast_math_test PRIVATE ${PROJECT_SOURCE_DIR}/motion/src)
 # Collision model, planning, trajectories and the pick and place primitives.
 pickplace_add_test(NAME shapes_test SOURCES shapes_test.cc DEPS pickplace::motion)
+pickplace_add_test(NAME arm_collision_model_test SOURCES arm_collision_model_test.cc
+                   DEPS pickplace::motion)
 pickplace_add_test(NAME collision_checker_test SOURCES collision_checker_test.cc
                    DEPS pickplace::motion)
 pickplace_add_test(NAME trajectory_test SOURCES trajectory_test.cc DEPS pickplace::motion)

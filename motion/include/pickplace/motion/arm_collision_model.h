@@ -10,10 +10,15 @@
 // of its circle about that joint's axis, over all configurations), so that a motion whose joints
 // change by dq moves no point of the body by more than SweepRate . |dq| [mm]. Conservative
 // continuous collision checking rests on that bound (Schwarzer, Saha & Latombe 2005).
+// PlaneOffset() tightens it for the RBE3001's yaw-pitch-pitch chain: the pitch joints move every
+// point within the arm's vertical plane, while the yaw moves it across that plane except for the
+// small part due to its distance from the plane, so the two add up almost at right angles.
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/robot_model.h"
@@ -53,12 +58,39 @@ class ArmCollisionModel {
   // ball's is for a ball of radius `held_radius` [mm].
   JointVector SweepRate(ArmBody body, double held_radius = 0.0) const;
 
+  // Upper bound on the distance of any point of `body` from the arm plane, the plane through the
+  // J1 axis normal to the pitch axes [mm]; the same at every configuration. Infinite for the
+  // column (J1 alone moves it), and for every body when the pitch axes are not parallel to each
+  // other and perpendicular to J1 (no such plane exists).
+  // A point at most lever_j from joint j's axis and `offset` from the plane, at joint speeds w,
+  // has speed
+  //   |v|^2 <= (|w1| lever1)^2 + 2 |w1| offset P + P^2,   P = |w2| lever2 + |w3| lever3,
+  // against (|w1| lever1 + P)^2 by the triangle inequality: J2 and J3 move it within its plane
+  // parallel to the arm plane, and J1 moves it across, plus along by |w1| times its offset.
+  double PlaneOffset(ArmBody body, double held_radius = 0.0) const;
+
+  // How far a point can move over a straight joint-space motion whose joints travel `travel`
+  // [rad] (absolute), when `lever` bounds its distances from the three joint axes along the
+  // motion [mm] (SweepRate, or tighter configuration-dependent bounds) and `plane_offset` its
+  // distance from the arm plane (PlaneOffset) [mm]: the smaller of the triangle inequality's sum
+  // and the bound above.
+  // Inline: the motion check calls it for every body and piece.
+  static double SweepLength(const JointVector& lever, const JointVector& travel,
+                            double plane_offset) {
+    const double yaw = lever[0] * travel[0];
+    const double pitch = lever[1] * travel[1] + lever[2] * travel[2];
+    if (!std::isfinite(plane_offset)) return yaw + pitch;
+    return std::min(yaw + pitch,
+                    std::sqrt(yaw * yaw + pitch * pitch + 2.0 * plane_offset * travel[0] * pitch));
+  }
+
   const RobotModel& robot() const { return model_; }
   const ArmCollisionSpec& spec() const { return model_.collision(); }
 
  private:
   RobotModel model_;
   std::array<JointVector, kNumArmBodies> sweep_rate_;
+  std::array<double, kNumArmBodies> plane_offset_{};        // [mm], the held ball's for radius 0
   JointVector held_rate_per_radius_ = JointVector::Zero();  // d(rate)/d(radius) of the held ball
 };
 

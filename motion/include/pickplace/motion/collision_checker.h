@@ -17,18 +17,21 @@
 // Motions are checked by conservative advancement: if a configuration has clearance c for a body
 // and a motion moves no point of that body farther than c, the motion is free for it. How far a
 // body moves is bounded per piece from its lever arms about J1 and J2 at the piece's ends (plus
-// what the later joints can add), capped by ArmCollisionModel::SweepRate; world objects are
+// what the later joints can add), capped by ArmCollisionModel::SweepRate, with the yaw's and the
+// pitches' parts added nearly at right angles (ArmCollisionModel::SweepLength); world objects are
 // rejected through a bounding-box hierarchy, then by box and sphere, before any exact distance,
 // and the objects that decided a piece's end are tried first at its midpoint (so the others fall
 // to their bounds). A segment is bisected until every piece is certified from its two ends, or a
-// configuration in collision is found; pieces are visited breadth-first (coarse to fine, so a
-// collision shows up early) unless the certified prefix is asked for. No resolution parameter can
-// let a thin obstacle through; the cost grows only where the arm passes close to something.
+// configuration in collision is found (a piece's halves skip the bodies and pairs it certified
+// already); pieces are visited breadth-first (coarse to fine, so a collision shows up early)
+// unless the certified prefix is asked for. No resolution parameter can let a thin obstacle
+// through; the cost grows only where the arm passes close to something.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -139,6 +142,7 @@ class CollisionChecker {
   };
   static constexpr int kMaxGroups = 9;
   using GroupValues = std::array<double, kMaxGroups>;
+  using GroupMask = uint32_t;  // bit g: group g
   // Per body at one configuration, upper bounds on the distance of its points from the J1 and
   // the J2 axis [mm]: the lever arms that make a motion's sweep bound configuration dependent.
   using Levers = std::array<std::array<double, 2>, kNumArmBodies>;
@@ -170,11 +174,13 @@ class CollisionChecker {
   int BuildBvh(int first, int count);
   // Per group, the world object that decided its clearance (-1: none, or a self pair).
   using GroupObjects = std::array<int, kMaxGroups>;
-  // Lower bounds on every group's clearance at q, exact where below cap[g] (then min(cap, exact)),
-  // the bodies' lever arms there and the deciding objects. `hint` (may be null) names objects to
-  // try first: a nearby configuration's deciding objects, so the rest is rejected by its bounds.
+  // Lower bounds on the clearance at q of the groups in `groups` (+infinity for the others), exact
+  // where below cap[g] (then min(cap, exact)), the bodies' lever arms there and the deciding
+  // objects. `hint` (may be null) names objects to try first: a nearby configuration's deciding
+  // objects, so the rest is rejected by its bounds.
   void GroupClearances(const JointVector& q, const GroupValues& cap, const GroupObjects* hint,
-                       GroupValues* out, Levers* levers, GroupObjects* deciding) const;
+                       GroupMask groups, GroupValues* out, Levers* levers,
+                       GroupObjects* deciding) const;
   // How far each group's bodies can move over a motion whose joints travel at most `travel`
   // [rad], given the lever arms at one or both ends (`b` may be null) [mm].
   void SweepLengths(const JointVector& travel, const Levers& a, const Levers* b,
@@ -194,6 +200,7 @@ class CollisionChecker {
   std::vector<bool> active_;
   std::vector<Group> groups_;
   std::array<JointVector, kNumArmBodies> body_rate_{};  // ArmCollisionModel::SweepRate per body
+  std::array<double, kNumArmBodies> body_offset_{};     // ArmCollisionModel::PlaneOffset [mm]
   std::unique_ptr<FclBackend> fcl_;
 };
 
