@@ -196,6 +196,33 @@ TEST(ShapesTest, KnownAnswers) {
               20.0, 1e-12);
 }
 
+TEST(ShapesTest, ABoxOverAPlateIsItsLowestCornersHeight) {
+  // The gripper over the board: the distance is the height of the box's lowest corner above the
+  // plate's top face (a face-vertex pair), exactly, and certified.
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 1);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Vector3d plate_half(100, 100, 5);
+  const Vector3d box_half(23, 20, 29);
+  for (int trial = 0; trial < 1000; ++trial) {
+    SCOPED_TRACE(trial);
+    const Eigen::Isometry3d plate_pose = RandomPose(rng, 60.0);
+    // Any orientation; the centre over the plate, far enough inside that every corner is over it
+    // (the box reaches 42 mm from its centre), and 0.01-50 mm of air under its lowest corner.
+    Eigen::Isometry3d in_plate = RandomPose(rng, 0.0);
+    const double reach =
+        (in_plate.linear().transpose() * Vector3d::UnitZ()).cwiseAbs().dot(box_half);
+    const double air = 0.01 + 25.0 * (1.0 + u(rng));
+    in_plate.translation() = Vector3d(50 * u(rng), 50 * u(rng), plate_half.z() + reach + air);
+    const Box plate{plate_pose, plate_half};
+    const Box box{plate_pose * in_plate, box_half};
+    const ShapeDistanceResult r = ShapeDistance(box, plate);
+    EXPECT_NEAR(r.distance, air, 1e-9);
+    ExpectCertified(box, plate, r);
+    EXPECT_NEAR(ShapeDistance(plate, box).distance, air, 1e-9);
+    if (::testing::Test::HasFailure()) return;
+  }
+}
+
 TEST(ShapesTest, BoundingSpheresContainTheirShapes) {
   std::mt19937_64 rng(pickplace::testing::TestSeed());
   std::normal_distribution<double> normal;

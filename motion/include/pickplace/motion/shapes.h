@@ -7,7 +7,8 @@
 //   const ShapeDistanceResult r = ShapeDistance(forearm, bin_wall);   // r.distance [mm]
 //
 // Distances are Euclidean between the solids, exact for separated shapes (closed forms where
-// they exist, GJK on the shapes' support mappings otherwise, converged to kGjkTolerance).
+// they exist, including two boxes whose closest pair is a vertex over a face; GJK on the shapes'
+// support mappings otherwise, converged to kGjkTolerance).
 // Overlapping shapes give a value <= 0: the exact signed distance (minus the penetration depth)
 // when one shape is a sphere or a capsule whose centre / axis still lies outside the other shape,
 // and for a box or a sphere against a half-space; 0 for other overlaps (the sign, not the depth,
