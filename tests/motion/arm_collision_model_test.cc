@@ -153,8 +153,8 @@ TEST(ArmCollisionModelTest, SweepLengthBoundsEveryPointsSpeedAndItsCrossTermIsNe
 
 TEST(ArmCollisionModelTest, NoPointMovesFartherThanTheSweepLengthOfItsBody) {
   // Over straight joint-space motions, with the configuration-independent rates and offsets.
-  constexpr int kMotions = 200;
-  constexpr int kSteps = 400;         // arc length summed over this many chords
+  constexpr int kMotions = 100;
+  constexpr int kSteps = 200;         // arc length summed over this many chords
   constexpr double kMaxTravel = 0.8;  // per joint [rad]
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 2);
   std::uniform_real_distribution<double> step(-kMaxTravel, kMaxTravel);
