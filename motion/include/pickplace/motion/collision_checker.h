@@ -143,6 +143,7 @@ class CollisionChecker {
   static constexpr int kMaxGroups = 9;
   using GroupValues = std::array<double, kMaxGroups>;
   using GroupMask = uint32_t;  // bit g: group g
+  static_assert(kMaxGroups <= 32, "GroupMask holds a bit per group");
   // Per body at one configuration, upper bounds on the distance of its points from the J1 and
   // the J2 axis [mm]: the lever arms that make a motion's sweep bound configuration dependent.
   using Levers = std::array<std::array<double, 2>, kNumArmBodies>;
