@@ -265,10 +265,10 @@ ShapeDistanceResult Dist(const HalfSpace& a, const HalfSpace& b) {
 }
 
 // Whether `vertex_box` lies beyond one of `face_box`'s faces with its nearest vertex over that
-// face; then that vertex and its foot on the face are the closest pair, `gap` apart (the face's
-// plane separates the boxes by the gap, and the pair attains it). On the face box's largest face
-// gap only: the distance is at least every axis's gap, so no other axis can attain it.
-bool FaceVertexPair(const Box& face_box, const Box& vertex_box, double* gap, Vector3d* on_face,
+// face; then that vertex and its foot on the face are the closest pair (the face's plane
+// separates the boxes by their gap along its normal, and the pair attains it). On the face box's
+// largest face gap only: the distance is at least every axis's gap, so no other axis can attain it.
+bool FaceVertexPair(const Box& face_box, const Box& vertex_box, Vector3d* on_face,
                     Vector3d* on_vertex_box) {
   const Eigen::Matrix3d& rf = face_box.base_T_box.linear();
   // The vertex box's centre and axes in the face box's frame.
@@ -278,8 +278,7 @@ bool FaceVertexPair(const Box& face_box, const Box& vertex_box, double* gap, Vec
   const Vector3d reach = m.cwiseAbs() * vertex_box.half_size;  // its half extents along the axes
   const Vector3d gaps = t.cwiseAbs() - face_box.half_size - reach;
   int k = 0;
-  *gap = gaps.maxCoeff(&k);
-  if (!(*gap > 0.0)) return false;
+  if (!(gaps.maxCoeff(&k) > 0.0)) return false;
   const double side = t[k] > 0.0 ? 1.0 : -1.0;
   Vector3d vertex = t;  // the vertex box's corner nearest the face
   for (int j = 0; j < 3; ++j) {
@@ -298,9 +297,8 @@ bool FaceVertexPair(const Box& face_box, const Box& vertex_box, double* gap, Vec
 // Two boxes: a face-vertex pair when there is one (a gripper over the board, beside a bin wall),
 // a fraction of GJK's cost; else GJK.
 ShapeDistanceResult Dist(const Box& a, const Box& b) {
-  double gap_a = 0.0, gap_b = 0.0;
   Vector3d on_a, on_b;
-  if (FaceVertexPair(a, b, &gap_a, &on_a, &on_b) || FaceVertexPair(b, a, &gap_b, &on_b, &on_a)) {
+  if (FaceVertexPair(a, b, &on_a, &on_b) || FaceVertexPair(b, a, &on_b, &on_a)) {
     return FromCores(on_a, on_b, 0.0, 0.0);
   }
   return ViaGjk(Core(a), 0.0, Core(b), 0.0);
