@@ -23,10 +23,10 @@ constexpr double kUnitTolerance = 1e-9;
 constexpr double kMinCap = 1e-9;
 // Deepest bisection a caller may ask for: 2^-60 of a motion is below double resolution.
 constexpr int kMaxDepthLimit = 60;
-// Pieces a breadth-first motion check holds without reallocating (a median valid segment splits
+// Points and pieces a motion check holds without reallocating (a median valid segment splits
 // into ~17).
 constexpr size_t kBreadthFirstReserve = 64;
-// Pieces the per-thread queue keeps between checks (~1.5 MB); a larger one is freed.
+// Points and pieces the per-thread buffers keep between checks (~0.8 MB); larger ones are freed.
 constexpr size_t kBreadthFirstKeep = 4096;
 // Objects per leaf of the object hierarchy: below this a box test costs about what it saves.
 constexpr int kBvhLeafSize = 2;
@@ -75,7 +75,8 @@ double SphereGap(const Sphere& a, const Sphere& b) {
 
 // Whether two axis-aligned boxes are farther apart than `threshold` [mm] (squared, no square
 // roots; disjoint boxes beat any negative threshold).
-bool BoxesBeyond(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b, double threshold) {
+[[gnu::always_inline]] inline bool BoxesBeyond(const Eigen::AlignedBox3d& a,
+                                               const Eigen::AlignedBox3d& b, double threshold) {
   const Vector3d gap = (a.min() - b.max()).cwiseMax(b.min() - a.max());
   const double gap_sq = gap.cwiseMax(0.0).squaredNorm();
   return gap_sq > 0.0 && (threshold < 0.0 || gap_sq > threshold * threshold);
@@ -248,18 +249,9 @@ void CollisionChecker::BuildGroups() {
   }
 }
 
-ShapeDistanceResult CollisionChecker::ExactPair(ArmBody /*body*/, const Shape& body_shape,
-                                                int object) const {
-  if (fcl_ != nullptr && !object_unbounded_[object]) {
-    ShapeDistanceResult r;
-    r.distance = fcl_->Distance(body_shape, object);
-    return r;
-  }
-  return ShapeDistance(body_shape, world_.objects[object].shape);
-}
-
-double CollisionChecker::PairDistance(ArmBody body, const Shape& body_shape, int object) const {
-  return ExactPair(body, body_shape, object).distance;
+double CollisionChecker::PairDistance(ArmBody /*body*/, const Shape& body_shape, int object) const {
+  if (fcl_ != nullptr && !object_unbounded_[object]) return fcl_->Distance(body_shape, object);
+  return ShapeGap(body_shape, world_.objects[object].shape);
 }
 
 bool CollisionChecker::IsValid(const JointVector& q) const {
@@ -270,14 +262,14 @@ bool CollisionChecker::IsValid(const JointVector& q) const {
     const BodyBound bound{arm.Bound(g.body), BoundingBox(shape)};
     if (g.self) {
       if (SphereGap(bound.sphere, arm.Bound(g.other)) > g.margin) continue;
-      if (ShapeDistance(shape, arm.Body(g.other)).distance <= g.margin) return false;
+      if (ShapeGap(shape, arm.Body(g.other)) <= g.margin) return false;
       continue;
     }
     const bool free = VisitNear(
         bound, [&] { return g.margin; },
         [&](int o) {
           if (Ignored(o) || BoundBeyond(bound, o, g.margin)) return true;
-          return ExactPair(g.body, shape, o).distance > g.margin;
+          return PairDistance(g.body, shape, o) > g.margin;
         });
     if (!free) return false;
   }
@@ -299,8 +291,11 @@ bool CollisionChecker::BoundBeyond(const BodyBound& bound, int o, double thresho
 }
 
 void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& cap,
-                                       const GroupObjects* hint, GroupMask groups, GroupValues* out,
-                                       Levers* levers, GroupObjects* deciding) const {
+                                       const GroupObjects* hint, GroupMask groups,
+                                       CurvePoint* point) const {
+  GroupValues* out = &point->clearance;
+  GroupObjects* deciding = &point->deciding;
+  Levers* levers = &point->levers;
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   // Each body's shape and bounds once (several groups share a body).
   std::array<Shape, kNumArmBodies> shapes;
@@ -325,18 +320,16 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
     int decider = -1;
     if (g.self) {
       if (SphereGap(bound.sphere, bounds[static_cast<int>(g.other)].sphere) - g.margin < best) {
-        best = std::min(
-            best, ShapeDistance(shape, shapes[static_cast<int>(g.other)]).distance - g.margin);
+        best = std::min(best, ShapeGap(shape, shapes[static_cast<int>(g.other)]) - g.margin);
       }
     } else {
       const auto consider = [&](int o) {
         if (Ignored(o)) return;
         if (BoundBeyond(bound, o, best + g.margin)) return;
-        if (refine_bound &&
-            ShapeDistance(bound.sphere, world_.objects[o].shape).distance - g.margin >= best) {
+        if (refine_bound && ShapeGap(bound.sphere, world_.objects[o].shape) - g.margin >= best) {
           return;
         }
-        const double clearance = ExactPair(g.body, shape, o).distance - g.margin;
+        const double clearance = PairDistance(g.body, shape, o) - g.margin;
         if (clearance < best) {
           best = clearance;
           decider = o;
@@ -471,11 +464,10 @@ bool CollisionChecker::IsMotionValid(const JointVector& q_a, const JointVector& 
 bool CollisionChecker::IsCurveValid(const CurvePosition& position,
                                     const CurveSpeedBound& speed_bound, double t0, double t1,
                                     double* last_valid) const {
+  // A piece between two evaluated points, by their indices in `points`: small to queue, each
+  // point evaluated once and read by the two pieces it ends.
   struct Piece {
-    double t0, t1;
-    GroupValues c0, c1;  // clearance lower bounds at the ends
-    Levers l0, l1;       // lever arms at the ends
-    GroupObjects o0;     // the deciding objects at t0
+    int a, b;
     int depth;
     // The groups not certified over the piece yet: a group certified over a piece is free over
     // its halves, so the midpoints below skip it (most pieces deep in a check have one group
@@ -494,34 +486,18 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   };
   if (last_valid != nullptr) *last_valid = t0;
 
-  // The caps only limit where clearances must be exact: any bound of the sweep will do.
-  GroupValues lengths{};
-  Levers global{};
-  for (auto& lever : global) lever = {kInf, kInf};
-  SweepLengths(travel(t0, t1), global, nullptr, &lengths);
-  const GroupMask all = (GroupMask{1} << n) - 1;
-  Piece root{t0, t1, {}, {}, {}, {}, {}, 0, all};
-  GroupObjects end_objects{};
-  GroupClearances(position(t0), lengths, nullptr, all, &root.c0, &root.l0, &root.o0);
-  if (any_in_collision(root.c0)) return false;
-  GroupClearances(position(t1), lengths, &root.o0, all, &root.c1, &root.l1, &end_objects);
-  if (any_in_collision(root.c1)) return false;
-
-  // With a certified prefix to report: depth-first, left half first, so pieces are certified in
-  // order along t. Without: breadth-first, so the midpoints are evaluated coarse to fine and a
-  // collision anywhere shows up after a few evaluations instead of after certifying everything
-  // before it. A valid motion costs the same either way (the same pieces are split).
-  const bool in_order = last_valid != nullptr;
-  std::array<Piece, kMaxDepthLimit + 2> stack;
-  int top = 0;
-  // The breadth-first queue lives in a per-thread buffer that keeps its memory between checks
-  // (the checker itself is const and may be shared between threads); a check started from inside
-  // a curve callback on the same thread, while the buffer is in use, gets a buffer of its own.
-  thread_local std::vector<Piece> scratch;
+  // The points and the breadth-first queue live in per-thread buffers that keep their memory
+  // between checks (the checker itself is const and may be shared between threads); a check
+  // started from inside a curve callback on the same thread, while the buffers are in use, gets
+  // buffers of its own.
+  thread_local std::vector<CurvePoint> scratch_points;
+  thread_local std::vector<Piece> scratch_queue;
   thread_local bool scratch_in_use = false;
-  std::vector<Piece> own;
-  const bool use_scratch = !in_order && !scratch_in_use;
-  std::vector<Piece>& queue = use_scratch ? scratch : own;
+  std::vector<CurvePoint> own_points;
+  std::vector<Piece> own_queue;
+  const bool use_scratch = !scratch_in_use;
+  std::vector<CurvePoint>& points = use_scratch ? scratch_points : own_points;
+  std::vector<Piece>& queue = use_scratch ? scratch_queue : own_queue;
   struct Release {
     bool* in_use;
     ~Release() {
@@ -531,9 +507,35 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   if (use_scratch) {
     scratch_in_use = true;
     // A rare very deep check must not pin its memory for the thread's lifetime.
+    if (points.capacity() > kBreadthFirstKeep) std::vector<CurvePoint>().swap(points);
     if (queue.capacity() > kBreadthFirstKeep) std::vector<Piece>().swap(queue);
-    queue.clear();
   }
+  points.clear();
+  queue.clear();
+  points.reserve(kBreadthFirstReserve);
+
+  // The caps only limit where clearances must be exact: any bound of the sweep will do.
+  GroupValues lengths{};
+  Levers global{};
+  for (auto& lever : global) lever = {kInf, kInf};
+  SweepLengths(travel(t0, t1), global, nullptr, &lengths);
+  const GroupMask all = (GroupMask{1} << n) - 1;
+  points.resize(2);
+  points[0].t = t0;
+  points[1].t = t1;
+  GroupClearances(position(t0), lengths, nullptr, all, &points[0]);
+  if (any_in_collision(points[0].clearance)) return false;
+  GroupClearances(position(t1), lengths, &points[0].deciding, all, &points[1]);
+  if (any_in_collision(points[1].clearance)) return false;
+  const Piece root{0, 1, 0, all};
+
+  // With a certified prefix to report: depth-first, left half first, so pieces are certified in
+  // order along t. Without: breadth-first, so the midpoints are evaluated coarse to fine and a
+  // collision anywhere shows up after a few evaluations instead of after certifying everything
+  // before it. A valid motion costs the same either way (the same pieces are split).
+  const bool in_order = last_valid != nullptr;
+  std::array<Piece, kMaxDepthLimit + 2> stack;
+  int top = 0;
   size_t head = 0;
   if (in_order) {
     stack[top++] = root;
@@ -543,28 +545,30 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   }
   while (in_order ? top > 0 : head < queue.size()) {
     Piece piece = in_order ? stack[--top] : queue[head++];
-    SweepLengths(travel(piece.t0, piece.t1), piece.l0, &piece.l1, &lengths);
+    const CurvePoint& pa = points[piece.a];
+    const CurvePoint& pb = points[piece.b];
+    SweepLengths(travel(pa.t, pb.t), pa.levers, &pb.levers, &lengths);
     for (int g = 0; g < n; ++g) {
-      if (lengths[g] < piece.c0[g] + piece.c1[g]) piece.pending &= ~(GroupMask{1} << g);
+      if (lengths[g] < pa.clearance[g] + pb.clearance[g]) piece.pending &= ~(GroupMask{1} << g);
     }
     if (piece.pending == 0) {
-      if (last_valid != nullptr) *last_valid = piece.t1;
+      if (last_valid != nullptr) *last_valid = pb.t;
       continue;
     }
     if (piece.depth >= options_.max_bisection_depth) return false;
-    const double tm = 0.5 * (piece.t0 + piece.t1);
+    const double tm = 0.5 * (pa.t + pb.t);
     // A clearance at tm as large as both halves' sweeps certifies them whatever the ends give.
     GroupValues left_sweep{}, right_sweep{};
-    SweepLengths(travel(piece.t0, tm), piece.l0, nullptr, &left_sweep);
-    SweepLengths(travel(tm, piece.t1), piece.l1, nullptr, &right_sweep);
+    SweepLengths(travel(pa.t, tm), pa.levers, nullptr, &left_sweep);
+    SweepLengths(travel(tm, pb.t), pb.levers, nullptr, &right_sweep);
     for (int g = 0; g < n; ++g) lengths[g] = std::max(left_sweep[g], right_sweep[g]);
-    Piece left{piece.t0, tm, piece.c0, {}, piece.l0, {}, piece.o0, piece.depth + 1, piece.pending};
-    Piece right{tm, piece.t1, {}, piece.c1, {}, piece.l1, {}, piece.depth + 1, piece.pending};
-    GroupClearances(position(tm), lengths, &piece.o0, piece.pending, &right.c0, &right.l0,
-                    &right.o0);
-    if (any_in_collision(right.c0)) return false;
-    left.c1 = right.c0;
-    left.l1 = right.l0;
+    const GroupObjects hint = pa.deciding;  // pa and pb dangle once points grows
+    const int m = static_cast<int>(points.size());
+    points.emplace_back().t = tm;
+    GroupClearances(position(tm), lengths, &hint, piece.pending, &points[m]);
+    if (any_in_collision(points[m].clearance)) return false;
+    const Piece left{piece.a, m, piece.depth + 1, piece.pending};
+    const Piece right{m, piece.b, piece.depth + 1, piece.pending};
     if (in_order) {
       stack[top++] = right;
       stack[top++] = left;

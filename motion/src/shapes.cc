@@ -154,8 +154,9 @@ ShapeDistanceResult Dist(const Sphere& a, const Box& b) {
 // each piece is minimised in closed form.
 ShapeDistanceResult Dist(const Capsule& a, const Box& b) {
   const Eigen::Isometry3d& T = b.base_T_box;
-  const Vector3d p0 = T.inverse() * a.a;
-  const Vector3d d = T.linear().transpose() * (a.b - a.a);
+  const Eigen::Matrix3d& R = T.linear();
+  const Vector3d p0 = R.transpose() * (a.a - T.translation());
+  const Vector3d d = R.transpose() * (a.b - a.a);
   const Vector3d& h = b.half_size;
   std::array<double, 8> breaks{};
   int n = 0;
@@ -172,12 +173,10 @@ ShapeDistanceResult Dist(const Capsule& a, const Box& b) {
   for (int i = 1; i < n; ++i) {
     for (int j = i; j > 0 && breaks[j] < breaks[j - 1]; --j) std::swap(breaks[j], breaks[j - 1]);
   }
-  const auto squared = [&](double t) {
-    const Vector3d p = p0 + t * d;
-    return (p - p.cwiseMax(-h).cwiseMin(h)).squaredNorm();
-  };
-  double best_t = 0.0;
-  double best = squared(0.0);
+  // The squared distance is convex in t: along the pieces in order, the minimum lies in the
+  // first piece whose own quadratic's minimiser comes before its end (clamped to its start), or
+  // at t = 1 when every piece still descends.
+  double best_t = 1.0;
   for (int k = 0; k + 1 < n; ++k) {
     const double lo = breaks[k], hi = breaks[k + 1];
     if (hi <= lo) continue;
@@ -190,17 +189,19 @@ ShapeDistanceResult Dist(const Capsule& a, const Box& b) {
       num += (p0[i] - face) * d[i];
       den += d[i] * d[i];
     }
-    for (const double t : {den > 0.0 ? std::clamp(-num / den, lo, hi) : lo, hi}) {
-      const double f = squared(t);
-      if (f < best) {
-        best = f;
-        best_t = t;
-      }
+    if (den == 0.0) {  // inside the box over the whole piece
+      best_t = lo;
+      break;
+    }
+    const double t = -num / den;
+    if (t < hi) {
+      best_t = std::max(t, lo);
+      break;
     }
   }
   const Vector3d core_local = p0 + best_t * d;
   const Vector3d box_local = core_local.cwiseMax(-h).cwiseMin(h);
-  if (best == 0.0) {
+  if ((core_local - box_local).squaredNorm() == 0.0) {
     // The axis passes through the box: the depth is not computed.
     ShapeDistanceResult r;
     r.distance = -a.radius;
@@ -323,6 +324,37 @@ constexpr int kRank<Cylinder> = 3;
 template <>
 constexpr int kRank<HalfSpace> = 4;
 
+// ---- Distances alone (ShapeGap): the closed forms whose witness points and normal cost a
+// good part of the whole, with the same arithmetic as Dist; the others through Dist. ----
+
+double Gap(const Sphere& a, const Sphere& b) {
+  return (a.center - b.center).norm() - a.radius - b.radius;
+}
+
+double Gap(const Sphere& a, const Capsule& b) {
+  const double t = ClosestOnSegment(a.center, b.a, b.b);
+  return (a.center - (b.a + t * (b.b - b.a))).norm() - a.radius - b.radius;
+}
+
+double Gap(const Capsule& a, const Capsule& b) {
+  double s = 0.0, t = 0.0;
+  ClosestSegmentSegment(a.a, a.b, b.a, b.b, &s, &t);
+  return ((a.a + s * (a.b - a.a)) - (b.a + t * (b.b - b.a))).norm() - a.radius - b.radius;
+}
+
+double Gap(const Sphere& a, const Box& b) {
+  const Eigen::Isometry3d& T = b.base_T_box;
+  const Vector3d local = T.inverse() * a.center;
+  const Vector3d clamped = local.cwiseMax(-b.half_size).cwiseMin(b.half_size);
+  if (clamped != local) return (a.center - T * clamped).norm() - a.radius;
+  return Dist(a, b).distance;
+}
+
+template <typename A, typename B>
+double Gap(const A& a, const B& b) {
+  return Dist(a, b).distance;
+}
+
 ShapeDistanceResult Swapped(ShapeDistanceResult r) {
   std::swap(r.point_a, r.point_b);
   r.normal = -r.normal;
@@ -340,6 +372,20 @@ ShapeDistanceResult ShapeDistance(const Shape& a, const Shape& b) {
           return Dist(x, y);
         } else {
           return Swapped(Dist(y, x));
+        }
+      },
+      a, b);
+}
+
+double ShapeGap(const Shape& a, const Shape& b) {
+  return std::visit(
+      [](const auto& x, const auto& y) {
+        using X = std::decay_t<decltype(x)>;
+        using Y = std::decay_t<decltype(y)>;
+        if constexpr (kRank<X> <= kRank<Y>) {
+          return Gap(x, y);
+        } else {
+          return Gap(y, x);
         }
       },
       a, b);

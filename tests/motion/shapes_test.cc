@@ -139,6 +139,9 @@ TEST(ShapesTest, DistancesOfRandomPairsAreCertified) {
     const ShapeDistanceResult r = ShapeDistance(a, b);
     const ShapeDistanceResult swapped = ShapeDistance(b, a);
     EXPECT_NEAR(r.distance, swapped.distance, 1e-9);
+    // The distance alone is the same number, in either order.
+    EXPECT_EQ(ShapeGap(a, b), r.distance);
+    EXPECT_EQ(ShapeGap(b, a), swapped.distance);
     if (r.distance > 0.0) {
       ++separated;
       ExpectCertified(a, b, r);

@@ -175,18 +175,24 @@ class CollisionChecker {
   int BuildBvh(int first, int count);
   // Per group, the world object that decided its clearance (-1: none, or a self pair).
   using GroupObjects = std::array<int, kMaxGroups>;
-  // Lower bounds on the clearance at q of the groups in `groups` (+infinity for the others), exact
-  // where below cap[g] (then min(cap, exact)), the bodies' lever arms there and the deciding
-  // objects. `hint` (may be null) names objects to try first: a nearby configuration's deciding
-  // objects, so the rest is rejected by its bounds.
+  // A configuration the motion check evaluated, at curve parameter t: per group a lower bound on
+  // its clearance, per body the lever arms, per group the deciding object.
+  struct CurvePoint {
+    double t = 0.0;
+    GroupValues clearance{};  // [mm]
+    Levers levers{};
+    GroupObjects deciding{};
+  };
+  // Evaluates the groups in `groups` at q: lower bounds on their clearances (+infinity for the
+  // others), exact where below cap[g] (then min(cap, exact)), the bodies' lever arms and the
+  // deciding objects. `hint` (may be null) names objects to try first: a nearby configuration's
+  // deciding objects, so the rest is rejected by its bounds.
   void GroupClearances(const JointVector& q, const GroupValues& cap, const GroupObjects* hint,
-                       GroupMask groups, GroupValues* out, Levers* levers,
-                       GroupObjects* deciding) const;
+                       GroupMask groups, CurvePoint* point) const;
   // How far each group's bodies can move over a motion whose joints travel at most `travel`
   // [rad], given the lever arms at one or both ends (`b` may be null) [mm].
   void SweepLengths(const JointVector& travel, const Levers& a, const Levers* b,
                     GroupValues* lengths) const;
-  ShapeDistanceResult ExactPair(ArmBody body, const Shape& body_shape, int object) const;
 
   ArmCollisionModel arm_;
   CollisionWorld world_;

@@ -67,6 +67,8 @@ struct ShapeDistanceResult {
 };
 
 ShapeDistanceResult ShapeDistance(const Shape& a, const Shape& b);
+// ShapeDistance(a, b).distance alone, cheaper where the closed forms need no witness points.
+double ShapeGap(const Shape& a, const Shape& b);
 
 // The smallest sphere this code knows that contains the shape; a half-space's is infinite.
 Sphere BoundingSphere(const Shape& shape);
