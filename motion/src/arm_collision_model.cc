@@ -154,7 +154,7 @@ ArmCollisionModel::ArmCollisionModel(const RobotModel& model) : model_(model) {
 PosedArm ArmCollisionModel::Pose(const JointVector& q, double held_radius) const {
   const ArmCollisionSpec& c = model_.collision();
   PosedArm arm;
-  arm.frames = ForwardKinematics<double>(model_, q);
+  arm.frames = ForwardKinematics(model_, q);
   const LinkFrames<double>& f = arm.frames;
   arm.column = Capsule{f[0].translation(), f[2].translation(), c.column_radius};
   arm.upper_arm = Capsule{f[2].translation(), f[3].translation(), c.upper_arm_radius};

@@ -117,6 +117,29 @@ TEST(ForwardKinematicsTest, ClosedFormMatchesFrameChain) {
   }
 }
 
+TEST(ForwardKinematicsTest, DoubleOverloadMatchesTheTemplate) {
+  const uint64_t seed = pickplace::testing::TestSeed();
+  SCOPED_TRACE(seed);
+  std::mt19937_64 rng(seed);
+  for (const RobotModel& model : Models()) {
+    double worst_position = 0.0, worst_rotation = 0.0;
+    for (int n = 0; n < kRandomCases; ++n) {
+      const JointVector q = testing::RandomAngles(rng);
+      const LinkFrames<double> fast = ForwardKinematics(model, q);
+      const LinkFrames<double> chain = ForwardKinematics<double>(model, q);
+      for (int f = 0; f < kNumFrames; ++f) {
+        worst_position =
+            std::max(worst_position, (fast[f].translation() - chain[f].translation()).norm());
+        worst_rotation =
+            std::max(worst_rotation, (fast[f].linear() - chain[f].linear()).cwiseAbs().maxCoeff());
+        EXPECT_EQ(fast[f].matrix().row(3), chain[f].matrix().row(3));
+      }
+    }
+    EXPECT_LT(worst_position, 1e-12) << model.name();  // [mm]
+    EXPECT_LT(worst_rotation, 1e-14) << model.name();
+  }
+}
+
 TEST(ForwardKinematicsTest, DhTransformOfJetsAndDoublesAgree) {
   using Jet = ceres::Jet<double, 4>;
   const Isometry3<double> t = DhTransform(0.3, 12.0, 40.0, -0.7);
