@@ -19,20 +19,8 @@ LinkFrames<double> ForwardKinematics(const RobotModel& model, const JointVector&
                        &sin12, &cos12);
   const double th3 = q[2] + g.theta_offset[2];
   internal::FastSinCos(internal::Double2{th3, th3}, &sin3, &cos3);
-  const std::array<double, kNumJoints> c = {cos12[0], cos12[1], cos3[0]};
-  const std::array<double, kNumJoints> s = {sin12[0], sin12[1], sin3[0]};
-  LinkFrames<double> frames;
-  frames[0] = Eigen::Isometry3d::Identity();
-  frames[1] = Eigen::Isometry3d::Identity();
-  frames[1].linear() = g.base_R_1;
-  frames[1].translation() = g.base_t_1;
-  for (int i = 0; i < kNumJoints; ++i) {
-    const int row = i + 1;
-    const DhRow& dh = model.dh(row);
-    frames[row + 1] = frames[row] * DhTransformFromCosSin<double>(
-                                        c[i], s[i], dh.d, dh.a, g.cos_alpha[row], g.sin_alpha[row]);
-  }
-  return frames;
+  return ForwardKinematicsFromCosSin<double>(model, {cos12[0], cos12[1], cos3[0]},
+                                             {sin12[0], sin12[1], sin3[0]});
 }
 
 }  // namespace pickplace::motion

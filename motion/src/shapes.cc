@@ -151,7 +151,7 @@ ShapeDistanceResult Dist(const Sphere& a, const Box& b) {
 
 // A segment against a box, exactly: in the box frame the squared distance of p(t) = a + t d to
 // the box is a convex piecewise quadratic in t, with breakpoints where p(t) crosses a face plane;
-// each piece is minimised in closed form.
+// the pieces are scanned in order up to the one holding the minimum, found in closed form.
 ShapeDistanceResult Dist(const Capsule& a, const Box& b) {
   const Eigen::Isometry3d& T = b.base_T_box;
   const Eigen::Matrix3d& R = T.linear();

@@ -51,11 +51,11 @@ Isometry3<T> DhTransform(const T& theta, const T& d, const T& a, const T& alpha)
   return DhTransformFromCosSin<T>(cos(theta), sin(theta), d, a, cos(alpha), sin(alpha));
 }
 
-// Every frame base_T_i (i = 0..4) at joint angles q [rad].
+// Every frame base_T_i (i = 0..4) from cos / sin of the DH angles theta_i = q_i + offset_i.
 template <typename T>
-LinkFrames<T> ForwardKinematics(const RobotModel& model, const Vector3<T>& q) {
-  using std::cos;
-  using std::sin;
+LinkFrames<T> ForwardKinematicsFromCosSin(const RobotModel& model,
+                                          const std::array<T, kNumJoints>& cos_theta,
+                                          const std::array<T, kNumJoints>& sin_theta) {
   const ArmGeometry& g = model.geometry();
   LinkFrames<T> frames;
   frames[0] = Isometry3<T>::Identity();
@@ -65,13 +65,27 @@ LinkFrames<T> ForwardKinematics(const RobotModel& model, const Vector3<T>& q) {
   frames[1] = base_T_1;
   for (int i = 0; i < kNumJoints; ++i) {
     const int row = i + 1;
-    const T theta = q[i] + T(g.theta_offset[i]);
     const DhRow& dh = model.dh(row);
     frames[row + 1] =
-        frames[row] * DhTransformFromCosSin<T>(cos(theta), sin(theta), T(dh.d), T(dh.a),
+        frames[row] * DhTransformFromCosSin<T>(cos_theta[i], sin_theta[i], T(dh.d), T(dh.a),
                                                T(g.cos_alpha[row]), T(g.sin_alpha[row]));
   }
   return frames;
+}
+
+// Every frame base_T_i (i = 0..4) at joint angles q [rad].
+template <typename T>
+LinkFrames<T> ForwardKinematics(const RobotModel& model, const Vector3<T>& q) {
+  using std::cos;
+  using std::sin;
+  const ArmGeometry& g = model.geometry();
+  std::array<T, kNumJoints> c, s;
+  for (int i = 0; i < kNumJoints; ++i) {
+    const T theta = q[i] + T(g.theta_offset[i]);
+    c[i] = cos(theta);
+    s[i] = sin(theta);
+  }
+  return ForwardKinematicsFromCosSin<T>(model, c, s);
 }
 
 // The closed form of the tool origin in the base frame (ArmGeometry), from cos / sin of
