@@ -172,6 +172,15 @@ double ArmCollisionModel::PlaneOffset(ArmBody body, double held_radius) const {
   return body == ArmBody::kHeld ? offset + std::max(held_radius, 0.0) : offset;
 }
 
+int ArmCollisionModel::SharedJoints(ArmBody body, ArmBody other) const {
+  const auto rigid_after = [&](ArmBody b) {
+    // The column is rigid in no frame unless J1 does not move it (then it lies on the axis).
+    if (b == ArmBody::kColumn) return SweepRate(ArmBody::kColumn)[0] == 0.0 ? 1 : 0;
+    return kDrivingJoints[static_cast<int>(b)];
+  };
+  return std::min(rigid_after(body), rigid_after(other));
+}
+
 JointVector ArmCollisionModel::SweepRate(ArmBody body, double held_radius) const {
   JointVector rate = sweep_rate_[static_cast<int>(body)];
   if (body == ArmBody::kHeld) rate += held_radius * held_rate_per_radius_;

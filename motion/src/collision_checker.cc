@@ -227,12 +227,13 @@ void CollisionChecker::BuildGroups() {
     body_offset_[b] = arm_.PlaneOffset(ArmBody(b), held);
   }
   const auto world_group = [&](ArmBody body) {
-    groups_.push_back(Group{body, false, body, spec.clearance});
+    groups_.push_back(Group{body, false, body, spec.clearance, 0});
   };
-  // Arm-arm pairs: both bodies may move, so their sweeps add up (SweepLengths).
+  // Arm-arm pairs: both bodies may move, so their sweeps over the joints they do not share add
+  // up (SweepLengths).
   const auto self_group = [&](ArmBody a, ArmBody b) {
     if (!options_.self_collision) return;
-    groups_.push_back(Group{a, true, b, spec.self_clearance});
+    groups_.push_back(Group{a, true, b, spec.self_clearance, arm_.SharedJoints(a, b)});
   };
   world_group(ArmBody::kUpperArm);
   world_group(ArmBody::kForearm);
@@ -297,10 +298,19 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
   GroupObjects* deciding = &point->deciding;
   Levers* levers = &point->levers;
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
-  // Each body's shape and bounds once (several groups share a body).
+  // Each body's shape, bounds and lever arms once (several groups share a body), for the bodies
+  // of the groups asked for alone: deep in a motion check one group is left, and the pieces that
+  // read this point ask for no other (their groups are a subset of the ones asked for here).
+  std::array<bool, kNumArmBodies> needed{};
+  for (size_t gi = 0; gi < groups_.size(); ++gi) {
+    if (!(groups & (GroupMask{1} << gi))) continue;
+    needed[static_cast<int>(groups_[gi].body)] = true;
+    if (groups_[gi].self) needed[static_cast<int>(groups_[gi].other)] = true;
+  }
   std::array<Shape, kNumArmBodies> shapes;
   std::array<BodyBound, kNumArmBodies> bounds;
   for (int b = 0; b < kNumArmBodies; ++b) {
+    if (!needed[b]) continue;
     shapes[b] = arm.Body(ArmBody(b));
     bounds[b] = {arm.Bound(ArmBody(b)), BoundingBox(shapes[b])};
   }
@@ -352,6 +362,10 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
   const Isometry3<double>& j1 = arm.frames[1];  // J1 turns about T1's z, J2 about T2's
   const Isometry3<double>& j2 = arm.frames[2];
   for (int b = 0; b < kNumArmBodies; ++b) {
+    if (!needed[b]) {  // unknown: SweepLengths falls back on the body's SweepRate
+      (*levers)[b] = {kInf, kInf};
+      continue;
+    }
     const Sphere& s = bounds[b].sphere;
     (*levers)[b] = {AxisDistance(s.center, j1.translation(), j1.linear().col(2)) + s.radius,
                     AxisDistance(s.center, j2.translation(), j2.linear().col(2)) + s.radius};
@@ -365,6 +379,7 @@ void CollisionChecker::SweepLengths(const JointVector& travel, const Levers& a, 
   // the lever arms stay within their values at an end plus what the later joints can add. The
   // configuration-independent rates (SweepRate) bound them as well.
   std::array<double, kNumArmBodies> body_length{};
+  std::array<JointVector, kNumArmBodies> levers;  // per body, its points' distances from the axes
   for (int k = 0; k < kNumArmBodies; ++k) {
     const JointVector& rate = body_rate_[k];
     double lever1 = a[k][0], lever2 = a[k][1];
@@ -375,13 +390,26 @@ void CollisionChecker::SweepLengths(const JointVector& travel, const Levers& a, 
     const double r3 = rate[2];
     const double r2 = std::min(rate[1], lever2 + r3 * travel[2]);
     const double r1 = std::min(rate[0], lever1 + r2 * travel[1] + r3 * travel[2]);
-    body_length[k] =
-        ArmCollisionModel::SweepLength(JointVector(r1, r2, r3), travel, body_offset_[k]);
+    levers[k] = JointVector(r1, r2, r3);
+    body_length[k] = ArmCollisionModel::SweepLength(levers[k], travel, body_offset_[k]);
   }
   for (size_t g = 0; g < groups_.size(); ++g) {
     const Group& group = groups_[g];
-    double length = body_length[static_cast<int>(group.body)];
-    if (group.self) length += body_length[static_cast<int>(group.other)];
+    const int body = static_cast<int>(group.body);
+    double length = body_length[body];
+    if (group.self) {
+      const int other = static_cast<int>(group.other);
+      if (group.shared_joints == 0) {
+        length += body_length[other];
+      } else {
+        // Seen from the body the shared joints carry both with, the pair moves only by the
+        // later joints (the triangle inequality's sum: J1 is not among them).
+        length = 0.0;
+        for (int j = group.shared_joints; j < kNumJoints; ++j) {
+          length += (levers[body][j] + levers[other][j]) * travel[j];
+        }
+      }
+    }
     (*lengths)[g] = std::max(length, kMinCap);
   }
 }

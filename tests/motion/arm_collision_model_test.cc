@@ -1,11 +1,13 @@
 // The arm's collision volumes and the bounds that continuous collision checking rests on: every
 // point of a body stays within SweepRate and SweepLength of where it was, and within PlaneOffset
 // of the arm plane. Checked on the RBE3001 and on a skewed arm with every offset the closed form
-// allows, at random configurations, points and joint speeds.
+// allows, at random configurations, points and joint speeds; and the joints an arm-arm pair
+// shares leave its distance unchanged.
 #include "pickplace/motion/arm_collision_model.h"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -148,6 +150,48 @@ TEST(ArmCollisionModelTest, SweepLengthBoundsEveryPointsSpeedAndItsCrossTermIsNe
     // Without the cross term the bound would fail; and it is tighter than the plain sum.
     EXPECT_GT(beyond_without_cross_term, 100) << a.name;
     EXPECT_GT(below_plain_sum, 1000) << a.name;
+  }
+}
+
+TEST(ArmCollisionModelTest, SharedJointsLeaveThePairsDistanceUnchanged) {
+  // The non-adjacent pairs the motion check certifies: moving only the shared joints keeps their
+  // distance, and (so the count is not too low to matter) moving the next joint changes it.
+  constexpr std::array<std::array<ArmBody, 2>, 5> kPairs = {{
+      {ArmBody::kGripper, ArmBody::kColumn},
+      {ArmBody::kGripper, ArmBody::kUpperArm},
+      {ArmBody::kForearm, ArmBody::kColumn},
+      {ArmBody::kHeld, ArmBody::kColumn},
+      {ArmBody::kHeld, ArmBody::kUpperArm},
+  }};
+  const ArmCollisionModel rbe(RobotModel::Load());
+  EXPECT_EQ(rbe.SharedJoints(ArmBody::kGripper, ArmBody::kUpperArm), 2);
+  EXPECT_EQ(rbe.SharedJoints(ArmBody::kGripper, ArmBody::kColumn), 1);  // on the J1 axis
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 3);
+  std::uniform_real_distribution<double> turn(-1.0, 1.0);  // [rad]
+  for (const Arm& a : Arms()) {
+    const ArmCollisionModel model(a.model);
+    for (const auto& [body, other] : kPairs) {
+      const int shared = model.SharedJoints(body, other);
+      EXPECT_EQ(shared, model.SharedJoints(other, body));
+      int changed = 0;
+      for (int i = 0; i < kConfigurations; ++i) {
+        const JointVector q = testing::RandomWithinLimits(a.model, rng);
+        const auto gap = [&](const JointVector& at) {
+          const PosedArm arm = model.Pose(at, kHeldRadius);
+          return ShapeGap(arm.Body(body), arm.Body(other));
+        };
+        JointVector moved = q;
+        for (int j = 0; j < shared; ++j) moved[j] += turn(rng);
+        EXPECT_NEAR(gap(moved), gap(q), kTolerance)
+            << a.name << " " << ToString(body) << " vs " << ToString(other);
+        if (shared < kNumJoints) {
+          moved[shared] += turn(rng);
+          changed += std::abs(gap(moved) - gap(q)) > 1e-3;
+        }
+      }
+      EXPECT_GT(changed, kConfigurations / 10)
+          << a.name << " " << ToString(body) << " vs " << ToString(other);
+    }
   }
 }
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -211,6 +212,54 @@ TEST(CollisionCheckerTest, GraspExemptsAndCarries) {
     FAIL() << "no exception";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("negative sphere"), std::string::npos) << e.what();
+  }
+}
+
+// A certified motion whose sampled clearance falls below this passed close to a collision [mm].
+constexpr double kNearSelfCollision = 3.0;
+
+TEST(CollisionCheckerTest, ArmArmMotionCheckAgreesWithDenseSampling) {
+  // In an empty world only the arm-arm pairs decide: their bound counts only the joints the pair
+  // does not share (ArmCollisionModel::SharedJoints). Random motions, and on the skewed arm (whose
+  // elbow folds the gripper onto the upper arm within its limits) motions through a
+  // self-collision; a certified one has no invalid sample.
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 4);
+  std::normal_distribution<double> normal;
+  for (const RobotModel& model : {Model(), testing::SkewedArm()}) {
+    const CollisionChecker checker(model, CollisionWorld{});
+    int valid = 0, near = 0, through = 0;
+    for (int i = 0; i < 1000; ++i) {
+      JointVector a = testing::RandomWithinLimits(model, rng);
+      JointVector b = testing::RandomWithinLimits(model, rng);
+      if (!checker.IsValid(a)) {
+        // From a self-collision, out to a valid end each way along a random direction.
+        const JointVector step =
+            DegToRad(1.0) * JointVector(normal(rng), normal(rng), normal(rng)).normalized();
+        b = a;
+        while (model.WithinLimits(a) && !checker.IsValid(a)) a -= step;
+        while (model.WithinLimits(b) && !checker.IsValid(b)) b += step;
+      }
+      if (!model.WithinLimits(a) || !model.WithinLimits(b)) continue;
+      if (!checker.IsValid(a) || !checker.IsValid(b)) continue;
+      const bool certified = checker.IsMotionValid(a, b);
+      const int n = static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / DegToRad(0.25))) + 1;
+      double lowest = std::numeric_limits<double>::infinity();  // smallest sampled clearance [mm]
+      for (int k = 0; k <= n && lowest > 0.0; ++k) {
+        lowest = std::min(lowest, checker.Clearance(a + (b - a) * (double(k) / n)).clearance);
+      }
+      if (certified) {
+        EXPECT_GT(lowest, 0.0) << model.name() << ": " << a.transpose() << " -> " << b.transpose();
+        ++valid;
+        near += lowest < kNearSelfCollision;
+      } else {
+        through += lowest <= 0.0;
+      }
+    }
+    EXPECT_GE(valid, 100) << model.name();
+    EXPECT_GE(near, 10) << model.name();  // certified within a few mm of touching
+    if (model.name() == "skewed") {
+      EXPECT_GE(through, 10);
+    }
   }
 }
 

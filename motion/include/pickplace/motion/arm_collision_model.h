@@ -69,6 +69,15 @@ class ArmCollisionModel {
   // parallel to the arm plane, and J1 moves it across, plus along by |w1| times its offset.
   double PlaneOffset(ArmBody body, double held_radius = 0.0) const;
 
+  // How many of the leading joints (J1 .. Jk) move `body` and `other` as one rigid pair, so that
+  // their distance depends only on the later joints: both bodies are rigid in the frame after
+  // joint k, or (the column) symmetric about J1's axis, which then turns the other body about
+  // it without changing their distance. The upper arm and what J3 carries share J1 and J2; the
+  // column on the J1 axis (as on the RBE3001) shares J1 with every other body; off the axis it
+  // shares none. A pair's distance changes over a motion by at most the two bodies' sweeps over
+  // the later joints' travel (the motion check's arm-arm bound).
+  int SharedJoints(ArmBody body, ArmBody other) const;
+
   // How far a point can move over a straight joint-space motion whose joints travel `travel`
   // [rad] (absolute), when `lever` bounds its distances from the three joint axes along the
   // motion [mm] (SweepRate, or tighter configuration-dependent bounds) and `plane_offset` its

@@ -139,6 +139,9 @@ class CollisionChecker {
     bool self = false;  // an arm-arm pair (body, other)
     ArmBody other = ArmBody::kColumn;
     double margin = 0.0;  // [mm]
+    // A self pair's leading joints that move both bodies together (ArmCollisionModel::
+    // SharedJoints): their travel leaves the pair's distance unchanged.
+    int shared_joints = 0;
   };
   static constexpr int kMaxGroups = 9;
   using GroupValues = std::array<double, kMaxGroups>;
@@ -184,9 +187,9 @@ class CollisionChecker {
     GroupObjects deciding{};
   };
   // Evaluates the groups in `groups` at q: lower bounds on their clearances (+infinity for the
-  // others), exact where below cap[g] (then min(cap, exact)), the bodies' lever arms and the
-  // deciding objects. `hint` (may be null) names objects to try first: a nearby configuration's
-  // deciding objects, so the rest is rejected by its bounds.
+  // others), exact where below cap[g] (then min(cap, exact)), the lever arms of those groups'
+  // bodies (+infinity for the others) and the deciding objects. `hint` (may be null) names objects
+  // to try first: a nearby configuration's deciding objects, so the rest is rejected by its bounds.
   void GroupClearances(const JointVector& q, const GroupValues& cap, const GroupObjects* hint,
                        GroupMask groups, CurvePoint* point) const;
   // How far each group's bodies can move over a motion whose joints travel at most `travel`
