@@ -242,6 +242,9 @@ void OmplPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
     if (roadmaps_[k] == nullptr) continue;
     if (roadmaps_[k]->Covers(*checker_, &why)) {
       search = std::make_unique<RoadmapSearch>(roadmaps_[k], checker_);
+      // The first roadmap a query reaches: its per-world state belongs to the set-up. The
+      // fallbacks (far larger, seldom reached) are prepared when first searched.
+      if (k == 0) search->Prepare();
     } else if (roadmap_unused_reason_.empty()) {
       roadmap_unused_reason_ =
           roadmaps_.size() == 1 ? why : fmt::format("roadmap {}: {}", k + 1, why);

@@ -122,6 +122,10 @@ bool RoadmapOptions::IsValid(std::string* why) const {
     *why = fmt::format("search_weight must be in [1, {}], got {}", kMaxSearchWeight, search_weight);
     return false;
   }
+  if (shortcut_reach < 0) {
+    *why = fmt::format("shortcut_reach must be >= 0, got {}", shortcut_reach);
+    return false;
+  }
   if (max_samples_per_node < 1) {
     *why = fmt::format("max_samples_per_node must be >= 1, got {}", max_samples_per_node);
     return false;
@@ -610,16 +614,18 @@ int RoadmapSearch::Shortcut(std::vector<JointVector>* path, const Termination& t
   // that passes was checked twice.
   // First halving: the whole path, else each half, and so on (a few checks remove most of a
   // roadmap path's many short edges); then, on what is left, from each kept waypoint to the
-  // farthest later one it sees.
+  // farthest of the next shortcut_reach ones it sees.
   int checks = 0;
   std::vector<JointVector> halved = {p[0]};
   ShortcutSplit(p, 0, n - 1, ends_known_invalid, &checks, termination, &halved);
   const int m = static_cast<int>(halved.size());
   std::vector<JointVector> out = {halved[0]};
+  const int reach = roadmap_->options().shortcut_reach;
   int i = 0;
   while (i < m - 1) {
     int next = i + 1;
-    for (int j = m - 1; j > i + 1 && !termination(); --j) {
+    const int farthest = reach > 0 ? std::min(m - 1, i + reach) : m - 1;
+    for (int j = farthest; j > i + 1 && !termination(); --j) {
       if (i == 0 && j == m - 1) continue;  // the halving found it invalid (else m == 2)
       ++checks;
       if (checker_->IsMotionValid(halved[i], halved[j])) {

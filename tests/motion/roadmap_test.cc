@@ -633,6 +633,9 @@ TEST(RoadmapOptionsTest, RejectsBadValuesNamingTheField) {
   o.search_weight = 0.5;
   expect_invalid(o, "search_weight");
   o = {};
+  o.shortcut_reach = -1;
+  expect_invalid(o, "shortcut_reach");
+  o = {};
   o.max_samples_per_node = 0;
   expect_invalid(o, "max_samples_per_node");
   // A checker that ignores an object cannot certify for one that does not.

@@ -53,6 +53,12 @@ struct RoadmapOptions {
   // fewer nodes reached, for a path at most w times longer, which Shortcut() then straightens).
   // 2 and 8 were alike in speed; 2 gives shorter paths.
   double search_weight = 2.0;
+  // Shortcut()'s second pass tries, from each kept waypoint, the waypoints at most this many
+  // ahead, farthest first (0: every later one). Farther candidates seldom pass once the halving
+  // has tried the long spans, and each that fails costs a motion check: over the lab study's 191
+  // roadmap paths 3 gave the same lengths as 0 (none 2 % longer, the longest 1.6 %) for 6 % less
+  // time at the 11th slowest query (paired).
+  int shortcut_reach = 3;
   // Seed of the node sampler (the roadmap is a deterministic function of it and the cell).
   uint64_t seed = 20261213;
   // Uniform samples drawn per requested node before the build gives up on filling the roadmap
@@ -179,20 +185,25 @@ class RoadmapSearch {
   RoadmapSearchResult FindPath(const JointVector& start, const std::vector<JointVector>& goals,
                                const Termination& termination);
 
-  // Straightens a path (valid straight segments, e.g. FindPath's) in place: from each kept
-  // waypoint to the farthest later one it reaches with a valid straight segment. Returns the
+  // Straightens a path (valid straight segments, e.g. FindPath's) in place: halving (the whole
+  // path, else each half, and so on), then from each kept waypoint to the farthest of the next
+  // RoadmapOptions::shortcut_reach ones it reaches with a valid straight segment. Returns the
   // segments checked. `ends_known_invalid`: the caller has already found the straight segment
   // from the path's first to its last waypoint invalid (OmplPlanner's direct check), so it is
   // not checked again.
   int Shortcut(std::vector<JointVector>* path, const Termination& termination,
                bool ends_known_invalid = false);
 
+  // Builds the checker of the added objects and the per-query scratch now (a copy of the added
+  // objects, their hierarchy and the per-node and per-edge marks: ~18 us for the lab cell's
+  // 1,000-node roadmap) rather than in the first FindPath: per-world work, for the set-up
+  // (OmplPlanner::Setup prepares its first roadmap's search). Without it a search that is never
+  // used costs nothing, not even in cache (the fallback roadmaps). Idempotent.
+  void Prepare();
+
   const Roadmap& roadmap() const { return *roadmap_; }
 
  private:
-  // Builds the added objects' checker and the scratch on first use: a planner whose queries never
-  // reach the roadmap (most are the straight segment) pays nothing for it, not even in cache.
-  void Prepare();
   // Mirrors the query checker's held ball and exempt and inactive added objects into the added
   // objects' checker and collects the boxes of those in force, grown by the clearance.
   void SyncAddedObjects();
