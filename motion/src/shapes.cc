@@ -152,7 +152,9 @@ ShapeDistanceResult Dist(const Sphere& a, const Box& b) {
 // A segment against a box, exactly: in the box frame the squared distance of p(t) = a + t d to
 // the box is a convex piecewise quadratic in t, with breakpoints where p(t) crosses a face plane;
 // the pieces are scanned in order up to the one holding the minimum, found in closed form.
-ShapeDistanceResult Dist(const Capsule& a, const Box& b) {
+// The closest points in the box frame (false when the axis passes through the box, with
+// *core_local a point of the axis inside it).
+bool CapsuleBoxClosest(const Capsule& a, const Box& b, Vector3d* core_local, Vector3d* box_local) {
   const Eigen::Isometry3d& T = b.base_T_box;
   const Eigen::Matrix3d& R = T.linear();
   const Vector3d p0 = R.transpose() * (a.a - T.translation());
@@ -199,16 +201,24 @@ ShapeDistanceResult Dist(const Capsule& a, const Box& b) {
       break;
     }
   }
-  const Vector3d core_local = p0 + best_t * d;
-  const Vector3d box_local = core_local.cwiseMax(-h).cwiseMin(h);
-  if ((core_local - box_local).squaredNorm() == 0.0) {
+  *core_local = p0 + best_t * d;
+  *box_local = core_local->cwiseMax(-h).cwiseMin(h);
+  return (*core_local - *box_local).squaredNorm() > 0.0;
+}
+
+ShapeDistanceResult Dist(const Capsule& a, const Box& b) {
+  const Eigen::Isometry3d& T = b.base_T_box;
+  Vector3d core_local, box_local;
+  if (!CapsuleBoxClosest(a, b, &core_local, &box_local)) {
     // The axis passes through the box: the depth is not computed.
     ShapeDistanceResult r;
     r.distance = -a.radius;
     r.point_a = r.point_b = T * core_local;
     return r;
   }
-  return FromCores(T * core_local, T * box_local, a.radius, 0.0);
+  ShapeDistanceResult r = FromCores(T * core_local, T * box_local, a.radius, 0.0);
+  r.distance = (core_local - box_local).norm() - a.radius;  // as Gap() has it, in the box frame
+  return r;
 }
 
 // A point against a solid cylinder, exactly (also inside: the nearest of side and caps).
@@ -265,12 +275,19 @@ ShapeDistanceResult Dist(const HalfSpace& a, const HalfSpace& b) {
   return r;
 }
 
+// A face of one box and the nearest vertex of another, beyond it (FaceVertexPair).
+struct FaceVertex {
+  Vector3d vertex;  // the vertex box's corner nearest the face, in the face box's frame
+  int axis = 0;     // the face's normal axis
+  double side = 1.0;
+  double gap = 0.0;  // their distance [mm]
+};
+
 // Whether `vertex_box` lies beyond one of `face_box`'s faces with its nearest vertex over that
 // face; then that vertex and its foot on the face are the closest pair (the face's plane
 // separates the boxes by their gap along its normal, and the pair attains it). On the face box's
 // largest face gap only: the distance is at least every axis's gap, so no other axis can attain it.
-bool FaceVertexPair(const Box& face_box, const Box& vertex_box, Vector3d* on_face,
-                    Vector3d* on_vertex_box) {
+bool FaceVertexPair(const Box& face_box, const Box& vertex_box, FaceVertex* pair) {
   const Eigen::Matrix3d& rf = face_box.base_T_box.linear();
   // The vertex box's centre and axes in the face box's frame.
   const Vector3d t =
@@ -281,28 +298,41 @@ bool FaceVertexPair(const Box& face_box, const Box& vertex_box, Vector3d* on_fac
   int k = 0;
   if (!(gaps.maxCoeff(&k) > 0.0)) return false;
   const double side = t[k] > 0.0 ? 1.0 : -1.0;
-  Vector3d vertex = t;  // the vertex box's corner nearest the face
+  Vector3d vertex = t;
   for (int j = 0; j < 3; ++j) {
     vertex -= (m(k, j) * side > 0.0 ? 1.0 : -1.0) * vertex_box.half_size[j] * m.col(j);
   }
   for (int i = 0; i < 3; ++i) {
     if (i != k && std::abs(vertex[i]) > face_box.half_size[i]) return false;
   }
-  Vector3d foot = vertex;
-  foot[k] = side * face_box.half_size[k];
-  *on_face = face_box.base_T_box * foot;
-  *on_vertex_box = face_box.base_T_box * vertex;
+  *pair = {vertex, k, side, side * vertex[k] - face_box.half_size[k]};
   return true;
+}
+
+// The pair's points in the base frame: on the face, and the vertex.
+void FaceVertexPoints(const Box& face_box, const FaceVertex& pair, Vector3d* on_face,
+                      Vector3d* on_vertex_box) {
+  Vector3d foot = pair.vertex;
+  foot[pair.axis] = pair.side * face_box.half_size[pair.axis];
+  *on_face = face_box.base_T_box * foot;
+  *on_vertex_box = face_box.base_T_box * pair.vertex;
 }
 
 // Two boxes: a face-vertex pair when there is one (a gripper over the board, beside a bin wall),
 // a fraction of GJK's cost; else GJK.
 ShapeDistanceResult Dist(const Box& a, const Box& b) {
+  FaceVertex pair;
   Vector3d on_a, on_b;
-  if (FaceVertexPair(a, b, &on_a, &on_b) || FaceVertexPair(b, a, &on_b, &on_a)) {
-    return FromCores(on_a, on_b, 0.0, 0.0);
+  if (FaceVertexPair(a, b, &pair)) {
+    FaceVertexPoints(a, pair, &on_a, &on_b);
+  } else if (FaceVertexPair(b, a, &pair)) {
+    FaceVertexPoints(b, pair, &on_b, &on_a);
+  } else {
+    return ViaGjk(Core(a), 0.0, Core(b), 0.0);
   }
-  return ViaGjk(Core(a), 0.0, Core(b), 0.0);
+  ShapeDistanceResult r = FromCores(on_a, on_b, 0.0, 0.0);
+  r.distance = pair.gap;  // as Gap() has it, along the face's normal
+  return r;
 }
 
 // Everything else: GJK on the cores.
@@ -348,6 +378,18 @@ double Gap(const Sphere& a, const Box& b) {
   const Vector3d clamped = local.cwiseMax(-b.half_size).cwiseMin(b.half_size);
   if (clamped != local) return (a.center - T * clamped).norm() - a.radius;
   return Dist(a, b).distance;
+}
+
+double Gap(const Capsule& a, const Box& b) {
+  Vector3d core_local, box_local;
+  if (!CapsuleBoxClosest(a, b, &core_local, &box_local)) return -a.radius;
+  return (core_local - box_local).norm() - a.radius;
+}
+
+double Gap(const Box& a, const Box& b) {
+  FaceVertex pair;
+  if (FaceVertexPair(a, b, &pair) || FaceVertexPair(b, a, &pair)) return pair.gap;
+  return ViaGjk(Core(a), 0.0, Core(b), 0.0).distance;
 }
 
 template <typename A, typename B>
