@@ -255,10 +255,13 @@ double CollisionChecker::PairDistance(ArmBody /*body*/, const Shape& body_shape,
   return ShapeGap(body_shape, world_.objects[object].shape);
 }
 
-bool CollisionChecker::IsValid(const JointVector& q) const {
+bool CollisionChecker::IsValid(const JointVector& q) const { return IsValid(q, kAllBodies); }
+
+bool CollisionChecker::IsValid(const JointVector& q, BodySet bodies) const {
   if (!robot().WithinLimits(q, kJointLimitTolerance)) return false;
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   for (const Group& g : groups_) {
+    if (!Involves(g, bodies)) continue;
     const Shape shape = arm.Body(g.body);
     const BodyBound bound{arm.Bound(g.body), BoundingBox(shape)};
     if (g.self) {
@@ -489,9 +492,31 @@ bool CollisionChecker::IsMotionValid(const JointVector& q_a, const JointVector& 
                       [&](double, double) { return speed; }, 0.0, 1.0, last_valid);
 }
 
+bool CollisionChecker::IsMotionValid(const JointVector& q_a, const JointVector& q_b,
+                                     BodySet bodies) const {
+  const JointVector delta = q_b - q_a;
+  const JointVector speed = delta.cwiseAbs();
+  return IsCurveValid([&](double s) -> JointVector { return q_a + s * delta; },
+                      [&](double, double) { return speed; }, 0.0, 1.0, GroupsOf(bodies), nullptr);
+}
+
+CollisionChecker::GroupMask CollisionChecker::GroupsOf(BodySet bodies) const {
+  GroupMask groups = 0;
+  for (size_t g = 0; g < groups_.size(); ++g) {
+    if (Involves(groups_[g], bodies)) groups |= GroupMask{1} << g;
+  }
+  return groups;
+}
+
 bool CollisionChecker::IsCurveValid(const CurvePosition& position,
                                     const CurveSpeedBound& speed_bound, double t0, double t1,
                                     double* last_valid) const {
+  return IsCurveValid(position, speed_bound, t0, t1, GroupsOf(kAllBodies), last_valid);
+}
+
+bool CollisionChecker::IsCurveValid(const CurvePosition& position,
+                                    const CurveSpeedBound& speed_bound, double t0, double t1,
+                                    GroupMask groups, double* last_valid) const {
   // A piece between two evaluated points, by their indices in `points`: small to queue, each
   // point evaluated once and read by the two pieces it ends.
   struct Piece {
@@ -547,15 +572,14 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   Levers global{};
   for (auto& lever : global) lever = {kInf, kInf};
   SweepLengths(travel(t0, t1), global, nullptr, &lengths);
-  const GroupMask all = (GroupMask{1} << n) - 1;
   points.resize(2);
   points[0].t = t0;
   points[1].t = t1;
-  GroupClearances(position(t0), lengths, nullptr, all, &points[0]);
+  GroupClearances(position(t0), lengths, nullptr, groups, &points[0]);
   if (any_in_collision(points[0].clearance)) return false;
-  GroupClearances(position(t1), lengths, &points[0].deciding, all, &points[1]);
+  GroupClearances(position(t1), lengths, &points[0].deciding, groups, &points[1]);
   if (any_in_collision(points[1].clearance)) return false;
-  const Piece root{0, 1, 0, all};
+  const Piece root{0, 1, 0, groups};
 
   // With a certified prefix to report: depth-first, left half first, so pieces are certified in
   // order along t. Without: breadth-first, so the midpoints are evaluated coarse to fine and a

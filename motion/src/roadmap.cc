@@ -384,13 +384,18 @@ void RoadmapSearch::SyncAddedObjects() {
   }
 }
 
-bool RoadmapSearch::NearAdded(const Roadmap::BodyBoxes& boxes) const {
-  for (const Eigen::AlignedBox3d& object : added_boxes_) {
-    for (const Eigen::AlignedBox3d& body : boxes) {
-      if (body.intersects(object)) return true;
+BodySet RoadmapSearch::NearBodies(const Roadmap::BodyBoxes& boxes) const {
+  BodySet near = 0;
+  for (int b = 0; b < Roadmap::kMovingBodies; ++b) {
+    for (const Eigen::AlignedBox3d& object : added_boxes_) {
+      if (boxes[b].intersects(object)) {
+        near |=
+            b == kHeldWith ? BodyBit(kMoving[b]) | BodyBit(ArmBody::kHeld) : BodyBit(kMoving[b]);
+        break;
+      }
     }
   }
-  return false;
+  return near;
 }
 
 RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
@@ -457,7 +462,9 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     NodeState& state = node_[v];
     if (state.checked_query != query_) {
       state.checked_query = query_;
-      state.valid = !NearAdded(map.node_boxes(v)) || added_->IsValid(map.node(v));
+      // Only the bodies whose boxes meet an added object's: the box test has cleared the others.
+      const BodySet near = NearBodies(map.node_boxes(v));
+      state.valid = near == 0 || added_->IsValid(map.node(v), near);
       ++result.nodes_checked;
     }
     return state.valid == 0;
@@ -555,8 +562,9 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
         EdgeState& edge = edge_[e];
         if (edge.checked_query == query_) continue;
         edge.checked_query = query_;
-        edge.valid = !NearAdded(map.edge_boxes(e)) ||
-                     added_->IsMotionValid(map.node(chain[i + 1]), map.node(chain[i]));
+        const BodySet near = NearBodies(map.edge_boxes(e));
+        edge.valid =
+            near == 0 || added_->IsMotionValid(map.node(chain[i + 1]), map.node(chain[i]), near);
         ++result.edges_checked;
         valid = edge.valid != 0;
       }
@@ -586,21 +594,23 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
 
 void RoadmapSearch::ShortcutSplit(const std::vector<JointVector>& path, int i, int j,
                                   bool known_invalid, int* checks, const Termination& termination,
-                                  std::vector<JointVector>* out) const {
+                                  std::vector<int>* kept,
+                                  std::vector<std::pair<int, int>>* invalid) const {
   if (j > i + 1) {
     if (termination()) {  // out of time: the waypoints stay (their segments are valid)
-      out->insert(out->end(), path.begin() + i + 1, path.begin() + j + 1);
+      for (int k = i + 1; k <= j; ++k) kept->push_back(k);
       return;
     }
     if (!known_invalid) ++*checks;
     if (known_invalid || !checker_->IsMotionValid(path[i], path[j])) {
+      invalid->emplace_back(i, j);
       const int m = (i + j) / 2;
-      ShortcutSplit(path, i, m, false, checks, termination, out);
-      ShortcutSplit(path, m, j, false, checks, termination, out);
+      ShortcutSplit(path, i, m, false, checks, termination, kept, invalid);
+      ShortcutSplit(path, m, j, false, checks, termination, kept, invalid);
       return;
     }
   }
-  out->push_back(path[j]);
+  kept->push_back(j);
 }
 
 int RoadmapSearch::Shortcut(std::vector<JointVector>* path, const Termination& termination,
@@ -614,26 +624,33 @@ int RoadmapSearch::Shortcut(std::vector<JointVector>* path, const Termination& t
   // that passes was checked twice.
   // First halving: the whole path, else each half, and so on (a few checks remove most of a
   // roadmap path's many short edges); then, on what is left, from each kept waypoint to the
-  // farthest of the next shortcut_reach ones it sees.
+  // farthest of the next shortcut_reach ones it sees. A segment between two kept waypoints is
+  // often one the halving split (its halves were kept whole): it is known invalid and not checked
+  // again (8 of the second pass's 24 checks on four of the lab study's slowest roadmap queries,
+  // one of them 31 us near an obstacle).
   int checks = 0;
-  std::vector<JointVector> halved = {p[0]};
-  ShortcutSplit(p, 0, n - 1, ends_known_invalid, &checks, termination, &halved);
-  const int m = static_cast<int>(halved.size());
-  std::vector<JointVector> out = {halved[0]};
+  std::vector<int> kept = {0};
+  std::vector<std::pair<int, int>> invalid;
+  ShortcutSplit(p, 0, n - 1, ends_known_invalid, &checks, termination, &kept, &invalid);
+  const auto known_invalid = [&](int a, int b) {
+    return std::find(invalid.begin(), invalid.end(), std::pair(a, b)) != invalid.end();
+  };
+  const int m = static_cast<int>(kept.size());
+  std::vector<JointVector> out = {p[0]};
   const int reach = roadmap_->options().shortcut_reach;
   int i = 0;
   while (i < m - 1) {
     int next = i + 1;
     const int farthest = reach > 0 ? std::min(m - 1, i + reach) : m - 1;
     for (int j = farthest; j > i + 1 && !termination(); --j) {
-      if (i == 0 && j == m - 1) continue;  // the halving found it invalid (else m == 2)
+      if (known_invalid(kept[i], kept[j])) continue;
       ++checks;
-      if (checker_->IsMotionValid(halved[i], halved[j])) {
+      if (checker_->IsMotionValid(p[kept[i]], p[kept[j]])) {
         next = j;
         break;
       }
     }
-    out.push_back(halved[next]);
+    out.push_back(p[kept[next]]);
     i = next;
   }
   p = std::move(out);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <limits>
 #include <random>
 #include <string>
@@ -176,6 +177,81 @@ TEST(CollisionCheckerTest, MotionCheckAgreesWithDenseSampling) {
   }
   EXPECT_GT(valid, 20);
   EXPECT_GT(invalid, 20);
+}
+
+// Whether every pair that involves `body` clears its margin at q, from the posed shapes' exact
+// distances (independent of the checker's bounds and hierarchy).
+bool BodyClear(const CollisionChecker& checker, const JointVector& q, ArmBody body) {
+  const PosedArm arm = checker.arm().Pose(q, checker.grasp().held_radius);
+  const ArmCollisionSpec& spec = Model().collision();
+  if (body != ArmBody::kColumn) {
+    for (int o = 0; o < checker.world().size(); ++o) {
+      if (ShapeDistance(arm.Body(body), checker.world().objects[o].shape).distance <=
+          spec.clearance) {
+        return false;
+      }
+    }
+  }
+  // The non-adjacent arm pairs the checker certifies (nothing held).
+  constexpr std::array<std::array<ArmBody, 2>, 3> kSelfPairs = {{
+      {ArmBody::kGripper, ArmBody::kColumn},
+      {ArmBody::kGripper, ArmBody::kUpperArm},
+      {ArmBody::kForearm, ArmBody::kColumn},
+  }};
+  for (const auto& [a, b] : kSelfPairs) {
+    if (a != body && b != body) continue;
+    if (ShapeDistance(arm.Body(a), arm.Body(b)).distance <= spec.self_clearance) return false;
+  }
+  return true;
+}
+
+TEST(CollisionCheckerTest, BodySetsCheckTheirBodiesPairsAlone) {
+  // IsValid(q, bodies) is the conjunction of its bodies' pairs (and all of them: IsValid(q));
+  // IsMotionValid(a, b, bodies) certifies only motions those pairs sample clear along, and
+  // certifies motions whose only collisions are other bodies'.
+  const CollisionChecker checker = Checker();
+  std::mt19937_64 rng(pickplace::testing::TestSeed() + 5);
+  constexpr std::array<ArmBody, 4> kBodies = {ArmBody::kColumn, ArmBody::kUpperArm,
+                                              ArmBody::kForearm, ArmBody::kGripper};
+  int partly_invalid = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const JointVector q = testing::RandomWithinLimits(Model(), rng);
+    const BodySet bodies = static_cast<BodySet>(rng() % (kAllBodies + 1));
+    bool expected = true, all = true;
+    for (ArmBody body : kBodies) {
+      const bool clear = BodyClear(checker, q, body);
+      all &= clear;
+      if (bodies & BodyBit(body)) expected &= clear;
+    }
+    EXPECT_EQ(checker.IsValid(q, bodies), expected) << q.transpose() << ", bodies " << bodies;
+    EXPECT_EQ(checker.IsValid(q, kAllBodies), checker.IsValid(q));
+    EXPECT_EQ(checker.IsValid(q), all) << q.transpose();
+    partly_invalid += expected && !all;
+  }
+  EXPECT_GT(partly_invalid, 20);  // sets that leave a colliding body out: 43-81 over seeds 1-8
+
+  int certified_past_others = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const JointVector a = testing::RandomWithinLimits(Model(), rng);
+    const JointVector b = testing::RandomWithinLimits(Model(), rng);
+    const BodySet bodies =
+        BodyBit(ArmBody::kUpperArm);  // the gripper, often in the table, left out
+    if (!checker.IsValid(a, bodies) || !checker.IsValid(b, bodies)) continue;
+    const bool certified = checker.IsMotionValid(a, b, bodies);
+    if (checker.IsValid(a) && checker.IsValid(b)) {
+      EXPECT_EQ(checker.IsMotionValid(a, b, kAllBodies), checker.IsMotionValid(a, b));
+    }
+    if (!certified) continue;
+    const int n = static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / DegToRad(0.25))) + 1;
+    bool others_collide = false;
+    for (int k = 0; k <= n; ++k) {
+      const JointVector q = a + (b - a) * (double(k) / n);
+      ASSERT_TRUE(checker.IsValid(q, bodies)) << a.transpose() << " -> " << b.transpose();
+      others_collide |= !checker.IsValid(q);
+    }
+    certified_past_others += others_collide;
+  }
+  EXPECT_GT(certified_past_others, 50);  // 199-259 over seeds 1-8
 }
 
 TEST(CollisionCheckerTest, GraspExemptsAndCarries) {

@@ -9,10 +9,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <numeric>
 #include <optional>
 #include <random>
+#include <set>
+#include <utility>
 
 #include "motion_test_worlds.h"
 #include "pickplace/core/error.h"
@@ -464,6 +467,73 @@ TEST(RoadmapSearchTest, SeveralGoalsAndTheExemptBall) {
   EXPECT_EQ(r.path.back(), r.goal_index == 0 ? *other : q_touch);
   std::string why;
   EXPECT_TRUE(DenselyValid(*with_ball, r.path, PathInterpolation::kLinear, &why)) << why;
+}
+
+// Shortcut() as documented, without its memory of the halving's verdicts: the path, and the
+// distinct segments (waypoint index pairs) it checks and how many checks it makes in all.
+std::vector<JointVector> ReferenceShortcut(const CollisionChecker& checker,
+                                           const std::vector<JointVector>& p, int reach,
+                                           std::set<std::pair<int, int>>* checked, int* checks) {
+  const auto valid = [&](int i, int j) {
+    checked->emplace(i, j);
+    ++*checks;
+    return checker.IsMotionValid(p[i], p[j]);
+  };
+  std::vector<int> kept = {0};
+  const std::function<void(int, int)> split = [&](int i, int j) {
+    if (j > i + 1 && !valid(i, j)) {
+      split(i, (i + j) / 2);
+      split((i + j) / 2, j);
+      return;
+    }
+    kept.push_back(j);
+  };
+  split(0, static_cast<int>(p.size()) - 1);
+  const int m = static_cast<int>(kept.size());
+  std::vector<JointVector> out = {p[0]};
+  for (int i = 0; i < m - 1;) {
+    int next = i + 1;
+    for (int j = std::min(m - 1, i + reach); j > i + 1; --j) {
+      if (valid(kept[i], kept[j])) {
+        next = j;
+        break;
+      }
+    }
+    out.push_back(p[kept[next]]);
+    i = next;
+  }
+  return out;
+}
+
+TEST(RoadmapSearchTest, ShortcutChecksNoSegmentTwice) {
+  // The second pass meets segments the halving found invalid (two kept waypoints whose span it
+  // split); it must skip exactly those and end with the same path.
+  const uint64_t seed = pickplace::testing::TestSeed() + 5;
+  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
+  std::mt19937_64 rng(seed);
+  int paths = 0, with_repeats = 0;  // paths whose naive shortcut checks a segment twice
+  for (int i = 0; i < kQueries && paths < 40; ++i) {
+    const auto checker = QueryChecker(kMaxExtraObstacles, rng);
+    const auto start = testing::RandomValidConfiguration(*checker, rng);
+    const auto goal = testing::RandomValidConfiguration(*checker, rng);
+    if (!start || !goal || checker->IsMotionValid(*start, *goal)) continue;
+    RoadmapSearch search(LabRoadmap(), checker);
+    const RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
+    if (!r.ok() || r.path.size() < 4) continue;
+    ++paths;
+    std::set<std::pair<int, int>> checked;
+    int naive_checks = 0;
+    const int reach = LabRoadmap()->options().shortcut_reach;
+    const std::vector<JointVector> expected =
+        ReferenceShortcut(*checker, r.path, reach, &checked, &naive_checks);
+    std::vector<JointVector> path = r.path;
+    const int checks = search.Shortcut(&path, Termination(kBudget));
+    EXPECT_EQ(path, expected) << "query " << i;
+    EXPECT_EQ(checks, static_cast<int>(checked.size())) << "query " << i;
+    with_repeats += naive_checks > static_cast<int>(checked.size());
+  }
+  EXPECT_GE(paths, 20);
+  EXPECT_GE(with_repeats, 5);  // the case is common, not hypothetical
 }
 
 TEST(RoadmapSearchTest, ShortcutOutOfTimeStillGivesAValidPath) {

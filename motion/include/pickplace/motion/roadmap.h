@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pickplace/motion/collision_checker.h"
@@ -207,13 +208,15 @@ class RoadmapSearch {
   // Mirrors the query checker's held ball and exempt and inactive added objects into the added
   // objects' checker and collects the boxes of those in force, grown by the clearance.
   void SyncAddedObjects();
-  // Whether any box of `boxes` meets an added object's box (then an exact check is needed).
-  bool NearAdded(const Roadmap::BodyBoxes& boxes) const;
+  // The bodies whose box in `boxes` meets an added object's box (only they need an exact check;
+  // the held ball goes with the gripper).
+  BodySet NearBodies(const Roadmap::BodyBoxes& boxes) const;
   // The halving stage of Shortcut() on path[i..j]: the segment i -> j (unless known invalid),
-  // else each half; appends the kept waypoints after i.
+  // else each half; appends the indices of the kept waypoints after i to `kept`, and the
+  // segments found invalid (index pairs) to `invalid`.
   void ShortcutSplit(const std::vector<JointVector>& path, int i, int j, bool known_invalid,
-                     int* checks, const Termination& termination,
-                     std::vector<JointVector>* out) const;
+                     int* checks, const Termination& termination, std::vector<int>* kept,
+                     std::vector<std::pair<int, int>>* invalid) const;
   std::shared_ptr<const Roadmap> roadmap_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<CollisionChecker> added_;  // the query world's objects beyond the roadmap's
