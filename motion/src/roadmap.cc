@@ -490,11 +490,12 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     }
     ++result.searches;
     if (++search_ == 0) {
-      for (NodeState& state : node_) state.visit = 0;
+      for (NodeState& state : node_) state.visit = state.closed = 0;
       search_ = 1;
     }
     const auto reach = [&](int v, double cost, int parent, int edge) {
       NodeState& state = node_[v];
+      if (state.closed == search_) return;
       if (state.visit == search_ && state.cost <= cost) return;
       state.visit = search_;
       state.cost = cost;
@@ -522,8 +523,14 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
       const auto [f, u] = open.back();
       open.pop_back();
       if (u < 0) break;  // a goal: the first one popped is the best path's
-      const NodeState& at = node_[u];
+      NodeState& at = node_[u];
       if (f > at.cost + at.heuristic) continue;  // a stale entry
+      // Expanded once per search: with a consistent heuristic, weighted A* without re-expansions
+      // stays within search_weight of the shortest path (Likhachev et al., ARA*), and
+      // re-expanding cost the fine roadmap's queries a third of their time (paired: the slowest
+      // 6.3 -> 4.4 ms; the coarse one's unchanged).
+      if (at.closed == search_) continue;
+      at.closed = search_;
       if (node_invalid(u)) continue;
       if (at.near_goal_query == query_) {
         for (size_t c = first_goal_connection; c < connections.size(); ++c) {

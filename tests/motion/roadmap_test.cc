@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <optional>
@@ -467,6 +468,82 @@ TEST(RoadmapSearchTest, SeveralGoalsAndTheExemptBall) {
   EXPECT_EQ(r.path.back(), r.goal_index == 0 ? *other : q_touch);
   std::string why;
   EXPECT_TRUE(DenselyValid(*with_ball, r.path, PathInterpolation::kLinear, &why)) << why;
+}
+
+// The shortest path from `start` to `goal` through `map` and the joins a search may use (the
+// connect_neighbors nearest nodes of each end, where the straight segment is valid): Dijkstra.
+double ShortestRoadmapPath(const Roadmap& map, const CollisionChecker& checker,
+                           const JointVector& start, const JointVector& goal) {
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  const int k = map.options().connect_neighbors;
+  std::vector<double> dist(map.num_nodes(), kNone);
+  std::vector<std::pair<double, int>> open;
+  std::vector<int> near;
+  map.Nearest(start, k, &near);
+  for (int v : near) {
+    if (!checker.IsMotionValid(start, map.node(v))) continue;
+    dist[v] = (map.node(v) - start).norm();
+    open.emplace_back(dist[v], v);
+  }
+  std::make_heap(open.begin(), open.end(), std::greater<>());
+  while (!open.empty()) {
+    std::pop_heap(open.begin(), open.end(), std::greater<>());
+    const auto [d, u] = open.back();
+    open.pop_back();
+    if (d > dist[u]) continue;
+    for (const Roadmap::Incidence* it = map.incidence_begin(u); it != map.incidence_end(u); ++it) {
+      if (d + it->length < dist[it->neighbor]) {
+        dist[it->neighbor] = d + it->length;
+        open.emplace_back(dist[it->neighbor], it->neighbor);
+        std::push_heap(open.begin(), open.end(), std::greater<>());
+      }
+    }
+  }
+  double shortest = kNone;
+  map.Nearest(goal, k, &near);
+  for (int v : near) {
+    if (dist[v] == kNone || !checker.IsMotionValid(map.node(v), goal)) continue;
+    shortest = std::min(shortest, dist[v] + (goal - map.node(v)).norm());
+  }
+  return shortest;
+}
+
+TEST(RoadmapSearchTest, PathIsWithinTheSearchWeightOfTheShortest) {
+  // Weighted A* that expands each node once, with a consistent heuristic, finds the shortest
+  // roadmap path at weight 1 and one at most search_weight times longer above it. With nothing
+  // added only the start and goal joins can fail: the reference is Dijkstra over the roadmap
+  // and the valid joins.
+  const uint64_t seed = pickplace::testing::TestSeed() + 6;
+  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
+  RoadmapOptions exact = TestOptions();
+  exact.search_weight = 1.0;
+  const std::shared_ptr<const Roadmap> unweighted =
+      Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), exact);
+  for (const std::shared_ptr<const Roadmap>& roadmap : {unweighted, LabRoadmap()}) {
+    const double weight = roadmap->options().search_weight;
+    std::mt19937_64 rng(seed);
+    int compared = 0, longer = 0;  // paths compared; those longer than the shortest
+    for (int i = 0; i < kQueries && compared < 60; ++i) {
+      const auto checker = QueryChecker(0, rng);
+      const auto start = testing::RandomValidConfiguration(*checker, rng);
+      const auto goal = testing::RandomValidConfiguration(*checker, rng);
+      if (!start || !goal) continue;
+      RoadmapSearch search(roadmap, checker);
+      const RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
+      if (!r.ok()) continue;
+      const double shortest = ShortestRoadmapPath(*roadmap, *checker, *start, *goal);
+      ASSERT_LT(shortest, std::numeric_limits<double>::infinity()) << "query " << i;
+      const double length = PathLength(r.path);
+      EXPECT_GE(length, shortest - 1e-9) << "weight " << weight << ", query " << i;
+      EXPECT_LE(length, weight * shortest + 1e-9) << "weight " << weight << ", query " << i;
+      longer += length > shortest + 1e-9;
+      ++compared;
+    }
+    EXPECT_GE(compared, 40) << "weight " << weight;
+    if (weight > 1.0) {
+      EXPECT_GE(longer, 10);  // the weight makes paths longer (25-35 of 60 over seeds 1-6)
+    }
+  }
 }
 
 // Shortcut() as documented, without its memory of the halving's verdicts: the path, and the

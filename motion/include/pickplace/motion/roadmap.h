@@ -221,15 +221,17 @@ class RoadmapSearch {
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<CollisionChecker> added_;  // the query world's objects beyond the roadmap's
   int first_added_ = 0;                      // index of the first added object in checker_'s world
-  // Per node, in one 48-byte struct rather than six arrays, so that the search's visit of a
-  // neighbour touches one or two cache lines instead of six: the
+  // Per node, in one 48-byte struct rather than seven arrays, so that the search's visit of a
+  // neighbour touches one or two cache lines instead of seven: the
   // query that last checked it and the verdict, its heuristic and the query that computed it,
-  // whether it has goal connections, and the search's cost and parents (valid when visit ==
-  // search_). Stamps instead of clearing.
+  // whether it has goal connections, the search's cost and parents (valid when visit ==
+  // search_) and whether the search has expanded it (closed == search_). Stamps instead of
+  // clearing.
   struct NodeState {
     double cost = 0.0;
     double heuristic = 0.0;
     uint32_t visit = 0;
+    uint32_t closed = 0;
     uint32_t heuristic_query = 0;
     uint32_t checked_query = 0;
     uint32_t near_goal_query = 0;
