@@ -546,6 +546,29 @@ TEST(RoadmapSearchTest, PathIsWithinTheSearchWeightOfTheShortest) {
   }
 }
 
+// A roadmap path for a random query in the lab world with the most added obstacles, one the
+// straight segment does not solve and whose path has at least `min_waypoints` waypoints; none
+// when this draw gives no such query. The search is returned with it, for its Shortcut().
+struct DetourQuery {
+  std::shared_ptr<CollisionChecker> checker;
+  JointVector start, goal;
+  std::unique_ptr<RoadmapSearch> search;
+  RoadmapSearchResult found;
+};
+std::optional<DetourQuery> DrawDetourQuery(std::mt19937_64& rng, size_t min_waypoints) {
+  DetourQuery q;
+  q.checker = QueryChecker(kMaxExtraObstacles, rng);
+  const auto start = testing::RandomValidConfiguration(*q.checker, rng);
+  const auto goal = testing::RandomValidConfiguration(*q.checker, rng);
+  if (!start || !goal || q.checker->IsMotionValid(*start, *goal)) return std::nullopt;
+  q.start = *start;
+  q.goal = *goal;
+  q.search = std::make_unique<RoadmapSearch>(LabRoadmap(), q.checker);
+  q.found = q.search->FindPath(q.start, {q.goal}, Termination(kBudget));
+  if (!q.found.ok() || q.found.path.size() < min_waypoints) return std::nullopt;
+  return q;
+}
+
 // Shortcut() as documented, without its memory of the halving's verdicts: the path, and the
 // distinct segments (waypoint index pairs) it checks and how many checks it makes in all.
 std::vector<JointVector> ReferenceShortcut(const CollisionChecker& checker,
@@ -590,21 +613,16 @@ TEST(RoadmapSearchTest, ShortcutChecksNoSegmentTwice) {
   std::mt19937_64 rng(seed);
   int paths = 0, with_repeats = 0;  // paths whose naive shortcut checks a segment twice
   for (int i = 0; i < kQueries && paths < 40; ++i) {
-    const auto checker = QueryChecker(kMaxExtraObstacles, rng);
-    const auto start = testing::RandomValidConfiguration(*checker, rng);
-    const auto goal = testing::RandomValidConfiguration(*checker, rng);
-    if (!start || !goal || checker->IsMotionValid(*start, *goal)) continue;
-    RoadmapSearch search(LabRoadmap(), checker);
-    const RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
-    if (!r.ok() || r.path.size() < 4) continue;
+    std::optional<DetourQuery> q = DrawDetourQuery(rng, 4);
+    if (!q) continue;
     ++paths;
     std::set<std::pair<int, int>> checked;
     int naive_checks = 0;
     const int reach = LabRoadmap()->options().shortcut_reach;
     const std::vector<JointVector> expected =
-        ReferenceShortcut(*checker, r.path, reach, &checked, &naive_checks);
-    std::vector<JointVector> path = r.path;
-    const int checks = search.Shortcut(&path, Termination(kBudget));
+        ReferenceShortcut(*q->checker, q->found.path, reach, &checked, &naive_checks);
+    std::vector<JointVector> path = q->found.path;
+    const int checks = q->search->Shortcut(&path, Termination(kBudget));
     EXPECT_EQ(path, expected) << "query " << i;
     EXPECT_EQ(checks, static_cast<int>(checked.size())) << "query " << i;
     with_repeats += naive_checks > static_cast<int>(checked.size());
@@ -621,30 +639,26 @@ TEST(RoadmapSearchTest, ShortcutOutOfTimeStillGivesAValidPath) {
   std::mt19937_64 rng(seed);
   int paths = 0, stops = 0;
   for (int i = 0; i < 40 && paths < 8; ++i) {
-    const auto checker = QueryChecker(kMaxExtraObstacles, rng);
-    const auto start = testing::RandomValidConfiguration(*checker, rng);
-    const auto goal = testing::RandomValidConfiguration(*checker, rng);
-    if (!start || !goal || checker->IsMotionValid(*start, *goal)) continue;
-    RoadmapSearch search(LabRoadmap(), checker);
-    const RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
-    if (!r.ok() || r.path.size() < 5) continue;
+    std::optional<DetourQuery> q = DrawDetourQuery(rng, 5);
+    if (!q) continue;
     ++paths;
-    std::vector<JointVector> full = r.path;
-    const int all_checks = search.Shortcut(&full, Termination(kBudget));
+    const std::vector<JointVector>& found = q->found.path;
+    std::vector<JointVector> full = found;
+    const int all_checks = q->search->Shortcut(&full, Termination(kBudget));
     for (int polls = 0; polls <= all_checks + 2; ++polls) {
       int count = 0;
       const Termination stop(kBudget, [&] { return count++ >= polls; });
-      std::vector<JointVector> cut = r.path;
-      search.Shortcut(&cut, stop);
+      std::vector<JointVector> cut = found;
+      q->search->Shortcut(&cut, stop);
       ++stops;
       ASSERT_GE(cut.size(), 2u);
-      EXPECT_EQ(cut.front(), *start);
-      EXPECT_EQ(cut.back(), *goal);
+      EXPECT_EQ(cut.front(), q->start);
+      EXPECT_EQ(cut.back(), q->goal);
       std::string why;
-      EXPECT_TRUE(DenselyValid(*checker, cut, PathInterpolation::kLinear, &why))
+      EXPECT_TRUE(DenselyValid(*q->checker, cut, PathInterpolation::kLinear, &why))
           << "query " << i << ", stopped after " << polls << " polls: " << why;
       if (polls == 0) {
-        EXPECT_EQ(cut, r.path);  // no time at all: nothing changes
+        EXPECT_EQ(cut, found);  // no time at all: nothing changes
       }
     }
   }
