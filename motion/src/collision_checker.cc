@@ -511,7 +511,8 @@ CollisionChecker::GroupMask CollisionChecker::GroupsOf(BodySet bodies) const {
 bool CollisionChecker::IsCurveValid(const CurvePosition& position,
                                     const CurveSpeedBound& speed_bound, double t0, double t1,
                                     double* last_valid) const {
-  return IsCurveValid(position, speed_bound, t0, t1, GroupsOf(kAllBodies), last_valid);
+  const GroupMask all = (GroupMask{1} << groups_.size()) - 1;
+  return IsCurveValid(position, speed_bound, t0, t1, all, last_valid);
 }
 
 bool CollisionChecker::IsCurveValid(const CurvePosition& position,
