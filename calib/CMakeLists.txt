@@ -1,13 +1,9 @@
-# pickplace::calib: camera models and their files, the checkerboard, corner detection, the
-# intrinsic calibration solver, and camera-to-base registration.
+# pickplace::calib: the solvers: corner detection, the intrinsic calibration, fitting one camera
+# model to another, camera-to-base registration, localization and the joint refinement.
 pickplace_add_library(NAME calib
   SOURCES
-    src/board.cc
-    # camera models and camera files
-    src/camera.cc
+    # fitting one camera model to another
     src/camera_fit.cc
-    src/camera_io.cc
-    src/camera_model_type.cc
     # corner detection
     src/checkerboard_detector.cc
     src/corner_refinement.cc
@@ -23,12 +19,9 @@ pickplace_add_library(NAME calib
     src/cross_validation.cc
     src/internal/calibration_init.cc
     # registration and localization
-    src/radial_correction.cc
     src/localization.cc
     src/registration.cc
     src/joint_refinement.cc
-    # work cell
-    src/work_cell.cc
-    src/work_cell_collision.cc
-  DEPS pickplace::core pickplace::motion Ceres::ceres ${OpenCV_LIBS})
+  DEPS pickplace::cell pickplace::camera pickplace::core Ceres::ceres ${OpenCV_LIBS}
+  PRIVATE_DEPS fmt::fmt)
 target_include_directories(pickplace_calib SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

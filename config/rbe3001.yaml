@@ -27,12 +27,14 @@ gripper:
   open_command: 180
   closed_command: 0
 
-# Collision volumes for planning (motion/arm_collision_model.h), in the DH frames: T4's x runs
-# along the forearm to the tool point (where a held ball's centre is), its z is the joint axis.
-# Radii and the housing's length and width follow the twin's drawing of the lab arm (sim/scene.h
-# ArmShape). The housing's side thickness (T4's y, in the arm's plane) is not visible in the
-# overhead images; 40 mm (the twin draws 60) is what lets the tilted forearm reach a ball at the
-# board's far corners (160 mm out, 37 deg from vertical) with the clearance below.
+# The arm's bodies (motion/arm_collision_model.h poses them), in the DH frames: T4's x runs along
+# the forearm to the tool point (where a held ball's centre is), its z is the joint axis. They are
+# the one description of the arm's shape: the planner checks them and the twin draws them. Radii
+# and the housing's length and width follow the lab arm's look in the real images. The housing's
+# side thickness (T4's y, in the arm's plane) is not visible in the overhead images; 40 mm is what
+# lets the tilted forearm reach a ball at the board's far corners (160 mm out, 37 deg from
+# vertical) with the clearance below. The gripper's fingers close inside the housing's footprint
+# around the held ball, which planning adds as a sphere at the tool point while it is carried.
 collision:
   clearance_mm: 3        # every moving body keeps this from the cell, balls and obstacles
   self_clearance_mm: 2   # between arm bodies that are not adjacent (gripper vs column, ...)
@@ -40,6 +42,5 @@ collision:
   upper_arm_radius_mm: 17  # capsule T2 .. T3
   forearm_radius_mm: 17    # capsule T3 .. forearm_end
   forearm_end_mm: -34      # the forearm capsule ends in the housing, 34 mm behind the tool point
-  # The gripper housing behind the tool point, a box in T4 (its fingers close around the held
-  # ball, which planning adds as a sphere at the tool point while it is carried).
+  # The gripper housing behind the tool point, a box in T4.
   gripper_box: {center_mm: [-34, 0, 0], size_mm: [46, 40, 58]}

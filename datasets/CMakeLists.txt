@@ -4,5 +4,5 @@ pickplace_add_library(NAME datasets
   SOURCES
     src/dataset.cc
     src/true_lens.cc
-  DEPS pickplace::calib pickplace::core ${OpenCV_LIBS}
+  DEPS pickplace::cell pickplace::camera pickplace::core ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)

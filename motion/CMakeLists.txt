@@ -8,7 +8,7 @@ pickplace_add_library(NAME motion
     src/jacobian.cc
     src/robot_model.cc
     # collision model
-    src/shapes.cc
+    src/shape_distance.cc
     src/arm_collision_model.cc
     src/collision_world.cc
     src/collision_checker.cc
@@ -25,7 +25,7 @@ pickplace_add_library(NAME motion
     src/cartesian_line.cc
     src/motion_plan.cc
     src/pick_place.cc
-  DEPS pickplace::core Eigen3::Eigen
+  DEPS pickplace::cell pickplace::core Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt fcl pickplace::ompl NLopt::nlopt)
 # src/internal/*.h are private helpers, included as "internal/...".
 target_include_directories(pickplace_motion PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -9,5 +9,6 @@ pickplace_add_library(NAME sim
     src/synthetic_dataset.cc
     src/scene_geometry.cc
     src/twin.cc
-  DEPS pickplace::datasets pickplace::motion pickplace::calib pickplace::core ${OpenCV_LIBS}
+  DEPS pickplace::datasets pickplace::motion pickplace::cell pickplace::camera pickplace::core
+    ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)

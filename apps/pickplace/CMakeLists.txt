@@ -15,6 +15,8 @@ add_executable(pickplace
 )
 target_link_libraries(pickplace PRIVATE
   pickplace::core
+  pickplace::camera
+  pickplace::cell
   pickplace::motion
   pickplace::sim
   pickplace::calib

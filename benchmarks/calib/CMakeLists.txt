@@ -3,16 +3,16 @@ pickplace_add_benchmark(NAME camera_models_benchmark SOURCES camera_models_bench
                         DEPS pickplace::calib benchmark::benchmark)
 # corner detection and the calibration solver; calibration_table prints issue 4's table
 pickplace_add_benchmark(NAME corner_benchmark SOURCES corner_benchmark.cc
-                        DEPS pickplace::sim benchmark::benchmark)
+                        DEPS pickplace::sim pickplace::calib benchmark::benchmark)
 pickplace_add_benchmark(NAME calibration_benchmark SOURCES calibration_benchmark.cc
                         DEPS pickplace::calib benchmark::benchmark)
 pickplace_add_benchmark(NAME calibration_table SOURCES calibration_table.cc
-                        DEPS pickplace::sim nlohmann_json::nlohmann_json)
+                        DEPS pickplace::sim pickplace::calib nlohmann_json::nlohmann_json)
 # registration, localization and the joint refinement; registration_table prints issue 6's table
 pickplace_add_benchmark(NAME registration_table SOURCES registration_table.cc
                         DEPS pickplace::sim pickplace::vision CLI11::CLI11
                         nlohmann_json::nlohmann_json)
 target_include_directories(registration_table PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)
 pickplace_add_benchmark(NAME registration_benchmark SOURCES registration_benchmark.cc
-                        DEPS pickplace::sim benchmark::benchmark)
+                        DEPS pickplace::sim pickplace::calib benchmark::benchmark)
 target_include_directories(registration_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)

@@ -23,8 +23,8 @@ const std::vector<CalibrationView>& Views(int n) {
     o.views = n;
     std::vector<CalibrationView> views;
     for (int set = 0; set < kMaxSets; ++set) {
-      views = bench::SyntheticViews(bench::LabKb4Camera(), Board{}, o, 11 + set);
-      if (bench::OpenCvFisheyeCalibrate(Board{}, views).ok) break;
+      views = bench::SyntheticViews(bench::LabKb4Camera(), cell::Board{}, o, 11 + set);
+      if (bench::OpenCvFisheyeCalibrate(cell::Board{}, views).ok) break;
     }
     it = cache.emplace(n, std::move(views)).first;
   }
@@ -36,7 +36,7 @@ void BM_Calibrate(benchmark::State& state) {
   const CalibrationOptions o = bench::ComparableOptions();
   CalibrationSummary s;
   for (auto _ : state)
-    benchmark::DoNotOptimize(Calibrate(Board{}, bench::kWidth, bench::kHeight, views, o, &s));
+    benchmark::DoNotOptimize(Calibrate(cell::Board{}, bench::kWidth, bench::kHeight, views, o, &s));
   state.counters["rms_px"] = s.rms_px;
 }
 BENCHMARK(BM_Calibrate)->Arg(25)->Arg(100)->Unit(benchmark::kMillisecond);
@@ -46,7 +46,7 @@ void BM_CalibrateWithUncertainty(benchmark::State& state) {
   CalibrationOptions o;
   CalibrationSummary s;
   for (auto _ : state)
-    benchmark::DoNotOptimize(Calibrate(Board{}, bench::kWidth, bench::kHeight, views, o, &s));
+    benchmark::DoNotOptimize(Calibrate(cell::Board{}, bench::kWidth, bench::kHeight, views, o, &s));
   state.counters["rms_px"] = s.rms_px;
 }
 BENCHMARK(BM_CalibrateWithUncertainty)->Arg(25)->Arg(100)->Unit(benchmark::kMillisecond);
@@ -55,7 +55,7 @@ void BM_OpenCvFisheye(benchmark::State& state) {
   const std::vector<CalibrationView>& views = Views(static_cast<int>(state.range(0)));
   bench::OpenCvResult r;
   for (auto _ : state) {
-    r = bench::OpenCvFisheyeCalibrate(Board{}, views);
+    r = bench::OpenCvFisheyeCalibrate(cell::Board{}, views);
     if (!r.ok) {
       state.SkipWithError(r.error.c_str());
       break;

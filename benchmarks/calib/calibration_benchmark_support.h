@@ -20,10 +20,10 @@ inline constexpr int kWidth = 800;
 inline constexpr int kHeight = 600;
 
 // The lab lens as KB4 (close to config/lab_camera_kb4.yaml).
-inline Camera LabKb4Camera() {
+inline camera::Camera LabKb4Camera() {
   Eigen::VectorXd p(8);
   p << 880.4, 880.1, 476.2, 303.5, -0.215, -0.19, 0.95, -1.9;
-  return Camera(CameraModelType::kKannalaBrandt4, kWidth, kHeight, p);
+  return camera::Camera(camera::CameraModelType::kKannalaBrandt4, kWidth, kHeight, p);
 }
 
 struct OpenCvResult {
@@ -35,7 +35,7 @@ struct OpenCvResult {
 
 // cv::fisheye::calibrate with CALIB_RECOMPUTE_EXTRINSIC (without it, it diverges on these
 // lenses) and CALIB_FIX_SKEW (our KB4 has no skew), on the same corners.
-inline OpenCvResult OpenCvFisheyeCalibrate(const Board& board,
+inline OpenCvResult OpenCvFisheyeCalibrate(const cell::Board& board,
                                            const std::vector<CalibrationView>& views) {
   std::vector<std::vector<cv::Point3d>> object(views.size());
   std::vector<std::vector<cv::Point2d>> image(views.size());
@@ -78,7 +78,7 @@ inline OpenCvResult OpenCvFisheyeCalibrate(const Board& board,
   return r;
 }
 
-inline bool OpenCvAcceptsView(const Board& board, const CalibrationView& view) {
+inline bool OpenCvAcceptsView(const cell::Board& board, const CalibrationView& view) {
   return OpenCvFisheyeCalibrate(board, {view}).ok;
 }
 
@@ -96,7 +96,8 @@ struct SyntheticViewOptions {
 };
 
 // Boards 250-450 mm away, tilted and rolled, corners in the image with Gaussian noise.
-inline std::vector<CalibrationView> SyntheticViews(const Camera& camera, const Board& board,
+inline std::vector<CalibrationView> SyntheticViews(const camera::Camera& camera,
+                                                   const cell::Board& board,
                                                    const SyntheticViewOptions& o, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -133,7 +134,7 @@ inline std::vector<CalibrationView> SyntheticViews(const Camera& camera, const B
 // covariance (OpenCV computes none for fisheye), one thread.
 inline CalibrationOptions ComparableOptions() {
   CalibrationOptions o;
-  o.model = CameraModelType::kKannalaBrandt4;
+  o.model = camera::CameraModelType::kKannalaBrandt4;
   o.compute_uncertainty = false;
   o.reject_outliers = false;
   o.robust_loss = RobustLoss::kNone;

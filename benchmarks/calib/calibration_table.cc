@@ -21,7 +21,7 @@
 #include "calibration_benchmark_support.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/calib/cross_validation.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/logging.h"
 #include "pickplace/motion/robot_model.h"
@@ -66,27 +66,27 @@ std::filesystem::path RealDataDir() {
 }
 
 // The lab lens in each model (as in tests/calib/calibration_test.cc).
-Camera LabCamera(CameraModelType type) {
+camera::Camera LabCamera(camera::CameraModelType type) {
   Eigen::VectorXd p;
   switch (type) {
-    case CameraModelType::kKannalaBrandt4:
+    case camera::CameraModelType::kKannalaBrandt4:
       return bench::LabKb4Camera();
-    case CameraModelType::kScaramuzza:
+    case camera::CameraModelType::kScaramuzza:
       p.resize(9);
       p << 880.2157, -6.7739e-4, 2.6109e-7, -8.4669e-10, 475.75, 303.84, 1.0, 0.0, 0.0;
       break;
-    case CameraModelType::kPinholeRadtan:
+    case camera::CameraModelType::kPinholeRadtan:
       p.resize(9);
       p << 880.0, 880.5, 479.0, 304.0, -0.55, 0.37, -7e-4, -7e-4, -0.19;
       break;
   }
-  return Camera(type, bench::kWidth, bench::kHeight, p);
+  return camera::Camera(type, bench::kWidth, bench::kHeight, p);
 }
 
 // ---- 1. corner accuracy ----------------------------------------------------------------------
 
 void CornerAccuracy(const Args& a) {
-  const sim::Twin twin(LoadWorkCell(""), motion::RobotModel::Load());
+  const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   fmt::print("\n## Corner accuracy on the twin ({} views each, error against the true corner)\n\n",
              a.corner_views);
   fmt::print(
@@ -155,9 +155,10 @@ void TwinCalibration(const Args& a) {
       "| params within 2 sigma | mean Mahalanobis^2 / dof | odd/even max ratio, median | "
       "odd/even consistent | grid cells compared | corners per view (median, p10) | solve "
       "median [ms] |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-  for (CameraModelType type : AllCameraModelTypes()) {
-    const Camera truth = LabCamera(type);
-    const sim::Twin twin(LoadWorkCell(""), motion::RobotModel::Load(), datasets::TrueLens(truth));
+  for (camera::CameraModelType type : camera::AllCameraModelTypes()) {
+    const camera::Camera truth = LabCamera(type);
+    const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load(),
+                         datasets::TrueLens(truth));
     std::vector<double> image_err2, region_err2, raw_err2, predicted2, solve_ms, maha_ratio;
     std::vector<double> xval_max_ratio, corners_per_view;
     int within = 0, total = 0, consistent = 0, cells = 0, cells_missing = 0, solved = 0;
@@ -180,10 +181,10 @@ void TwinCalibration(const Args& a) {
       CalibrationOptions o;
       o.model = type;
       CalibrationSummary sum;
-      const std::optional<Camera> cam =
+      const std::optional<camera::Camera> cam =
           Calibrate(twin.cell().board, bench::kWidth, bench::kHeight, views, o, &sum);
       if (!cam || !sum.uncertainty) {
-        spdlog::warn("twin {} seed {}: {}", CameraModelName(type), s, sum.BriefReport());
+        spdlog::warn("twin {} seed {}: {}", camera::CameraModelName(type), s, sum.BriefReport());
         continue;
       }
       ++solved;
@@ -248,9 +249,9 @@ void TwinCalibration(const Args& a) {
     fmt::print(
         "| {} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.1f}% ({}/{}) | {:.2f} | {:.2f} | {}/{} | "
         "{:.1f} / 192, {} without a ray | {:.0f}, {:.0f} | {:.1f} |\n",
-        CameraModelName(type), root_mean(image_err2), root_mean(region_err2), root_mean(raw_err2),
-        root_mean(predicted2), 100.0 * within / std::max(total, 1), within, total,
-        maha / std::max<size_t>(maha_ratio.size(), 1), Median(xval_max_ratio), consistent,
+        camera::CameraModelName(type), root_mean(image_err2), root_mean(region_err2),
+        root_mean(raw_err2), root_mean(predicted2), 100.0 * within / std::max(total, 1), within,
+        total, maha / std::max<size_t>(maha_ratio.size(), 1), Median(xval_max_ratio), consistent,
         xval_max_ratio.size(), static_cast<double>(cells) / std::max(solved, 1), cells_missing,
         Median(corners_per_view), Quantile(corners_per_view, 0.1), Median(solve_ms));
   }
@@ -266,7 +267,7 @@ void RealSet(const Args& a) {
     return;
   }
   const nlohmann::json session = nlohmann::json::parse(in);
-  const Board board = Board::Parse("7x10@25mm");
+  const cell::Board board = cell::Board::Parse("7x10@25mm");
   constexpr int kMatlabRowOffset = 2;  // MATLAB's 4x9 grid is our rows 2..5
   struct CornerSets {
     std::vector<CalibrationView> matlab, ours_matlab_ids, ours_all;
@@ -314,8 +315,8 @@ void RealSet(const Args& a) {
   fmt::print(
       "| model | MATLAB's corners | ours, MATLAB's corner ids | ours, all corners | ours, "
       "all, board warp |\n|---|---|---|---|---|\n");
-  for (CameraModelType type : AllCameraModelTypes()) {
-    std::string row = fmt::format("| {} |", CameraModelName(type));
+  for (camera::CameraModelType type : camera::AllCameraModelTypes()) {
+    std::string row = fmt::format("| {} |", camera::CameraModelName(type));
     for (int k = 0; k < 4; ++k) {
       const std::vector<CalibrationView>& views = k == 0   ? sets.matlab
                                                   : k == 1 ? sets.ours_matlab_ids
@@ -337,16 +338,16 @@ void RealSet(const Args& a) {
   fmt::print(
       "| model | diff RMS [px] | diff max [px] | max diff / combined sigma | median ratio | "
       "within 2 sigma |\n|---|---|---|---|---|---|\n");
-  for (CameraModelType type : AllCameraModelTypes()) {
+  for (camera::CameraModelType type : camera::AllCameraModelTypes()) {
     CalibrationOptions o;
     o.model = type;
     const CrossValidationResult x =
         CrossValidate(board, bench::kWidth, bench::kHeight, sets.ours_all, o);
     if (!x.difference) {
-      fmt::print("| {} | failed | | | | |\n", CameraModelName(type));
+      fmt::print("| {} | failed | | | | |\n", camera::CameraModelName(type));
       continue;
     }
-    fmt::print("| {} | {:.4f} | {:.4f} | {:.2f} | {:.2f} | {} |\n", CameraModelName(type),
+    fmt::print("| {} | {:.4f} | {:.4f} | {:.2f} | {:.2f} | {} |\n", camera::CameraModelName(type),
                x.difference->rms_region_px, x.difference->max_region_px, x.max_ratio_region,
                x.median_ratio_region, x.consistent ? "yes" : "no");
   }
@@ -363,7 +364,7 @@ void Speed(const Args& a) {
   fmt::print(
       "| images | corners | ours [ms] | ours RMS [px] | OpenCV [ms] | OpenCV RMS [px] | "
       "speed-up |\n|---|---|---|---|---|---|---|\n");
-  const Board board;
+  const cell::Board board;
   // Random view sets until OpenCV runs on one (it asserts in InitExtrinsics on some sets even
   // though every view passes alone); the failures are part of the result.
   constexpr int kMaxSets = 8;

@@ -10,8 +10,8 @@
 #include <random>
 #include <vector>
 
-#include "pickplace/calib/camera.h"
-#include "pickplace/calib/camera_models.h"
+#include "pickplace/camera/camera.h"
+#include "pickplace/camera/camera_models.h"
 
 namespace pickplace::calib {
 namespace {
@@ -24,22 +24,22 @@ constexpr int kNumSamples = 4096;  // power of two: cheap index wrap
 template <typename Model>
 typename Model::Params LabParams();
 template <>
-KannalaBrandt4<double>::Params LabParams<KannalaBrandt4<double>>() {
-  KannalaBrandt4<double>::Params p;
+camera::KannalaBrandt4<double>::Params LabParams<camera::KannalaBrandt4<double>>() {
+  camera::KannalaBrandt4<double>::Params p;
   p << 879.84246380970785, 879.84246991175144, 475.74976136205066, 303.84099506346462,
       -0.22305830943012855, -0.075159926760129961, 0.09051706452788276, 0.022041182304865126;
   return p;
 }
 template <>
-Scaramuzza<double>::Params LabParams<Scaramuzza<double>>() {
-  Scaramuzza<double>::Params p;
+camera::Scaramuzza<double>::Params LabParams<camera::Scaramuzza<double>>() {
+  camera::Scaramuzza<double>::Params p;
   p << 880.2157293357864, -0.0006773908341204888, 2.6109319807089123e-07, -8.466936624575033e-10,
       475.7495399809116, 303.84101743762136, 1.0, 0.0, 0.0;
   return p;
 }
 template <>
-PinholeRadtan<double>::Params LabParams<PinholeRadtan<double>>() {
-  PinholeRadtan<double>::Params p;
+camera::PinholeRadtan<double>::Params LabParams<camera::PinholeRadtan<double>>() {
+  camera::PinholeRadtan<double>::Params p;
   p << 512.4, 513.0, 398.7, 301.1, -0.31, 0.12, 0.0011, -0.00052, -0.021;
   return p;
 }
@@ -98,7 +98,7 @@ template <typename Model>
 void BM_ProjectJet(benchmark::State& state) {
   constexpr int kDims = 3 + Model::kNumParams;
   using Jet = ceres::Jet<double, kDims>;
-  using JetModel = ModelWithScalar<Model, Jet>;
+  using JetModel = camera::ModelWithScalar<Model, Jet>;
   const typename Model::Params params = LabParams<Model>();
   const Samples<Model> samples{Model(params)};
   typename JetModel::Params params_jet;
@@ -143,7 +143,7 @@ void BM_Construct(benchmark::State& state) {
 // The runtime Camera: std::variant dispatch per call (Visit once outside a loop avoids it).
 template <typename Model>
 void BM_CameraProject(benchmark::State& state) {
-  const Camera camera(Model(LabParams<Model>()), kImageWidth, kImageHeight);
+  const camera::Camera camera(Model(LabParams<Model>()), kImageWidth, kImageHeight);
   const Samples<Model> samples{Model(LabParams<Model>())};
   int i = 0;
   for (auto _ : state) {
@@ -162,9 +162,9 @@ void BM_CameraProject(benchmark::State& state) {
   BENCHMARK_TEMPLATE(BM_Construct, Model);            \
   BENCHMARK_TEMPLATE(BM_CameraProject, Model)
 
-PICKPLACE_CAMERA_BENCHMARKS(KannalaBrandt4<double>);
-PICKPLACE_CAMERA_BENCHMARKS(Scaramuzza<double>);
-PICKPLACE_CAMERA_BENCHMARKS(PinholeRadtan<double>);
+PICKPLACE_CAMERA_BENCHMARKS(camera::KannalaBrandt4<double>);
+PICKPLACE_CAMERA_BENCHMARKS(camera::Scaramuzza<double>);
+PICKPLACE_CAMERA_BENCHMARKS(camera::PinholeRadtan<double>);
 
 }  // namespace
 }  // namespace pickplace::calib

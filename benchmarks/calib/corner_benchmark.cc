@@ -9,7 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pickplace/calib/checkerboard_detector.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
@@ -27,7 +27,7 @@ std::filesystem::path RealDataDir() {
 }
 
 const sim::Twin& LabTwin() {
-  static const sim::Twin twin(LoadWorkCell(""), motion::RobotModel::Load());
+  static const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   return twin;
 }
 
@@ -37,7 +37,7 @@ void BM_DetectRealImage(benchmark::State& state) {
     state.SkipWithError("real datasets absent (set PICKPLACE_REAL_DATA)");
     return;
   }
-  const CheckerboardDetector detector(Board::Parse("7x10@25mm"));
+  const CheckerboardDetector detector(cell::Board::Parse("7x10@25mm"));
   size_t corners = 0;
   for (auto _ : state) {
     const CornerDetection d = detector.Detect(image);

@@ -15,7 +15,7 @@ testing::TwinData& Data() {
 }
 
 void BM_Locate(benchmark::State& state) {
-  const calib::WorkCell& cell = Data().true_cell();
+  const cell::WorkCell& cell = Data().true_cell();
   calib::LocalizationOptions options;
   options.silhouette_correction = state.range(0) != 0;
   const calib::BallLocalizer localizer(cell, options);
@@ -29,7 +29,7 @@ void BM_Locate(benchmark::State& state) {
 BENCHMARK(BM_Locate)->Arg(0)->Arg(1)->ArgName("silhouette");
 
 void BM_RegisterCamera(benchmark::State& state) {
-  const calib::WorkCell& cell = Data().true_cell();
+  const cell::WorkCell& cell = Data().true_cell();
   const std::vector<calib::CalibrationView> views = Data().BoardViews();
   for (auto _ : state) {
     calib::RegistrationSummary s;
@@ -40,7 +40,7 @@ void BM_RegisterCamera(benchmark::State& state) {
 BENCHMARK(BM_RegisterCamera)->Unit(benchmark::kMillisecond);
 
 void BM_RefineJointly(benchmark::State& state) {
-  const calib::WorkCell& cell = Data().true_cell();
+  const cell::WorkCell& cell = Data().true_cell();
   calib::JointRefinementData data;
   data.board_views = Data().BoardViews();
   for (const testing::TwinBall& b : Data().GridBalls()) data.balls.push_back(b.observation);

@@ -41,7 +41,7 @@ void Add(testing::DetectionCounts* sum, const testing::DetectionCounts& c) {
 // Runs the pipeline on `seeds` data sets and prints (or returns as JSON) one table.
 nlohmann::json RunTable(const testing::TwinDataOptions& options, const std::string& label,
                         int seeds, uint64_t first_seed, const std::string& model, bool json) {
-  const calib::CameraModelType type = calib::ParseCameraModelType(model);
+  const camera::CameraModelType type = camera::ParseCameraModelType(model);
   std::vector<std::string> names;
   std::vector<std::vector<double>> pooled;
   std::vector<double> worst_max;
@@ -66,8 +66,8 @@ nlohmann::json RunTable(const testing::TwinDataOptions& options, const std::stri
     Add(&grid, r.grid_counts);
     Add(&gripper, r.gripper_counts);
     refine_time += r.correction.time_s;
-    const calib::Camera& cam = r.final_cell->camera;
-    auto shift = [&](const calib::Camera& refined) {
+    const camera::Camera& cam = r.final_cell->camera;
+    auto shift = [&](const camera::Camera& refined) {
       double worst = 0.0;
       for (int i = 0; i < refined.num_params(); ++i) {
         const double var = r.calibration.param_covariance(i, i);

@@ -3,7 +3,7 @@
 //   renderer_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/ground_truth.h"
 #include "pickplace/sim/scene_sampling.h"
@@ -15,7 +15,7 @@ namespace {
 constexpr uint64_t kSeed = 20261213;
 
 const Twin& LabTwin() {
-  static const Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
+  static const Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   return twin;
 }
 

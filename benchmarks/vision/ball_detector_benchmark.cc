@@ -5,7 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
@@ -21,7 +21,7 @@ constexpr int kMinBalls = 4;
 constexpr int kBallsPerFrameStep = 2;
 
 struct Workload {
-  calib::WorkCell cell = calib::LoadWorkCell("");
+  cell::WorkCell cell = cell::LoadWorkCell("");
   std::vector<cv::Mat> frames;
   Workload() {
     const sim::Twin twin(cell, motion::RobotModel::Load());

@@ -19,7 +19,7 @@
 
 #include "detection_scoring.h"
 #include "pickplace/calib/checkerboard_detector.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/motion/robot_model.h"
@@ -148,7 +148,7 @@ int RunRealImages(const std::filesystem::path& dir, bool no_chroma) {
     if (entry.path().extension() == ".png") paths.push_back(entry.path());
   }
   std::sort(paths.begin(), paths.end());
-  const calib::WorkCell cell = calib::LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   const BoardRegion cell_region = BoardRegion::FromWorkCell(cell);
   const calib::CheckerboardDetector corners(cell.board);
   const ColorClasses builtin = LoadColorClasses("");
@@ -214,7 +214,7 @@ int Run(int argc, char** argv) {
   ConfigureLogging(verbose);
   if (!real_images.empty()) return RunRealImages(real_images, no_chroma);
 
-  const sim::Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
+  const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   const ColorClasses classes =
       no_chroma ? WithoutChroma(LoadColorClasses("")) : LoadColorClasses("");
   BallDetector detector(classes);
@@ -228,7 +228,7 @@ int Run(int argc, char** argv) {
   int on_board_required = 0;
   // Off-board balls whose centre lies within kNearEdgeMm beyond the printed sheet's edge.
   int off_board_near_edge = 0;
-  const calib::Board& board = twin.cell().board;
+  const cell::Board& board = twin.cell().board;
   const Eigen::Isometry3d board_T_base = twin.cell().base_T_board.inverse();
   const double sheet_lo = -board.square_mm - board.margin_mm;
   const Eigen::Vector2d sheet_hi(board.InnerCols() * board.square_mm + board.margin_mm,

@@ -17,7 +17,7 @@
 #include "internal/calibration_init.h"
 #include "internal/corner_residual.h"
 #include "internal/homography.h"
-#include "pickplace/calib/camera_models.h"
+#include "pickplace/camera/camera_models.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/core/units.h"
@@ -63,12 +63,12 @@ struct ImageState {
   }
 };
 
-std::vector<int> FixedIndices(CameraModelType type, int num_params, const char* (*param_name)(int),
-                              const CalibrationOptions& options) {
+std::vector<int> FixedIndices(camera::CameraModelType type, int num_params,
+                              const char* (*param_name)(int), const CalibrationOptions& options) {
   std::vector<std::string> names;
   if (options.fixed_parameters) {
     names = *options.fixed_parameters;
-  } else if (type == CameraModelType::kScaramuzza) {
+  } else if (type == camera::CameraModelType::kScaramuzza) {
     names = {"c", "d", "e"};  // MATLAB's default: no stretch (EstimateAlignment = false)
   }
   if (options.fix_principal_point) {
@@ -86,7 +86,7 @@ std::vector<int> FixedIndices(CameraModelType type, int num_params, const char* 
       for (int i = 0; i < num_params; ++i)
         valid += fmt::format("{}{}", i ? ", " : "", param_name(i));
       throw Error(fmt::format("calibration: model {} has no parameter '{}' to fix (it has {})",
-                              CameraModelName(type), name, valid));
+                              camera::CameraModelName(type), name, valid));
     }
     if (std::find(indices.begin(), indices.end(), found) == indices.end()) indices.push_back(found);
   }
@@ -111,8 +111,9 @@ class Calibrator {
  public:
   static constexpr int kN = Model::kNumParams;
 
-  Calibrator(const Board& board, int width, int height, const std::vector<CalibrationView>& views,
-             const CalibrationOptions& options, CalibrationSummary* summary)
+  Calibrator(const cell::Board& board, int width, int height,
+             const std::vector<CalibrationView>& views, const CalibrationOptions& options,
+             CalibrationSummary* summary)
       : board_(board),
         width_(width),
         height_(height),
@@ -120,7 +121,7 @@ class Calibrator {
         options_(options),
         s_(*summary) {}
 
-  std::optional<Camera> Run() {
+  std::optional<camera::Camera> Run() {
     const Stopwatch total;
     s_ = CalibrationSummary();
     s_.model = Model::kType;
@@ -138,7 +139,7 @@ class Calibrator {
     s_.initial_rms_px = ComputeErrors().first;
     ComputeScale();
     spdlog::debug("calibration: initial {} RMS {:.3f} px from {} images",
-                  CameraModelName(Model::kType), s_.initial_rms_px, CountActiveImages());
+                  camera::CameraModelName(Model::kType), s_.initial_rms_px, CountActiveImages());
 
     const bool robust = options_.robust_loss != RobustLoss::kNone;
     bool converged = true;
@@ -176,12 +177,12 @@ class Calibrator {
       if (!ok) return Finish(total);
     }
     Finish(total);
-    return Camera(Model(Eigen::Map<const typename Model::Params>(intrinsics_.data())), width_,
-                  height_);
+    return camera::Camera(Model(Eigen::Map<const typename Model::Params>(intrinsics_.data())),
+                          width_, height_);
   }
 
  private:
-  std::optional<Camera> Finish(const Stopwatch& total) {
+  std::optional<camera::Camera> Finish(const Stopwatch& total) {
     if (s_.solve_time_s == 0.0) s_.solve_time_s = total.ElapsedSeconds();
     if (!s_.ok()) FillImageResults(false);
     return std::nullopt;
@@ -282,9 +283,10 @@ class Calibrator {
       }
     }
     if (!std::isfinite(best)) {
-      return Fail(CalibrationTermination::kInitFailed,
-                  fmt::format("initialisation: no {} parameters fit the initial radial profile{}",
-                              CameraModelName(Model::kType), bad.empty() ? "" : " (" + bad + ")"));
+      return Fail(
+          CalibrationTermination::kInitFailed,
+          fmt::format("initialisation: no {} parameters fit the initial radial profile{}",
+                      camera::CameraModelName(Model::kType), bad.empty() ? "" : " (" + bad + ")"));
     }
     for (size_t k = 0; k < index.size(); ++k) {
       if (init->camera_T_board[k]) continue;
@@ -605,7 +607,7 @@ class Calibrator {
 
   bool ComputeUncertainty();
 
-  const Board& board_;
+  const cell::Board& board_;
   const int width_, height_;
   const std::vector<CalibrationView>& views_;
   const CalibrationOptions& options_;
@@ -700,14 +702,14 @@ bool Calibrator<Model>::ComputeUncertainty() {
     board_region[cy * cols + cx] = 1;
   }
   const Model model(Eigen::Map<const typename Model::Params>(intrinsics_.data()));
-  s_.uncertainty = ComputeProjectionUncertainty(Camera(model, width_, height_), s_.param_covariance,
-                                                cols, rows, board_region);
+  s_.uncertainty = ComputeProjectionUncertainty(camera::Camera(model, width_, height_),
+                                                s_.param_covariance, cols, rows, board_region);
   return true;
 }
 
 }  // namespace
 
-ProjectionUncertainty ComputeProjectionUncertainty(const Camera& camera,
+ProjectionUncertainty ComputeProjectionUncertainty(const camera::Camera& camera,
                                                    const Eigen::MatrixXd& param_covariance,
                                                    int cols, int rows,
                                                    const std::vector<char>& rotation_region) {
@@ -862,8 +864,8 @@ bool CalibrationOptions::IsValid(std::string* why) const {
 }
 
 std::string CalibrationSummary::BriefReport() const {
-  std::string s =
-      fmt::format("{}: {}", CameraModelName(model), CalibrationTerminationName(termination));
+  std::string s = fmt::format("{}: {}", camera::CameraModelName(model),
+                              CalibrationTerminationName(termination));
   if (!ok()) return s + ": " + message;
   s += fmt::format(
       ", {} images ({} rejected), {} corners ({} rejected), RMS {:.4f} px, mean {:.4f} px",
@@ -877,9 +879,10 @@ std::string CalibrationSummary::BriefReport() const {
   return s;
 }
 
-std::optional<Camera> Calibrate(const Board& board, int width_px, int height_px,
-                                const std::vector<CalibrationView>& views,
-                                const CalibrationOptions& options, CalibrationSummary* summary) {
+std::optional<camera::Camera> Calibrate(const cell::Board& board, int width_px, int height_px,
+                                        const std::vector<CalibrationView>& views,
+                                        const CalibrationOptions& options,
+                                        CalibrationSummary* summary) {
   board.Validate("calibration");
   if (width_px <= 0 || height_px <= 0) {
     throw Error(
@@ -889,9 +892,9 @@ std::optional<Camera> Calibrate(const Board& board, int width_px, int height_px,
   if (!options.IsValid(&why)) throw Error("calibration options: " + why);
   CalibrationSummary local;
   CalibrationSummary* s = summary != nullptr ? summary : &local;
-  std::optional<Camera> result;
+  std::optional<camera::Camera> result;
   bool dispatched = false;
-  CameraModels::ForEach<double>([&]<typename Model>() {
+  camera::CameraModels::ForEach<double>([&]<typename Model>() {
     if (Model::kType != options.model || dispatched) return;
     dispatched = true;
     result = Calibrator<Model>(board, width_px, height_px, views, options, s).Run();

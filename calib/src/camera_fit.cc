@@ -53,21 +53,25 @@ class ReprojectionResidual : public ceres::SizedCostFunction<2, Model::kNumParam
 template <typename Model>
 typename Model::Params InitialParams(double f, double cx, double cy);
 template <>
-KannalaBrandt4<double>::Params InitialParams<KannalaBrandt4<double>>(double f, double cx,
-                                                                     double cy) {
-  KannalaBrandt4<double>::Params p;
+camera::KannalaBrandt4<double>::Params InitialParams<camera::KannalaBrandt4<double>>(double f,
+                                                                                     double cx,
+                                                                                     double cy) {
+  camera::KannalaBrandt4<double>::Params p;
   p << f, f, cx, cy, 0.0, 0.0, 0.0, 0.0;
   return p;
 }
 template <>
-Scaramuzza<double>::Params InitialParams<Scaramuzza<double>>(double f, double cx, double cy) {
-  Scaramuzza<double>::Params p;
+camera::Scaramuzza<double>::Params InitialParams<camera::Scaramuzza<double>>(double f, double cx,
+                                                                             double cy) {
+  camera::Scaramuzza<double>::Params p;
   p << f, 0.0, 0.0, 0.0, cx, cy, 1.0, 0.0, 0.0;
   return p;
 }
 template <>
-PinholeRadtan<double>::Params InitialParams<PinholeRadtan<double>>(double f, double cx, double cy) {
-  PinholeRadtan<double>::Params p;
+camera::PinholeRadtan<double>::Params InitialParams<camera::PinholeRadtan<double>>(double f,
+                                                                                   double cx,
+                                                                                   double cy) {
+  camera::PinholeRadtan<double>::Params p;
   p << f, f, cx, cy, 0.0, 0.0, 0.0, 0.0, 0.0;
   return p;
 }
@@ -78,7 +82,7 @@ struct Sample {
 };
 
 // Rays of the source camera through a grid of pixels covering the image edge to edge.
-std::vector<Sample> GridSamples(const Camera& source, double step_px) {
+std::vector<Sample> GridSamples(const camera::Camera& source, double step_px) {
   std::vector<Sample> samples;
   const double x_max = source.width() - 0.5;
   const double y_max = source.height() - 0.5;
@@ -97,7 +101,8 @@ std::vector<Sample> GridSamples(const Camera& source, double step_px) {
 }
 
 template <typename Model>
-Camera Fit(const Camera& source, const CameraFitOptions& options, CameraFitSummary* summary) {
+camera::Camera Fit(const camera::Camera& source, const CameraFitOptions& options,
+                   CameraFitSummary* summary) {
   const Stopwatch stopwatch;
   *summary = CameraFitSummary();
   // Start: the source's optical axis and its focal length near the axis.
@@ -107,7 +112,7 @@ Camera Fit(const Camera& source, const CameraFitOptions& options, CameraFitSumma
   source.Project(Eigen::Vector3d(std::tan(kFocalProbeAngle), 0.0, 1.0), &off_axis);
   const double f = (off_axis - centre).norm() / std::tan(kFocalProbeAngle);
   typename Model::Params params = InitialParams<Model>(f, centre.x(), centre.y());
-  const Camera initial(Model(params), source.width(), source.height());
+  const camera::Camera initial(Model(params), source.width(), source.height());
 
   const std::vector<Sample> samples = GridSamples(source, options.grid_step_px);
   summary->num_samples = static_cast<int>(samples.size());
@@ -174,7 +179,7 @@ Camera Fit(const Camera& source, const CameraFitOptions& options, CameraFitSumma
   summary->message =
       fmt::format("{} fit to {}: {}", Model::kName, source.model_name(), solver_summary.message);
   summary->time_s = stopwatch.ElapsedSeconds();
-  return Camera(model, source.width(), source.height());
+  return camera::Camera(model, source.width(), source.height());
 }
 
 }  // namespace
@@ -203,12 +208,12 @@ std::string CameraFitSummary::BriefReport() const {
                      message, iterations, rms_error_px, max_error_px, num_evaluated, time_s);
 }
 
-Camera FitCameraModel(const Camera& source, CameraModelType target, const CameraFitOptions& options,
-                      CameraFitSummary* summary) {
+camera::Camera FitCameraModel(const camera::Camera& source, camera::CameraModelType target,
+                              const CameraFitOptions& options, CameraFitSummary* summary) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("camera fit options: " + why);
-  std::optional<Camera> result;
-  CameraModels::ForEach<double>([&]<typename Model>() {
+  std::optional<camera::Camera> result;
+  camera::CameraModels::ForEach<double>([&]<typename Model>() {
     if (Model::kType == target) result.emplace(Fit<Model>(source, options, summary));
   });
   return std::move(*result);

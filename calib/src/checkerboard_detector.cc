@@ -196,7 +196,7 @@ bool CheckerboardDetectorOptions::IsValid(std::string* why) const {
   return true;
 }
 
-CheckerboardDetector::CheckerboardDetector(const Board& board,
+CheckerboardDetector::CheckerboardDetector(const cell::Board& board,
                                            const CheckerboardDetectorOptions& options)
     : board_(board), options_(options) {
   board_.Validate("checkerboard detector");

@@ -35,8 +35,8 @@ Eigen::Matrix3d Exp(const Eigen::Vector3d& w) {
 
 }  // namespace
 
-ProjectionDifference CompareCameras(const Camera& a, const Camera& b, int cols, int rows,
-                                    const std::vector<char>* region, bool fit_rotation) {
+ProjectionDifference CompareCameras(const camera::Camera& a, const camera::Camera& b, int cols,
+                                    int rows, const std::vector<char>* region, bool fit_rotation) {
   if (a.width() != b.width() || a.height() != b.height()) {
     throw Error(fmt::format("compare cameras: image sizes differ ({}x{} and {}x{})", a.width(),
                             a.height(), b.width(), b.height()));
@@ -143,7 +143,7 @@ CrossValidationSplit ParseCrossValidationSplit(std::string_view name) {
   throw Error(fmt::format("unknown cross-validation split '{}': expected odd-even", name));
 }
 
-CrossValidationResult CrossValidate(const Board& board, int width_px, int height_px,
+CrossValidationResult CrossValidate(const cell::Board& board, int width_px, int height_px,
                                     const std::vector<CalibrationView>& views,
                                     const CalibrationOptions& options, CrossValidationSplit split) {
   std::vector<CalibrationView> halves[2];

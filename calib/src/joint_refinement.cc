@@ -52,7 +52,8 @@ class ObservationResidual final : public ceres::CostFunction {
 
   ObservationResidual(const Eigen::Vector2d& observed, const Eigen::Vector3d& point,
                       bool in_board_frame, const Eigen::Vector2d* offset, double sigma_px,
-                      const double* scale, const RadialCorrection* correction_shape, int num_radial)
+                      const double* scale, const camera::RadialCorrection* correction_shape,
+                      int num_radial)
       : observed_(observed),
         point_(point),
         in_board_(in_board_frame),
@@ -89,11 +90,11 @@ class ObservationResidual final : public ceres::CostFunction {
     const bool want = jacobians != nullptr;
     model.Project(p_camera, &model_px, want ? &J_p : nullptr, want ? &J_params : nullptr);
     if (!model_px.allFinite()) return false;
-    RadialCorrection correction;  // the current coefficients on the fixed shape
+    camera::RadialCorrection correction;  // the current coefficients on the fixed shape
     if (num_radial_ > 0) {
-      correction = RadialCorrection(shape_->centre_px(), shape_->max_radius_px(),
-                                    Eigen::Map<const Eigen::VectorXd>(parameters[2], num_radial_),
-                                    "joint refinement");
+      correction = camera::RadialCorrection(
+          shape_->centre_px(), shape_->max_radius_px(),
+          Eigen::Map<const Eigen::VectorXd>(parameters[2], num_radial_), "joint refinement");
     }
     Eigen::Matrix2d J_c;
     const Eigen::Vector2d uv = correction.Apply(model_px, want ? &J_c : nullptr);
@@ -138,7 +139,7 @@ class ObservationResidual final : public ceres::CostFunction {
   const Eigen::Vector2d* offset_;
   double inv_sigma_;
   const double* scale_;
-  const RadialCorrection* shape_;
+  const camera::RadialCorrection* shape_;
   int num_radial_;
 };
 
@@ -181,13 +182,13 @@ class JointRefiner {
  public:
   static constexpr int kN = Model::kNumParams;
 
-  JointRefiner(const WorkCell& cell, const JointRefinementData& data,
+  JointRefiner(const cell::WorkCell& cell, const JointRefinementData& data,
                const JointRefinementOptions& options, JointRefinementSummary* summary)
       : cell_(cell), data_(data), options_(options), s_(summary) {
     for (int i = 0; i < kN; ++i) intrinsics0_[i] = cell.camera.params()[i];
     camera_T_base_ = PoseBlock(cell.base_T_camera.inverse());
     base_T_board_ = PoseBlock(cell.base_T_board);
-    const Camera& cam = cell.camera;
+    const camera::Camera& cam = cell.camera;
     if (options.estimate_radial_correction) {
       const Eigen::Vector2d centre =
           cell.radial_correction.empty()
@@ -211,7 +212,7 @@ class JointRefiner {
                          cell.radial_correction.num_coefficients() == options.radial_coefficients &&
                          cell.radial_correction.max_radius_px() == R;
       shape_ = reuse ? cell.radial_correction
-                     : RadialCorrection::Zero(centre, R, options.radial_coefficients);
+                     : camera::RadialCorrection::Zero(centre, R, options.radial_coefficients);
     } else {
       shape_ = cell.radial_correction;
     }
@@ -229,7 +230,7 @@ class JointRefiner {
     ComputeScale();
   }
 
-  std::optional<WorkCell> Run() {
+  std::optional<cell::WorkCell> Run() {
     int n_corners = 0, n_balls = 0, n_base = 0;
     for (const Observation& o : obs_) {
       (o.is_ball ? n_balls : n_corners) += 1;
@@ -270,31 +271,32 @@ class JointRefiner {
   }
 
  private:
-  std::optional<WorkCell> Fail(JointRefinementTermination t, std::string message) {
+  std::optional<cell::WorkCell> Fail(JointRefinementTermination t, std::string message) {
     s_->termination = t;
     s_->message = std::move(message);
     return std::nullopt;
   }
 
-  WorkCell Result() const {
-    WorkCell out = cell_;
+  cell::WorkCell Result() const {
+    cell::WorkCell out = cell_;
     Eigen::VectorXd p(kN);
     for (int i = 0; i < kN; ++i) p[i] = intrinsics0_[i];
-    out.camera = Camera(cell_.camera.type(), cell_.camera.width(), cell_.camera.height(), p);
+    out.camera =
+        camera::Camera(cell_.camera.type(), cell_.camera.width(), cell_.camera.height(), p);
     out.base_T_camera = PoseFromBlock(camera_T_base_).inverse();
     out.base_T_board = PoseFromBlock(base_T_board_);
-    out.radial_correction =
-        shape_.empty()
-            ? RadialCorrection()
-            : RadialCorrection::Unchecked(shape_.centre_px(), shape_.max_radius_px(),
-                                          Eigen::Map<const Eigen::VectorXd>(
-                                              radial_.data(), static_cast<int>(radial_.size())));
+    out.radial_correction = shape_.empty()
+                                ? camera::RadialCorrection()
+                                : camera::RadialCorrection::Unchecked(
+                                      shape_.centre_px(), shape_.max_radius_px(),
+                                      Eigen::Map<const Eigen::VectorXd>(
+                                          radial_.data(), static_cast<int>(radial_.size())));
     return out;
   }
 
   // The current cell state as a camera for silhouette predictions.
   CorrectedCamera CurrentCamera() const {
-    const WorkCell now = Result();
+    const cell::WorkCell now = Result();
     return CorrectedCamera(now.camera, now.radial_correction);
   }
 
@@ -364,7 +366,7 @@ class JointRefiner {
       problem->SetParameterBlockConstant(scaled_.data());
       return;
     }
-    const Camera& cam = cell_.camera;
+    const camera::Camera& cam = cell_.camera;
     if (data_.intrinsics_covariance) {
       const Eigen::MatrixXd& C = *data_.intrinsics_covariance;
       for (int i = 0; i < kN; ++i)
@@ -527,7 +529,7 @@ class JointRefiner {
     return true;
   }
 
-  const WorkCell& cell_;
+  const cell::WorkCell& cell_;
   const JointRefinementData& data_;
   JointRefinementOptions options_;
   JointRefinementSummary* s_;
@@ -538,7 +540,8 @@ class JointRefiner {
   std::vector<int> fixed_;
   std::array<double, 7> camera_T_base_{};
   std::array<double, 7> base_T_board_{};
-  RadialCorrection shape_;  // centre and range of the correction (its coefficients: radial_)
+  camera::RadialCorrection
+      shape_;  // centre and range of the correction (its coefficients: radial_)
   std::vector<double> radial_;
   PoseManifold pose_manifold_;
   std::unique_ptr<ceres::SubsetManifold> subset_;
@@ -546,7 +549,7 @@ class JointRefiner {
   std::unique_ptr<ceres::Problem> problem_;
 };
 
-void CheckData(const WorkCell& cell, const JointRefinementData& data) {
+void CheckData(const cell::WorkCell& cell, const JointRefinementData& data) {
   for (const CalibrationView& v : data.board_views) {
     for (const CornerObservation& c : v.corners) {
       if (c.id < 0 || c.id >= cell.board.NumInnerCorners())
@@ -589,9 +592,9 @@ bool JointRefinementOptions::IsValid(std::string* why) const {
     *why = m;
     return false;
   };
-  if (radial_coefficients < RadialCorrection::kMinCoefficients)
+  if (radial_coefficients < camera::RadialCorrection::kMinCoefficients)
     return fail(fmt::format("radial_coefficients must be >= {}, got {}",
-                            RadialCorrection::kMinCoefficients, radial_coefficients));
+                            camera::RadialCorrection::kMinCoefficients, radial_coefficients));
   if (!(radial_max_radius_px >= 0.0))
     return fail(fmt::format("radial_max_radius_px must be >= 0, got {}", radial_max_radius_px));
   for (auto [name, v] : {std::pair{"radial_zero_sigma_px", radial_zero_sigma_px},
@@ -642,15 +645,16 @@ std::string JointRefinementSummary::BriefReport() const {
                      JointRefinementTerminationName(termination), message, solves, costs, time_s);
 }
 
-std::optional<WorkCell> RefineJointly(const WorkCell& initial, const JointRefinementData& data,
-                                      const JointRefinementOptions& options,
-                                      JointRefinementSummary* summary) {
+std::optional<cell::WorkCell> RefineJointly(const cell::WorkCell& initial,
+                                            const JointRefinementData& data,
+                                            const JointRefinementOptions& options,
+                                            JointRefinementSummary* summary) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("joint refinement options: " + why);
   CheckData(initial, data);
   *summary = JointRefinementSummary{};
   const Stopwatch watch;
-  std::optional<WorkCell> result = initial.camera.Visit([&](const auto& model) {
+  std::optional<cell::WorkCell> result = initial.camera.Visit([&](const auto& model) {
     using Model = std::decay_t<decltype(model)>;
     JointRefiner<Model> refiner(initial, data, options, summary);
     return refiner.Run();

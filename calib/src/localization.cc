@@ -101,10 +101,11 @@ BallLocalizer::BallLocalizer(CorrectedCamera camera, const Eigen::Isometry3d& ba
       options_(options) {
   std::string why;
   if (!options_.IsValid(&why)) throw Error("localization options: " + why);
-  if (!options_.radial_correction) camera_ = CorrectedCamera(camera_.camera(), RadialCorrection());
+  if (!options_.radial_correction)
+    camera_ = CorrectedCamera(camera_.camera(), camera::RadialCorrection());
 }
 
-BallLocalizer::BallLocalizer(const WorkCell& cell, const LocalizationOptions& options)
+BallLocalizer::BallLocalizer(const cell::WorkCell& cell, const LocalizationOptions& options)
     : BallLocalizer(CorrectedCamera(cell.camera, cell.radial_correction), cell.base_T_camera,
                     cell.base_T_board, options) {}
 

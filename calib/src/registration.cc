@@ -27,7 +27,7 @@ constexpr double kMadToSigma = 1.4826;
 // Covariance: relative eigenvalues below this make the pose unobservable.
 constexpr double kMinReciprocalCondition = 1e-14;
 
-void CheckViews(const Board& board, const std::vector<CalibrationView>& views) {
+void CheckViews(const cell::Board& board, const std::vector<CalibrationView>& views) {
   for (const CalibrationView& v : views) {
     for (const CornerObservation& c : v.corners) {
       if (c.id < 0 || c.id >= board.NumInnerCorners())
@@ -190,8 +190,8 @@ class PoseRefiner {
 };
 
 template <typename Model>
-std::optional<Eigen::Isometry3d> RegisterWithModel(const Model& model, const Camera& camera,
-                                                   const Board& board,
+std::optional<Eigen::Isometry3d> RegisterWithModel(const Model& model, const camera::Camera& camera,
+                                                   const cell::Board& board,
                                                    const Eigen::Isometry3d& base_T_board,
                                                    const std::vector<CalibrationView>& views,
                                                    const RegistrationOptions& options,
@@ -361,7 +361,8 @@ Eigen::Matrix<double, 6, 1> PoseDifference(const Eigen::Isometry3d& a, const Eig
   return internal::PoseDifferenceOf(a, b);
 }
 
-std::optional<Eigen::Isometry3d> EstimateBoardPose(const Camera& camera, const Board& board,
+std::optional<Eigen::Isometry3d> EstimateBoardPose(const camera::Camera& camera,
+                                                   const cell::Board& board,
                                                    const std::vector<CornerObservation>& corners,
                                                    std::string* why) {
   std::vector<cv::Point3d> object;
@@ -402,7 +403,8 @@ std::optional<Eigen::Isometry3d> EstimateBoardPose(const Camera& camera, const B
   return T;
 }
 
-std::optional<Eigen::Isometry3d> RegisterCamera(const Camera& camera, const Board& board,
+std::optional<Eigen::Isometry3d> RegisterCamera(const camera::Camera& camera,
+                                                const cell::Board& board,
                                                 const Eigen::Isometry3d& base_T_board,
                                                 const std::vector<CalibrationView>& views,
                                                 const RegistrationOptions& options,

@@ -8,8 +8,8 @@
 #include <cmath>
 #include <set>
 
-#include "pickplace/calib/camera_io.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/camera/camera_io.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
@@ -68,7 +68,7 @@ bool NaturalLess(const std::string& a, const std::string& b) {
   return a.size() - i < b.size() - j;
 }
 
-bool BoardsEqual(const calib::Board& a, const calib::Board& b) {
+bool BoardsEqual(const cell::Board& a, const cell::Board& b) {
   return a.squares_rows == b.squares_rows && a.squares_cols == b.squares_cols &&
          a.square_mm == b.square_mm;
 }
@@ -86,7 +86,7 @@ void CheckRelativeFile(const YamlNode& node, const std::string& file) {
   }
 }
 
-ImageTruth ReadImageTruth(const YamlNode& node, const calib::Board& board,
+ImageTruth ReadImageTruth(const YamlNode& node, const cell::Board& board,
                           const std::optional<CameraTruth>& camera) {
   CheckKeys(node, {"camera_T_board", "base_T_board", "joint_angles_deg", "light_level", "tint_rgb",
                    "corners", "balls"});
@@ -192,7 +192,7 @@ void EmitImageTruth(YAML::Emitter& out, const ImageTruth& t) {
 
 CameraTruth ReadCameraTruth(const YamlNode& node) {
   CheckKeys(node, {"camera", "lens_residual", "base_T_camera", "base_T_board", "cell_file"});
-  calib::Camera camera = calib::ReadCamera(node["camera"]);
+  camera::Camera camera = camera::ReadCamera(node["camera"]);
   LensResidual residual = LensResidual::Centered(camera.width(), camera.height(), 0.0, 300.0);
   if (const auto r = node.Find("lens_residual")) {
     CheckKeys(*r, {"amplitude_px", "period_px", "center_px"});
@@ -232,7 +232,7 @@ Dataset ReadManifest(const fs::path& manifest_path) {
   }
   Dataset d;
   d.dir = manifest_path.parent_path();
-  d.board = calib::ReadBoard(root["board"]);
+  d.board = cell::ReadBoard(root["board"]);
   if (const auto s = root.Find("description")) d.description = s->AsString();
   if (const auto s = root.Find("generator")) d.generator = s->AsString();
   if (const auto s = root.Find("image_size")) {
@@ -277,7 +277,7 @@ void WriteManifest(const Dataset& d) {
   if (!d.description.empty()) out << YAML::Key << "description" << YAML::Value << d.description;
   if (!d.generator.empty()) out << YAML::Key << "generator" << YAML::Value << d.generator;
   out << YAML::Key << "board" << YAML::Value;
-  calib::EmitBoard(out, d.board);
+  cell::EmitBoard(out, d.board);
   if (d.image_size) {
     out << YAML::Key << "image_size" << YAML::Value << YAML::Flow << YAML::BeginSeq
         << d.image_size->x() << d.image_size->y() << YAML::EndSeq;
@@ -286,7 +286,7 @@ void WriteManifest(const Dataset& d) {
     const CameraTruth& t = *d.truth;
     out << YAML::Key << "truth" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "camera" << YAML::Value;
-    calib::EmitCamera(out, t.lens.camera());
+    camera::EmitCamera(out, t.lens.camera());
     const LensResidual& r = t.lens.residual();
     out << YAML::Key << "lens_residual" << YAML::Value << YAML::Flow << YAML::BeginMap;
     out << YAML::Key << "amplitude_px" << YAML::Value << r.amplitude_px;
@@ -319,7 +319,7 @@ void WriteManifest(const Dataset& d) {
   WriteFileAtomically(path, std::string(out.c_str()) + "\n");
 }
 
-Dataset OpenDataset(const fs::path& dir, const std::optional<calib::Board>& board) {
+Dataset OpenDataset(const fs::path& dir, const std::optional<cell::Board>& board) {
   std::error_code ec;
   if (!fs::exists(dir, ec)) throw Error(fmt::format("{}: dataset folder not found", dir.string()));
   if (!fs::is_directory(dir, ec)) {

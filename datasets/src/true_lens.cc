@@ -44,7 +44,7 @@ LensResidual LensResidual::Centered(int width_px, int height_px, double amplitud
   return r;
 }
 
-TrueLens::TrueLens(calib::Camera camera, LensResidual residual)
+TrueLens::TrueLens(camera::Camera camera, LensResidual residual)
     : camera_(std::move(camera)), residual_(residual) {
   std::string why;
   if (!residual_.IsValid(&why)) throw Error("lens_residual: " + why);

@@ -75,7 +75,7 @@ Sphere PosedArm::Bound(ArmBody body) const {
     case ArmBody::kForearm:
       return capsule_bound(forearm);
     case ArmBody::kGripper:
-      return Sphere{gripper.base_T_box.translation(), gripper.half_size.norm()};
+      return Sphere{gripper.frame_T_box.translation(), gripper.half_size.norm()};
     case ArmBody::kHeld:
       return held;
   }
@@ -141,12 +141,12 @@ ArmCollisionModel::ArmCollisionModel(const RobotModel& model) : model_(model) {
     return std::max(offset(capsule.a), offset(capsule.b)) + capsule.radius;
   };
   const Box& box = posed.gripper;
-  const Vector3d box_axes_along_normal = (box.base_T_box.linear().transpose() * normal).cwiseAbs();
+  const Vector3d box_axes_along_normal = (box.frame_T_box.linear().transpose() * normal).cwiseAbs();
   // The column's base end is fixed in the base frame, so its distance from the plane changes with
   // J1 unless it is on the axis; J1 alone moves it, so it needs none (infinite: the plain sum).
   plane_offset_ = {std::numeric_limits<double>::infinity(), capsule_offset(posed.upper_arm),
                    capsule_offset(posed.forearm),
-                   offset(box.base_T_box.translation()) + box_axes_along_normal.dot(box.half_size),
+                   offset(box.frame_T_box.translation()) + box_axes_along_normal.dot(box.half_size),
                    offset(posed.held.center)};
   if (!planar) plane_offset_.fill(std::numeric_limits<double>::infinity());
 }
@@ -160,7 +160,7 @@ PosedArm ArmCollisionModel::Pose(const JointVector& q, double held_radius) const
   arm.upper_arm = Capsule{f[2].translation(), f[3].translation(), c.upper_arm_radius};
   arm.forearm = Capsule{f[3].translation(), f[kToolFrame] * Vector3d(c.forearm_end, 0.0, 0.0),
                         c.forearm_radius};
-  arm.gripper.base_T_box = f[kToolFrame] * Eigen::Translation3d(c.gripper_center);
+  arm.gripper.frame_T_box = f[kToolFrame] * Eigen::Translation3d(c.gripper_center);
   arm.gripper.half_size = 0.5 * c.gripper_size;
   arm.held = Sphere{f[kToolFrame].translation(), std::max(held_radius, 0.0)};
   arm.holding = held_radius > 0.0;

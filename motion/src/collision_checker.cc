@@ -51,12 +51,12 @@ void ValidateShape(const CollisionObject& object, int index) {
         f(fmt::format("capsule must be finite with radius >= 0, got radius {}", c.radius));
     }
     void operator()(const Box& b) const {
-      if (!b.base_T_box.matrix().allFinite() || !AllFinite(b.half_size) ||
+      if (!b.frame_T_box.matrix().allFinite() || !AllFinite(b.half_size) ||
           (b.half_size.array() < 0.0).any())
         f("box pose and half sizes must be finite, half sizes >= 0");
     }
     void operator()(const Cylinder& c) const {
-      if (!c.base_T_cylinder.matrix().allFinite() || !std::isfinite(c.radius) || c.radius < 0.0 ||
+      if (!c.frame_T_cylinder.matrix().allFinite() || !std::isfinite(c.radius) || c.radius < 0.0 ||
           !std::isfinite(c.half_length) || c.half_length < 0.0)
         f("cylinder pose, radius and half length must be finite and >= 0");
     }

@@ -1,5 +1,7 @@
 #include "pickplace/motion/collision_world.h"
 
+#include "pickplace/cell/cell_solids.h"
+
 namespace pickplace::motion {
 
 const char* ToString(ObjectKind kind) {
@@ -31,6 +33,17 @@ int CollisionWorld::Find(std::string_view name) const {
     if (objects[i].name == name) return i;
   }
   return -1;
+}
+
+CollisionWorld MakeCollisionWorld(const cell::WorkCell& cell) {
+  CollisionWorld world;
+  for (cell::CellSolid& solid : cell::CellSolids(cell)) {
+    ObjectKind kind = ObjectKind::kFixture;
+    if (solid.kind == cell::SolidKind::kTable) kind = ObjectKind::kTable;
+    if (solid.kind == cell::SolidKind::kObstacle) kind = ObjectKind::kObstacle;
+    world.Add(std::move(solid.name), kind, std::move(solid.shape));
+  }
+  return world;
 }
 
 }  // namespace pickplace::motion

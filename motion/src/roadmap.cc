@@ -46,11 +46,11 @@ bool SameShape(const Shape& a, const Shape& b) {
     }
     bool operator()(const Box& x) const {
       const auto& o = std::get<Box>(other);
-      return x.base_T_box.matrix() == o.base_T_box.matrix() && x.half_size == o.half_size;
+      return x.frame_T_box.matrix() == o.frame_T_box.matrix() && x.half_size == o.half_size;
     }
     bool operator()(const Cylinder& c) const {
       const auto& o = std::get<Cylinder>(other);
-      return c.base_T_cylinder.matrix() == o.base_T_cylinder.matrix() && c.radius == o.radius &&
+      return c.frame_T_cylinder.matrix() == o.frame_T_cylinder.matrix() && c.radius == o.radius &&
              c.half_length == o.half_length;
     }
     bool operator()(const HalfSpace& h) const {

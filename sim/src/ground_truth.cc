@@ -27,7 +27,7 @@ bool Unobstructed(const SceneGeometry& geometry, const Eigen::Vector3d& p_camera
 datasets::CornerTruth CornerAt(const Scene& scene, const SceneGeometry& geometry,
                                const datasets::TrueLens& lens, const TruthOptions& options,
                                bool printed_side_seen, int index) {
-  const calib::Board& board = scene.cell.board;
+  const cell::Board& board = scene.cell.board;
   const Eigen::Isometry3d& camera_T_board = geometry.camera_T_board();
   datasets::CornerTruth c;
   const Eigen::Vector3d p_board = board.CornerPoint(index);
@@ -59,7 +59,7 @@ datasets::BallTruth BallAt(const Scene& scene, const SceneGeometry& geometry,
   t.p_base = ball.p_base;
   t.in_gripper = ball.in_gripper;
   const Eigen::Vector3d p_board = scene.base_T_board.inverse() * ball.p_base;
-  const calib::Board& board = scene.cell.board;
+  const cell::Board& board = scene.cell.board;
   const double s = board.square_mm;
   t.on_board = !ball.in_gripper && p_board.x() >= -s && p_board.x() <= board.InnerCols() * s &&
                p_board.y() >= -s && p_board.y() <= board.InnerRows() * s;

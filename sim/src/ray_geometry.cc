@@ -90,8 +90,10 @@ bool IntersectCapsule(const Ray& ray, const Capsule& capsule, double t_min, doub
 
 bool IntersectCylinder(const Ray& ray, const Cylinder& cylinder, double t_min, double t_max,
                        RayHit* hit) {
-  const Eigen::Vector3d ba = cylinder.b - cylinder.a;
-  const Eigen::Vector3d oa = ray.origin - cylinder.a;
+  const Eigen::Vector3d end_a = cylinder.EndA();
+  const Eigen::Vector3d end_b = cylinder.EndB();
+  const Eigen::Vector3d ba = end_b - end_a;
+  const Eigen::Vector3d oa = ray.origin - end_a;
   const double baba = ba.squaredNorm();
   const double bard = ba.dot(ray.direction);
   const double baoa = ba.dot(oa);
@@ -109,14 +111,14 @@ bool IntersectCylinder(const Ray& ray, const Cylinder& cylinder, double t_min, d
       if (y > 0.0 && y < baba && t > t_min && t < best) {
         best = t;
         found = true;
-        hit->normal = (ray.At(t) - cylinder.a - ba * (y / baba)) / cylinder.radius;
+        hit->normal = (ray.At(t) - end_a - ba * (y / baba)) / cylinder.radius;
       }
     }
   }
   // Flat caps: planes through a and b perpendicular to the axis, inside the radius.
   const Eigen::Vector3d axis = ba / std::sqrt(baba);
   for (int end = 0; end < 2; ++end) {
-    const Eigen::Vector3d& center = end == 0 ? cylinder.a : cylinder.b;
+    const Eigen::Vector3d& center = end == 0 ? end_a : end_b;
     const Eigen::Vector3d outward = end == 0 ? Eigen::Vector3d(-axis) : axis;
     const double denom = outward.dot(ray.direction);
     if (denom >= 0.0) continue;  // a cap is entered only against its outward normal
@@ -160,19 +162,6 @@ bool IntersectBox(const Ray& ray, const Box& box, double t_min, double t_max, Ra
   n_box[near_axis] = d[near_axis] > 0.0 ? -1.0 : 1.0;
   hit->normal = r * n_box;
   return true;
-}
-
-Sphere BoundingSphere(const Capsule& capsule) {
-  return {0.5 * (capsule.a + capsule.b), 0.5 * (capsule.b - capsule.a).norm() + capsule.radius};
-}
-
-Sphere BoundingSphere(const Cylinder& cylinder) {
-  const double half_length = 0.5 * (cylinder.b - cylinder.a).norm();
-  return {0.5 * (cylinder.a + cylinder.b), std::hypot(half_length, cylinder.radius)};
-}
-
-Sphere BoundingSphere(const Box& box) {
-  return {box.frame_T_box.translation(), box.half_size.norm()};
 }
 
 }  // namespace pickplace::sim

@@ -110,7 +110,7 @@ double ClippedArea(const std::array<Eigen::Vector2d, 4>& quad, double x0, double
 
 // The exact share of black ink in a pixel's footprint on the board (the quadrilateral through
 // the board points of its four corner rays): the box filter of the checkerboard in closed form.
-double InkFraction(const std::array<Eigen::Vector2d, 4>& quad, const calib::Board& board) {
+double InkFraction(const std::array<Eigen::Vector2d, 4>& quad, const cell::Board& board) {
   const double s = board.square_mm;
   Eigen::Vector2d lo = quad[0], hi = quad[0];
   for (const Eigen::Vector2d& q : quad) {
@@ -482,7 +482,7 @@ RenderOutput Renderer::Render(const Scene& scene, const RenderOptions& options,
   const Eigen::Vector3d board_normal = camera_T_board.linear().col(2);
   const double board_offset = board_normal.dot(camera_T_board.translation());
   const Eigen::Isometry3d board_T_camera = camera_T_board.inverse();
-  const calib::Board& board = scene.cell.board;
+  const cell::Board& board = scene.cell.board;
   const Eigen::Vector2d paper_lo = board.MinCorner(), paper_hi = board.MaxCorner();
   const Eigen::Vector3d& paper = scene.appearance.paper;
   const Eigen::Vector3d& ink = scene.appearance.ink;

@@ -5,11 +5,11 @@
 #include <cmath>
 
 #include "internal/hash_random.h"
-#include "pickplace/calib/work_cell_collision.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/inverse_kinematics.h"
-#include "pickplace/motion/shapes.h"
+#include "pickplace/motion/shape_distance.h"
 
 namespace pickplace::sim {
 namespace {
@@ -98,13 +98,13 @@ double RoundedRectDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& lo,
 // BallSceneOptions::set_aside_fraction), in the base frame; nullopt when this draw is unusable
 // (over the plate's edge, in a bin, an obstacle or the arm's column, not fully in the image, or
 // hidden). `probe` is the scene without balls, used to measure what the camera sees of it;
-// `obstacles` is the cell's collision world (calib::MakeCollisionWorld).
+// `obstacles` is the cell's collision world (motion::MakeCollisionWorld).
 std::optional<Eigen::Vector3d> SetAsidePosition(const Twin& twin, Scene* probe,
                                                 const motion::CollisionWorld& obstacles,
                                                 const std::string& color, double r, Rng& rng) {
   const Scene& scene = *probe;
-  const calib::WorkCell& cell = twin.cell();
-  const calib::Board& board = cell.board;
+  const cell::WorkCell& cell = twin.cell();
+  const cell::Board& board = cell.board;
   const double s = board.square_mm, m = board.margin_mm;
   const Eigen::Vector2d lo(-s - m, -s - m);
   const Eigen::Vector2d hi(board.InnerCols() * s + m, board.InnerRows() * s + m);
@@ -137,7 +137,7 @@ std::optional<Eigen::Vector3d> SetAsidePosition(const Twin& twin, Scene* probe,
   }
   // Not in a bin (its whole volume, opening included) and clear of every obstacle.
   const motion::Sphere ball{p_base, r};
-  for (const calib::Bin& bin : cell.bins) {
+  for (const cell::Bin& bin : cell.bins) {
     Eigen::Isometry3d base_T_bin = Eigen::Isometry3d::Identity();
     base_T_bin.translation() << bin.center_mm, cell.table_z_mm + 0.5 * bin.size_mm.z();
     if (motion::ShapeDistance(ball, motion::Box{base_T_bin, 0.5 * bin.size_mm}).distance < 0.0) {
@@ -151,9 +151,7 @@ std::optional<Eigen::Vector3d> SetAsidePosition(const Twin& twin, Scene* probe,
     }
   }
   // The arm's base column (the links above it stand clear of the table at rest).
-  if (!scene.arm_frames.empty() &&
-      (p_base - scene.arm_frames.front().translation()).head<2>().norm() <
-          scene.arm.column_radius_mm + r) {
+  if (scene.arm && (p_base - scene.arm->column.a).head<2>().norm() < scene.arm->column.radius + r) {
     return std::nullopt;
   }
   // The centre and the ball's extreme points along the base axes all inside the image.
@@ -234,8 +232,8 @@ Scene SampleCalibrationView(const Twin& twin, const CalibrationViewOptions& opti
   if (!options.IsValid(&why)) throw Error("calibration view options: " + why);
   Rng rng(seed);
   const datasets::TrueLens& lens = twin.lens();
-  const calib::WorkCell& cell = twin.cell();
-  const calib::Board& board = cell.board;
+  const cell::WorkCell& cell = twin.cell();
+  const cell::Board& board = cell.board;
   const Eigen::Vector3d center_board((board.InnerCols() - 1) * 0.5 * board.square_mm,
                                      (board.InnerRows() - 1) * 0.5 * board.square_mm, 0.0);
   const std::array<Eigen::Vector3d, 4> plate_corners = {
@@ -332,8 +330,8 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
   std::string why;
   if (!options.IsValid(&why)) throw Error("ball scene options: " + why);
   Rng rng(seed);
-  const calib::WorkCell& cell = twin.cell();
-  const calib::Board& board = cell.board;
+  const cell::WorkCell& cell = twin.cell();
+  const cell::Board& board = cell.board;
   Scene scene = twin.EmptyScene();
   scene.lighting.level = rng.Uniform(options.min_light, options.max_light);
   const double tint = rng.Uniform(-options.max_tint, options.max_tint);
@@ -357,7 +355,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
   } else {
     std::vector<int> on_board;
     Scene probe = scene;  // no balls yet: for what the camera sees of a set-aside ball
-    const motion::CollisionWorld obstacles = calib::MakeCollisionWorld(cell);
+    const motion::CollisionWorld obstacles = motion::MakeCollisionWorld(cell);
     for (int i = 0; i < options.balls; ++i) {
       const std::string& color = options.colors[rng.Index(static_cast<int>(options.colors.size()))];
       const double r = cell.BallRadius(color);
@@ -365,7 +363,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
         // Already sorted: set aside in view beside the sheet, or in its bin when it has one,
         // else on the table beside the plate.
         const bool set_aside = rng.Chance(options.set_aside_fraction);
-        const calib::Bin* bin = cell.FindBin(color);
+        const cell::Bin* bin = cell.FindBin(color);
         for (int attempt = 0; attempt < kPlacementAttempts; ++attempt) {
           Eigen::Vector3d p;
           if (set_aside) {
@@ -445,7 +443,7 @@ std::optional<Scene> SampleGripperScene(const Twin& twin, const GripperSequenceO
   std::string why;
   if (!options.IsValid(&why)) throw Error("gripper sequence options: " + why);
   Rng rng(seed);
-  const calib::WorkCell& cell = twin.cell();
+  const cell::WorkCell& cell = twin.cell();
   const double r = cell.BallRadius(options.color);
   const double board_top_z = cell.base_T_board.translation().z();
   for (int attempt = 0; attempt < options.max_attempts; ++attempt) {

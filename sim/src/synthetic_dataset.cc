@@ -132,7 +132,7 @@ SyntheticDatasetSummary WriteSyntheticDataset(const Twin& twin,
     throw Error(
         fmt::format("{}: no image could be made (every gripper pose hid the ball)", dir.string()));
   }
-  calib::WriteWorkCellFile(dir / kCellFile, twin.cell());
+  cell::WriteWorkCellFile(dir / kCellFile, twin.cell());
   datasets::WriteManifest(dataset);
   summary.total_time_s = total.ElapsedSeconds();
   return summary;

@@ -12,11 +12,11 @@ const Eigen::Vector3d kRestToolPosition(55.0, 0.0, 85.0);
 
 }  // namespace
 
-Twin::Twin(calib::WorkCell cell, motion::RobotModel robot, datasets::LensResidual residual)
+Twin::Twin(cell::WorkCell cell, motion::RobotModel robot, datasets::LensResidual residual)
     : Twin(cell, std::move(robot), datasets::TrueLens(cell.camera, residual)) {}
 
-Twin::Twin(calib::WorkCell cell, motion::RobotModel robot, datasets::TrueLens lens)
-    : cell_(std::move(cell)), robot_(std::move(robot)), renderer_(std::move(lens)) {
+Twin::Twin(cell::WorkCell cell, motion::RobotModel robot, datasets::TrueLens lens)
+    : cell_(std::move(cell)), robot_(std::move(robot)), arm_(robot_), renderer_(std::move(lens)) {
   cell_.camera = renderer_.lens().camera();
   const motion::IkResult ik = motion::SolveIk(robot_, kRestToolPosition);
   if (const motion::IkSolution* best = ik.Best()) rest_q_ = best->q;
@@ -29,9 +29,8 @@ Scene Twin::EmptyScene() const {
 }
 
 void Twin::PoseArm(Scene* scene, const Eigen::Vector3d& q) const {
-  const motion::LinkFrames<double> frames = motion::ForwardKinematics<double>(robot_, q);
   scene->joint_angles = q;
-  scene->arm_frames.assign(frames.begin(), frames.end());
+  scene->arm = arm_.Pose(q);
 }
 
 Eigen::Vector3d Twin::HeldBallCenter(const Eigen::Vector3d& q) const {

@@ -1,27 +1,17 @@
-pickplace_add_test(NAME board_test SOURCES board_test.cc DEPS pickplace::calib)
-pickplace_add_test(NAME work_cell_test SOURCES work_cell_test.cc DEPS pickplace::calib)
-# camera models and camera files
-pickplace_add_test(NAME camera_models_test SOURCES camera_models_test.cc
-                   DEPS pickplace::calib nlohmann_json::nlohmann_json)
-pickplace_add_test(NAME camera_test SOURCES camera_test.cc DEPS pickplace::calib)
-pickplace_add_test(NAME camera_io_test SOURCES camera_io_test.cc
-                   DEPS pickplace::calib nlohmann_json::nlohmann_json)
+# fitting one camera model to another
 pickplace_add_test(NAME camera_fit_test SOURCES camera_fit_test.cc DEPS pickplace::calib)
 # corner detection and the calibration solver (two tests reach internal headers for Jacobian
 # checks)
 pickplace_add_test(NAME corner_refinement_test SOURCES corner_refinement_test.cc
                    DEPS pickplace::calib)
 pickplace_add_test(NAME corner_detection_test SOURCES corner_detection_test.cc
-                   DEPS pickplace::sim nlohmann_json::nlohmann_json)
+                   DEPS pickplace::sim pickplace::calib nlohmann_json::nlohmann_json)
 pickplace_add_test(NAME calibration_test SOURCES calibration_test.cc
-                   DEPS pickplace::sim nlohmann_json::nlohmann_json)
+                   DEPS pickplace::sim pickplace::calib nlohmann_json::nlohmann_json)
 target_include_directories(corner_refinement_test PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
 target_include_directories(calibration_test PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
-# the work cell as the planner's collision world
-pickplace_add_test(NAME work_cell_collision_test SOURCES work_cell_collision_test.cc
-                   DEPS pickplace::calib)
 # registration, localization and the joint refinement on twin truth
-pickplace_add_test(NAME registration_test SOURCES registration_test.cc DEPS pickplace::sim)
+pickplace_add_test(NAME registration_test SOURCES registration_test.cc DEPS pickplace::sim pickplace::calib)
 pickplace_add_test(NAME localization_test SOURCES localization_test.cc
-                   DEPS pickplace::sim pickplace::vision)
-pickplace_add_test(NAME joint_refinement_test SOURCES joint_refinement_test.cc DEPS pickplace::sim)
+                   DEPS pickplace::sim pickplace::calib pickplace::vision)
+pickplace_add_test(NAME joint_refinement_test SOURCES joint_refinement_test.cc DEPS pickplace::sim pickplace::calib)

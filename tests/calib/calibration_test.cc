@@ -17,10 +17,10 @@
 #include <random>
 
 #include "internal/corner_residual.h"
-#include "pickplace/calib/camera_models.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/calib/cross_validation.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/camera/camera_models.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/ground_truth.h"
@@ -39,23 +39,23 @@ constexpr double kMaxAbsZ = 4.0;  // |estimate - truth| / sigma, per parameter
 constexpr int kTwinViews = 10;
 
 // The lab lens in each model (the Scaramuzza one is MATLAB's calibration of it).
-Camera TrueCamera(CameraModelType type) {
+camera::Camera TrueCamera(camera::CameraModelType type) {
   Eigen::VectorXd p;
   switch (type) {
-    case CameraModelType::kKannalaBrandt4:
+    case camera::CameraModelType::kKannalaBrandt4:
       p.resize(8);
       p << 880.4, 880.1, 476.2, 303.5, -0.215, -0.19, 0.95, -1.9;
       break;
-    case CameraModelType::kScaramuzza:
+    case camera::CameraModelType::kScaramuzza:
       p.resize(9);
       p << 880.2157, -6.7739e-4, 2.6109e-7, -8.4669e-10, 475.75, 303.84, 1.0, 0.0, 0.0;
       break;
-    case CameraModelType::kPinholeRadtan:
+    case camera::CameraModelType::kPinholeRadtan:
       p.resize(9);
       p << 880.0, 880.5, 479.0, 304.0, -0.55, 0.37, -7e-4, -7e-4, -0.19;
       break;
   }
-  return Camera(type, kWidth, kHeight, p);
+  return camera::Camera(type, kWidth, kHeight, p);
 }
 
 struct SyntheticOptions {
@@ -66,7 +66,7 @@ struct SyntheticOptions {
 };
 
 // Boards in front of the camera, aimed over the image, tilted; corners in the image with noise.
-std::vector<CalibrationView> SyntheticViews(const Camera& camera, const Board& board,
+std::vector<CalibrationView> SyntheticViews(const camera::Camera& camera, const cell::Board& board,
                                             const SyntheticOptions& o, uint64_t seed,
                                             std::vector<Eigen::Isometry3d>* poses = nullptr) {
   std::mt19937_64 rng(seed);
@@ -107,7 +107,7 @@ std::vector<CalibrationView> SyntheticViews(const Camera& camera, const Board& b
 }
 
 // Every free parameter within kMaxAbsZ sigmas of the truth.
-void ExpectWithinUncertainty(const CalibrationSummary& s, const Camera& truth) {
+void ExpectWithinUncertainty(const CalibrationSummary& s, const camera::Camera& truth) {
   for (int i = 0; i < s.params.size(); ++i) {
     if (s.param_sigmas(i) == 0.0) continue;
     const double z = (s.params(i) - truth.params()(i)) / s.param_sigmas(i);
@@ -118,12 +118,13 @@ void ExpectWithinUncertainty(const CalibrationSummary& s, const Camera& truth) {
 
 template <typename Model>
 class CalibrationModelTest : public ::testing::Test {};
-using Models = ::testing::Types<KannalaBrandt4<double>, Scaramuzza<double>, PinholeRadtan<double>>;
+using Models = ::testing::Types<camera::KannalaBrandt4<double>, camera::Scaramuzza<double>,
+                                camera::PinholeRadtan<double>>;
 TYPED_TEST_SUITE(CalibrationModelTest, Models);
 
 TYPED_TEST(CalibrationModelTest, ResidualJacobiansMatchCentralDifferences) {
   using Model = TypeParam;
-  const Camera truth = TrueCamera(Model::kType);
+  const camera::Camera truth = TrueCamera(Model::kType);
   std::mt19937_64 rng(testing::TestSeed());
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const internal::WarpShape warp{{100.0, 62.5}, {100.0, 62.5}};
@@ -180,13 +181,13 @@ TYPED_TEST(CalibrationModelTest, RecoversTrueIntrinsicsWithinUncertainty) {
   using Model = TypeParam;
   const uint64_t seed = testing::TestSeed();
   SCOPED_TRACE(seed);
-  const Camera truth = TrueCamera(Model::kType);
-  const Board board;
+  const camera::Camera truth = TrueCamera(Model::kType);
+  const cell::Board board;
   const std::vector<CalibrationView> views = SyntheticViews(truth, board, {}, seed);
   CalibrationOptions o;
   o.model = Model::kType;
   CalibrationSummary s;
-  const std::optional<Camera> camera = Calibrate(board, kWidth, kHeight, views, o, &s);
+  const std::optional<camera::Camera> camera = Calibrate(board, kWidth, kHeight, views, o, &s);
   ASSERT_TRUE(camera) << s.BriefReport();
   EXPECT_EQ(s.termination, CalibrationTermination::kConverged);
   EXPECT_EQ(s.images_used, kSyntheticViews);
@@ -206,8 +207,9 @@ TYPED_TEST(CalibrationModelTest, TwinImagesRecoverTheTrueLens) {
   using Model = TypeParam;
   const uint64_t seed = testing::TestSeed();
   SCOPED_TRACE(seed);
-  const Camera truth = TrueCamera(Model::kType);
-  const sim::Twin twin(LoadWorkCell(""), motion::RobotModel::Load(), datasets::TrueLens(truth));
+  const camera::Camera truth = TrueCamera(Model::kType);
+  const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load(),
+                       datasets::TrueLens(truth));
   const CheckerboardDetector detector(twin.cell().board);
   std::vector<CalibrationView> views;
   for (int v = 0; v < kTwinViews; ++v) {
@@ -221,7 +223,8 @@ TYPED_TEST(CalibrationModelTest, TwinImagesRecoverTheTrueLens) {
   CalibrationOptions o;
   o.model = Model::kType;
   CalibrationSummary s;
-  const std::optional<Camera> camera = Calibrate(twin.cell().board, kWidth, kHeight, views, o, &s);
+  const std::optional<camera::Camera> camera =
+      Calibrate(twin.cell().board, kWidth, kHeight, views, o, &s);
   ASSERT_TRUE(camera) << s.BriefReport();
   ExpectWithinUncertainty(s, truth);
   const ProjectionUncertainty& u = *s.uncertainty;
@@ -240,7 +243,7 @@ TEST(CalibrationTest, TwinCalibrationDanceCoversTheImage) {
   constexpr int kMinViewsPerTiltSide = 3;
   const uint64_t seed = testing::TestSeed();
   SCOPED_TRACE(seed);
-  const sim::Twin twin(LoadWorkCell(""), motion::RobotModel::Load());
+  const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   const sim::CalibrationViewOptions options;
   std::vector<int> views_per_region(kRegionCols * kRegionRows, 0);
   int short_views = 0;
@@ -273,8 +276,8 @@ TEST(CalibrationTest, TwinCalibrationDanceCoversTheImage) {
 }
 
 TEST(CalibrationTest, DropsAWronglyLabelledImageAndAShiftedCorner) {
-  const Camera truth = TrueCamera(CameraModelType::kKannalaBrandt4);
-  const Board board;
+  const camera::Camera truth = TrueCamera(camera::CameraModelType::kKannalaBrandt4);
+  const cell::Board board;
   std::vector<CalibrationView> views = SyntheticViews(truth, board, {}, testing::TestSeed());
   // Image 3: rows 1 and 2 swapped (not a rigid board any more). Image 5: one corner off by 3 px.
   for (CornerObservation& c : views[3].corners) {
@@ -302,8 +305,8 @@ TEST(CalibrationTest, DropsAWronglyLabelledImageAndAShiftedCorner) {
 }
 
 TEST(CalibrationTest, BoardWarpIsEstimated) {
-  const Camera truth = TrueCamera(CameraModelType::kKannalaBrandt4);
-  const Board board;
+  const camera::Camera truth = TrueCamera(camera::CameraModelType::kKannalaBrandt4);
+  const cell::Board board;
   SyntheticOptions so;
   so.warp_mm = Eigen::Vector2d(0.8, -0.5);
   so.noise_px = 0.1;
@@ -321,11 +324,11 @@ TEST(CalibrationTest, BoardWarpIsEstimated) {
 }
 
 TEST(CalibrationTest, FixedPrincipalPointStaysAtTheImageCentre) {
-  const Camera truth = TrueCamera(CameraModelType::kPinholeRadtan);
-  const Board board;
+  const camera::Camera truth = TrueCamera(camera::CameraModelType::kPinholeRadtan);
+  const cell::Board board;
   const std::vector<CalibrationView> views = SyntheticViews(truth, board, {}, testing::TestSeed());
   CalibrationOptions o;
-  o.model = CameraModelType::kPinholeRadtan;
+  o.model = camera::CameraModelType::kPinholeRadtan;
   o.fix_principal_point = true;
   CalibrationSummary s;
   ASSERT_TRUE(Calibrate(board, kWidth, kHeight, views, o, &s)) << s.BriefReport();
@@ -338,8 +341,8 @@ TEST(CalibrationTest, FixedPrincipalPointStaysAtTheImageCentre) {
 }
 
 TEST(CalibrationTest, TooFewImagesOrCornersFail) {
-  const Camera truth = TrueCamera(CameraModelType::kKannalaBrandt4);
-  const Board board;
+  const camera::Camera truth = TrueCamera(camera::CameraModelType::kKannalaBrandt4);
+  const cell::Board board;
   std::vector<CalibrationView> views = SyntheticViews(truth, board, {}, testing::TestSeed());
   views.resize(2);
   CalibrationSummary s;
@@ -356,8 +359,8 @@ TEST(CalibrationTest, TooFewImagesOrCornersFail) {
 }
 
 TEST(CalibrationTest, BoardsParallelToTheImageAreDegenerate) {
-  const Camera truth = TrueCamera(CameraModelType::kKannalaBrandt4);
-  const Board board;
+  const camera::Camera truth = TrueCamera(camera::CameraModelType::kKannalaBrandt4);
+  const cell::Board board;
   SyntheticOptions so;
   so.max_tilt_rad = 0.0;
   // Rolls only: every board parallel to the image plane.
@@ -371,8 +374,8 @@ TEST(CalibrationTest, BoardsParallelToTheImageAreDegenerate) {
 }
 
 TEST(CalibrationTest, BadInputThrows) {
-  const Camera truth = TrueCamera(CameraModelType::kKannalaBrandt4);
-  const Board board;
+  const camera::Camera truth = TrueCamera(camera::CameraModelType::kKannalaBrandt4);
+  const cell::Board board;
   std::vector<CalibrationView> views = SyntheticViews(truth, board, {}, testing::TestSeed());
   CalibrationSummary s;
   EXPECT_THROW(Calibrate(board, 0, kHeight, views, {}, &s), Error);
@@ -388,13 +391,13 @@ TEST(CalibrationTest, BadInputThrows) {
 }
 
 TEST(CalibrationTest, CrossValidationHalvesAgreeWithinTheirUncertainty) {
-  const Camera truth = TrueCamera(CameraModelType::kScaramuzza);
-  const Board board;
+  const camera::Camera truth = TrueCamera(camera::CameraModelType::kScaramuzza);
+  const cell::Board board;
   SyntheticOptions so;
   so.views = 40;
   const std::vector<CalibrationView> views = SyntheticViews(truth, board, so, testing::TestSeed());
   CalibrationOptions o;
-  o.model = CameraModelType::kScaramuzza;
+  o.model = camera::CameraModelType::kScaramuzza;
   const CrossValidationResult r = CrossValidate(board, kWidth, kHeight, views, o);
   ASSERT_TRUE(r.difference) << r.first.BriefReport() << " / " << r.second.BriefReport();
   EXPECT_EQ(r.first.images_used, 20);
@@ -431,7 +434,7 @@ TEST(CalibrationTest, RealLabImagesBeatMatlab) {
   const std::filesystem::path dir = root / "rbe3001-2021-a";
   std::ifstream in(dir / "matlab_session.json");
   const nlohmann::json session = nlohmann::json::parse(in);
-  const Board board = Board::Parse("7x10@25mm");
+  const cell::Board board = cell::Board::Parse("7x10@25mm");
   const CheckerboardDetector detector(board);
   constexpr int kFirstMatlabRow = 2;  // MATLAB's 4x9 grid is our rows 2..5
   std::vector<CalibrationView> all, matlab_rows;
@@ -447,7 +450,7 @@ TEST(CalibrationTest, RealLabImagesBeatMatlab) {
     matlab_rows.push_back(v);
   }
   CalibrationOptions o;
-  o.model = CameraModelType::kScaramuzza;
+  o.model = camera::CameraModelType::kScaramuzza;
   CalibrationSummary s;
   ASSERT_TRUE(Calibrate(board, 800, 600, matlab_rows, o, &s)) << s.BriefReport();
   EXPECT_EQ(s.images_used, 53);

@@ -7,7 +7,7 @@
 
 #include <filesystem>
 
-#include "pickplace/calib/camera_io.h"
+#include "pickplace/camera/camera_io.h"
 #include "pickplace/core/error.h"
 
 namespace pickplace::calib {
@@ -23,18 +23,18 @@ CameraFitOptions FastOptions() {
   return options;
 }
 
-Camera LabCamera() {
-  return ReadCameraFile(fs::path(PICKPLACE_SOURCE_DIR) / "config" / "lab_camera.yaml");
+camera::Camera LabCamera() {
+  return camera::ReadCameraFile(fs::path(PICKPLACE_SOURCE_DIR) / "config" / "lab_camera.yaml");
 }
 
 // Largest pixel difference between two cameras for the same rays, over a grid of the image.
-double MaxDifferencePx(const Camera& a, const Camera& b, double step_px) {
+double MaxDifferencePx(const camera::Camera& a, const camera::Camera& b, double step_px) {
   double max_difference = 0.0;
   for (double y = -0.5; y <= a.height() - 0.5; y += step_px) {
     for (double x = -0.5; x <= a.width() - 0.5; x += step_px) {
       Eigen::Vector3d ray;
       Eigen::Vector2d uv;
-      if (!a.Unproject({x, y}, &ray) || !b.Project(ray, &uv)) return internal::kInfinity;
+      if (!a.Unproject({x, y}, &ray) || !b.Project(ray, &uv)) return camera::internal::kInfinity;
       max_difference = std::max(max_difference, (uv - Eigen::Vector2d(x, y)).norm());
     }
   }
@@ -46,11 +46,11 @@ TEST(CameraFitTest, RecoversEachModelFromItself) {
   kb4 << 568.2, 569.1, 401.3, 302.6, -0.052, 0.011, -0.0031, 0.00042;
   Eigen::VectorXd pinhole(9);
   pinhole << 512.4, 513.0, 398.7, 301.1, -0.31, 0.12, 0.0011, -0.00052, -0.021;
-  for (const Camera& truth :
-       {Camera(CameraModelType::kKannalaBrandt4, 800, 600, kb4),
-        Camera(CameraModelType::kPinholeRadtan, 800, 600, pinhole), LabCamera()}) {
+  for (const camera::Camera& truth :
+       {camera::Camera(camera::CameraModelType::kKannalaBrandt4, 800, 600, kb4),
+        camera::Camera(camera::CameraModelType::kPinholeRadtan, 800, 600, pinhole), LabCamera()}) {
     CameraFitSummary summary;
-    const Camera fitted = FitCameraModel(truth, truth.type(), FastOptions(), &summary);
+    const camera::Camera fitted = FitCameraModel(truth, truth.type(), FastOptions(), &summary);
     SCOPED_TRACE(summary.BriefReport());
     ASSERT_TRUE(summary.IsUsable());
     EXPECT_LT(summary.rms_error_px, 1e-9);
@@ -66,10 +66,10 @@ TEST(CameraFitTest, RecoversEachModelFromItself) {
 }
 
 TEST(CameraFitTest, LabKb4ConfigIsTheFitOfTheLabCamera) {
-  const Camera lab = LabCamera();
-  const Camera committed =
-      ReadCameraFile(fs::path(PICKPLACE_SOURCE_DIR) / "config" / "lab_camera_kb4.yaml");
-  ASSERT_EQ(committed.type(), CameraModelType::kKannalaBrandt4);
+  const camera::Camera lab = LabCamera();
+  const camera::Camera committed =
+      camera::ReadCameraFile(fs::path(PICKPLACE_SOURCE_DIR) / "config" / "lab_camera_kb4.yaml");
+  ASSERT_EQ(committed.type(), camera::CameraModelType::kKannalaBrandt4);
   EXPECT_EQ(committed.width(), lab.width());
   EXPECT_EQ(committed.height(), lab.height());
 
@@ -77,7 +77,8 @@ TEST(CameraFitTest, LabKb4ConfigIsTheFitOfTheLabCamera) {
   CameraFitOptions options;
   options.evaluation_step_px = FastOptions().evaluation_step_px;
   CameraFitSummary summary;
-  const Camera refitted = FitCameraModel(lab, CameraModelType::kKannalaBrandt4, options, &summary);
+  const camera::Camera refitted =
+      FitCameraModel(lab, camera::CameraModelType::kKannalaBrandt4, options, &summary);
   SCOPED_TRACE(summary.BriefReport());
   ASSERT_EQ(summary.termination, CameraFitSummary::Termination::kConverged);
   // The numbers in the config's header: RMS 0.0078 px, max 0.126 px.
@@ -92,9 +93,9 @@ TEST(CameraFitTest, ReportsAModelThatCannotSeeTheImage) {
   // A 230-degree fisheye on the image diagonal: no pinhole reaches its corners.
   Eigen::VectorXd kb4(8);
   kb4 << 200.0, 200.0, 399.5, 299.5, 0.0, 0.0, 0.0, 0.0;
-  const Camera fisheye(CameraModelType::kKannalaBrandt4, 800, 600, kb4);
+  const camera::Camera fisheye(camera::CameraModelType::kKannalaBrandt4, 800, 600, kb4);
   CameraFitSummary summary;
-  FitCameraModel(fisheye, CameraModelType::kPinholeRadtan, FastOptions(), &summary);
+  FitCameraModel(fisheye, camera::CameraModelType::kPinholeRadtan, FastOptions(), &summary);
   EXPECT_EQ(summary.termination, CameraFitSummary::Termination::kFailed);
   EXPECT_FALSE(summary.IsUsable());
   EXPECT_THAT(summary.BriefReport(), ::testing::HasSubstr("camera fit failed"));
@@ -108,8 +109,9 @@ TEST(CameraFitTest, RejectsInvalidOptions) {
   EXPECT_FALSE(options.IsValid(&why));
   EXPECT_THAT(why, ::testing::HasSubstr("grid_step_px"));
   CameraFitSummary summary;
-  EXPECT_THROW(FitCameraModel(LabCamera(), CameraModelType::kKannalaBrandt4, options, &summary),
-               Error);
+  EXPECT_THROW(
+      FitCameraModel(LabCamera(), camera::CameraModelType::kKannalaBrandt4, options, &summary),
+      Error);
 }
 
 }  // namespace

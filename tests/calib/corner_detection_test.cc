@@ -12,7 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/scene_sampling.h"
@@ -29,7 +29,7 @@ constexpr double kSharpRmsPx = 0.02;       // ... and for sharp, noise-free imag
 constexpr double kMinFoundFraction = 0.9;  // of the truly visible corners, over all views
 
 const sim::Twin& LabTwin() {
-  static const sim::Twin twin(LoadWorkCell(""), motion::RobotModel::Load());
+  static const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   return twin;
 }
 
@@ -59,7 +59,7 @@ int Nearest(const datasets::ImageTruth& truth, const Eigen::Vector2d& p, double*
 }
 
 // Relative labels must map onto the true ones by one of the four grid rotations and an offset.
-bool IsRigidPlacement(const Board& board, const CornerDetection& d,
+bool IsRigidPlacement(const cell::Board& board, const CornerDetection& d,
                       const datasets::ImageTruth& truth) {
   const int r[4][4] = {{1, 0, 0, 1}, {0, -1, 1, 0}, {-1, 0, 0, -1}, {0, 1, -1, 0}};
   for (const auto& m : r) {
@@ -76,8 +76,8 @@ bool IsRigidPlacement(const Board& board, const CornerDetection& d,
   return false;
 }
 
-void ScoreImage(const Board& board, const CornerDetection& d, const datasets::ImageTruth& truth,
-                Score* s) {
+void ScoreImage(const cell::Board& board, const CornerDetection& d,
+                const datasets::ImageTruth& truth, Score* s) {
   if (!d.ok()) return;
   ++s->images_found;
   std::set<int> found;
@@ -156,14 +156,14 @@ TEST(CornerDetectionTest, WrongBoardSizeIsReported) {
   const sim::SyntheticImage shot = twin.Render(twin.EmptyScene(), sim::RenderOptions{}, 7);
   // Bigger than the real board: the borders seen leave no placement. Smaller: it does not fit.
   for (const char* text : {"8x11@25mm", "5x8@25mm"}) {
-    const CornerDetection d = CheckerboardDetector(Board::Parse(text)).Detect(shot.image);
+    const CornerDetection d = CheckerboardDetector(cell::Board::Parse(text)).Detect(shot.image);
     EXPECT_EQ(d.status, DetectionStatus::kDoesNotFitBoard) << text << ": " << d.reason;
     EXPECT_NE(d.reason.find("board"), std::string::npos);
   }
 }
 
 TEST(CornerDetectionTest, ImagesWithoutBoards) {
-  const CheckerboardDetector detector(Board{});
+  const CheckerboardDetector detector(cell::Board{});
   cv::Mat grey(600, 800, CV_8UC3, cv::Scalar(128, 128, 128));
   EXPECT_EQ(detector.Detect(grey).status, DetectionStatus::kNoCandidates);
   cv::Mat noise(600, 800, CV_8UC1);
@@ -176,10 +176,10 @@ TEST(CornerDetectionTest, ImagesWithoutBoards) {
 TEST(CornerDetectionTest, OptionsAreValidated) {
   CheckerboardDetectorOptions o;
   o.ring_radius_px = 0.5;
-  EXPECT_THROW(CheckerboardDetector(Board{}, o), Error);
+  EXPECT_THROW(CheckerboardDetector(cell::Board{}, o), Error);
   o = CheckerboardDetectorOptions();
   o.refinement.max_window_radius_px = 1.0;
-  EXPECT_THROW(CheckerboardDetector(Board{}, o), Error);
+  EXPECT_THROW(CheckerboardDetector(cell::Board{}, o), Error);
   EXPECT_EQ(ParseImageResponse("linear"), ImageResponse::kLinear);
   EXPECT_THROW(ParseImageResponse("gamma"), Error);
   EXPECT_THROW(ParseCornerFinderMethod("sb"), Error);
@@ -216,7 +216,7 @@ TEST(CornerDetectionTest, RealLabImagesAgreeWithMatlab) {
   std::ifstream in(dir / "matlab_session.json");
   ASSERT_TRUE(in.good());
   const nlohmann::json session = nlohmann::json::parse(in);
-  const Board board = Board::Parse("7x10@25mm");
+  const cell::Board board = cell::Board::Parse("7x10@25mm");
   const CheckerboardDetector detector(board);
   constexpr int kMatlabRowOffset = 2;
   constexpr int kMatlabCorners = 36;

@@ -47,20 +47,21 @@ TEST(JointRefinementTest, RecoversThePerturbedCellFromNoiseFreeData) {
   o.gripper_poses = 20;
   o.gripper.min_visible_fraction = kSimulatedMinVisible;
   testing::TwinData data(o, testing::TestSeed());
-  const WorkCell& truth = data.true_cell();
+  const cell::WorkCell& truth = data.true_cell();
   JointRefinementData d = AllObservations(data);
-  WorkCell start = truth;
+  cell::WorkCell start = truth;
   start.base_T_camera.translate(Eigen::Vector3d(2.0, -1.5, 3.0));
   start.base_T_camera.rotate(Eigen::AngleAxisd(0.01, Eigen::Vector3d(1, 2, 3).normalized()));
   Eigen::VectorXd p = truth.camera.params();
   p[0] *= 1.01;  // a0: the focal length
   p[4] += 2.0;   // cx
-  start.camera = Camera(truth.camera.type(), truth.camera.width(), truth.camera.height(), p);
+  start.camera =
+      camera::Camera(truth.camera.type(), truth.camera.width(), truth.camera.height(), p);
   JointRefinementOptions opt;
   opt.estimate_radial_correction = false;
   opt.compute_covariance = false;
   JointRefinementSummary s;
-  const std::optional<WorkCell> out = RefineJointly(start, d, opt, &s);
+  const std::optional<cell::WorkCell> out = RefineJointly(start, d, opt, &s);
   ASSERT_TRUE(out) << s.BriefReport();
   EXPECT_LT(s.ball_rms_px, 1e-3) << s.BriefReport();
   EXPECT_LT(s.corner_rms_px, 1e-3) << s.BriefReport();
@@ -78,7 +79,8 @@ TEST(JointRefinementTest, MeetsTheGoalsOnHeldOutBalls) {
   o.gripper_poses = 20;
   o.gripper.min_visible_fraction = kSimulatedMinVisible;
   o.board_images = 6;
-  const testing::PipelineResult r = testing::RunPipeline(o, seed, CameraModelType::kKannalaBrandt4);
+  const testing::PipelineResult r =
+      testing::RunPipeline(o, seed, camera::CameraModelType::kKannalaBrandt4);
   ASSERT_TRUE(r.failure.empty()) << r.failure;
   ASSERT_EQ(r.rows.size(), static_cast<size_t>(kNumStages));
   ASSERT_GE(r.test_balls.size(), 20u);
@@ -96,7 +98,7 @@ TEST(JointRefinementTest, MeetsTheGoalsOnHeldOutBalls) {
   EXPECT_LT(stats[kRadialCorrection].max_mm, stats[kSilhouetteBias].max_mm);
   // The correction stays a few px where the balls are: it absorbs the lens's 1 px ripple, what
   // the calibration's polynomial left, and what it trades with the refined intrinsics.
-  const RadialCorrection& rc = r.final_cell->radial_correction;
+  const camera::RadialCorrection& rc = r.final_cell->radial_correction;
   double data_radius = 0.0;
   for (const testing::TwinBall& b : r.test_balls)
     data_radius = std::max(data_radius, (b.silhouette_px - rc.centre_px()).norm());
@@ -136,14 +138,15 @@ TEST(JointRefinementTest, TheCalibrationPriorHoldsTheIntrinsics) {
   o.residual_amplitude_px = 0.0;  // an exact lens: the truth is what the data says
   o.board_images = 4;
   testing::TwinData data(o, testing::TestSeed() + 11);
-  const WorkCell& truth = data.true_cell();
+  const cell::WorkCell& truth = data.true_cell();
   JointRefinementData d = AllObservations(data);
   // Start from a focal length 1% off; a calibration that claims a0 to within 0.05 px (and
   // everything else exactly) keeps it near there, against the balls' evidence.
-  WorkCell start = truth;
+  cell::WorkCell start = truth;
   Eigen::VectorXd p = truth.camera.params();
   p[0] *= 1.01;
-  start.camera = Camera(truth.camera.type(), truth.camera.width(), truth.camera.height(), p);
+  start.camera =
+      camera::Camera(truth.camera.type(), truth.camera.width(), truth.camera.height(), p);
   const int n = truth.camera.num_params();
   Eigen::MatrixXd tight = Eigen::MatrixXd::Zero(n, n);
   constexpr double kSigma = 0.05;
@@ -152,7 +155,7 @@ TEST(JointRefinementTest, TheCalibrationPriorHoldsTheIntrinsics) {
   opt.estimate_radial_correction = false;
   JointRefinementSummary s;
   d.intrinsics_covariance = tight;
-  const std::optional<WorkCell> held = RefineJointly(start, d, opt, &s);
+  const std::optional<cell::WorkCell> held = RefineJointly(start, d, opt, &s);
   ASSERT_TRUE(held) << s.BriefReport();
   // Zero variance: held fixed exactly.
   for (int i = 1; i < n; ++i) EXPECT_EQ(held->camera.params()[i], p[i]);
@@ -161,7 +164,7 @@ TEST(JointRefinementTest, TheCalibrationPriorHoldsTheIntrinsics) {
   Eigen::MatrixXd loose = tight;
   loose(0, 0) = 100.0 * 100.0;
   d.intrinsics_covariance = loose;
-  const std::optional<WorkCell> free = RefineJointly(start, d, opt, &s);
+  const std::optional<cell::WorkCell> free = RefineJointly(start, d, opt, &s);
   ASSERT_TRUE(free) << s.BriefReport();
   const double offset = std::abs(p[0] - truth.camera.params()[0]);
   EXPECT_LT(std::abs(free->camera.params()[0] - truth.camera.params()[0]), 0.3 * offset)
@@ -175,7 +178,7 @@ TEST(JointRefinementTest, TheCalibrationPriorHoldsTheIntrinsics) {
 }
 
 TEST(JointRefinementTest, BadInputAndDegenerateRequests) {
-  const WorkCell cell = LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   JointRefinementSummary s;
   JointRefinementData d;
   d.board_views = {{"img", {{0, {100.0, 100.0}}, {1, {120.0, 100.0}}}}};

@@ -9,8 +9,8 @@
 #include <fstream>
 #include <random>
 
-#include "pickplace/calib/radial_correction.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/camera/radial_correction.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/testing/test_support.h"
 #include "registration_twin_data.h"
@@ -22,18 +22,18 @@ namespace {
 constexpr double kNumericStepPx = 1e-5;
 constexpr double kJacobianTolerance = 1e-6;
 
-RadialCorrection RandomCorrection(std::mt19937_64* rng) {
+camera::RadialCorrection RandomCorrection(std::mt19937_64* rng) {
   std::uniform_real_distribution<double> u(-1.5, 1.5);
   Eigen::VectorXd c(10);
   for (int i = 0; i < c.size(); ++i) c[i] = u(*rng);
-  return RadialCorrection(Eigen::Vector2d(399.5, 299.5), 500.0, c);
+  return camera::RadialCorrection(Eigen::Vector2d(399.5, 299.5), 500.0, c);
 }
 
 TEST(RadialCorrectionTest, JacobiansMatchCentralDifferencesAndRemoveInvertsApply) {
   std::mt19937_64 rng(testing::TestSeed());
   std::uniform_real_distribution<double> px(-200.0, 1000.0);
   for (int trial = 0; trial < 50; ++trial) {
-    const RadialCorrection c = RandomCorrection(&rng);
+    const camera::RadialCorrection c = RandomCorrection(&rng);
     const Eigen::Vector2d p(px(rng), px(rng));
     Eigen::Matrix2d J;
     const Eigen::Vector2d q = c.Apply(p, &J);
@@ -57,8 +57,8 @@ TEST(RadialCorrectionTest, JacobiansMatchCentralDifferencesAndRemoveInvertsApply
       plus[first + k] += 1e-4;
       minus[first + k] -= 1e-4;
       const Eigen::Vector2d numeric =
-          (RadialCorrection(c.centre_px(), c.max_radius_px(), plus).Apply(p) -
-           RadialCorrection(c.centre_px(), c.max_radius_px(), minus).Apply(p)) /
+          (camera::RadialCorrection(c.centre_px(), c.max_radius_px(), plus).Apply(p) -
+           camera::RadialCorrection(c.centre_px(), c.max_radius_px(), minus).Apply(p)) /
           2e-4;
       EXPECT_LT((Jc.col(k) - numeric).norm(), kJacobianTolerance);
     }
@@ -67,18 +67,18 @@ TEST(RadialCorrectionTest, JacobiansMatchCentralDifferencesAndRemoveInvertsApply
 }
 
 TEST(RadialCorrectionTest, ZeroIsTheIdentityAndTheCentreStaysPut) {
-  const RadialCorrection zero = RadialCorrection::Zero({400, 300}, 500, 8);
+  const camera::RadialCorrection zero = camera::RadialCorrection::Zero({400, 300}, 500, 8);
   EXPECT_TRUE(zero.IsZero());
   EXPECT_EQ(zero.Apply({123.4, 56.7}), Eigen::Vector2d(123.4, 56.7));
   std::mt19937_64 rng(testing::TestSeed() + 1);
-  const RadialCorrection c = RandomCorrection(&rng);
+  const camera::RadialCorrection c = RandomCorrection(&rng);
   EXPECT_EQ(c.Apply(c.centre_px()), c.centre_px());
 }
 
 TEST(RadialCorrectionTest, VanishesSmoothlyAtAndBeyondItsRange) {
   std::mt19937_64 rng(testing::TestSeed() + 5);
   for (int trial = 0; trial < 20; ++trial) {
-    const RadialCorrection c = RandomCorrection(&rng);
+    const camera::RadialCorrection c = RandomCorrection(&rng);
     const double R = c.max_radius_px();
     // Value and slope reach zero at R (the implicit zero coefficients), so the map is smooth
     // there and the identity beyond, whatever the coefficients.
@@ -104,23 +104,23 @@ TEST(RadialCorrectionTest, VanishesSmoothlyAtAndBeyondItsRange) {
 }
 
 TEST(RadialCorrectionTest, RejectsBadValues) {
-  EXPECT_THROW(RadialCorrection({400, 300}, 0.0, Eigen::VectorXd::Zero(8)), Error);
-  EXPECT_THROW(RadialCorrection({400, 300}, 500.0, Eigen::VectorXd::Zero(3)), Error);
+  EXPECT_THROW(camera::RadialCorrection({400, 300}, 0.0, Eigen::VectorXd::Zero(8)), Error);
+  EXPECT_THROW(camera::RadialCorrection({400, 300}, 500.0, Eigen::VectorXd::Zero(3)), Error);
   Eigen::VectorXd nan = Eigen::VectorXd::Zero(8);
   nan[2] = std::nan("");
-  EXPECT_THROW(RadialCorrection({400, 300}, 500.0, nan), Error);
+  EXPECT_THROW(camera::RadialCorrection({400, 300}, 500.0, nan), Error);
   // A correction that folds the image over is not invertible.
   Eigen::VectorXd fold = Eigen::VectorXd::Zero(8);
   fold[4] = 400.0;
   fold[5] = -400.0;
-  EXPECT_THROW(RadialCorrection({400, 300}, 500.0, fold), Error);
+  EXPECT_THROW(camera::RadialCorrection({400, 300}, 500.0, fold), Error);
 }
 
 TEST(LocalizationTest, SilhouetteModelMatchesTheTwinsTruth) {
   testing::TwinDataOptions o;
   o.residual_amplitude_px = 0.0;
   testing::TwinData data(o, testing::TestSeed());
-  const WorkCell& cell = data.true_cell();
+  const cell::WorkCell& cell = data.true_cell();
   const BallLocalizer localizer(cell);
   double max_offset = 0.0;
   for (const testing::TwinBall& b : data.GridBalls()) {
@@ -135,7 +135,7 @@ TEST(LocalizationTest, SilhouetteModelMatchesTheTwinsTruth) {
 
 TEST(LocalizationTest, LocateInvertsTheObservationModel) {
   std::mt19937_64 rng(testing::TestSeed() + 2);
-  WorkCell cell = LoadWorkCell("");
+  cell::WorkCell cell = cell::LoadWorkCell("");
   cell.radial_correction = RandomCorrection(&rng);
   const BallLocalizer localizer(cell);
   std::uniform_real_distribution<double> x(-25.0, 225.0), y(-25.0, 150.0), r(5.0, 15.0);
@@ -155,7 +155,7 @@ TEST(LocalizationTest, EachTermRemovesItsErrorOnTwinTruth) {
   testing::TwinDataOptions o;
   o.residual_amplitude_px = 0.0;
   testing::TwinData data(o, testing::TestSeed() + 3);
-  const WorkCell& cell = data.true_cell();
+  const cell::WorkCell& cell = data.true_cell();
   LocalizationOptions none;
   none.height_compensation = false;
   none.silhouette_correction = false;
@@ -195,7 +195,7 @@ TEST(LocalizationTest, DetectedCentroidsOfRenderedGridBallsMeetTheGoals) {
   o.residual_amplitude_px = 0.0;
   o.ball_finder = testing::DetectorBallFinder(testing::TwinData(o, 0).true_cell());
   testing::TwinData data(o, testing::TestSeed() + 6);
-  const WorkCell& cell = data.true_cell();
+  const cell::WorkCell& cell = data.true_cell();
   const std::vector<testing::TwinBall> balls = data.GridBalls();
   // Every ball in the image is found: 54 of the 70 corners are in the lab image.
   EXPECT_EQ(data.grid_counts().detected, data.grid_counts().known);
@@ -223,7 +223,7 @@ TEST(LocalizationTest, DetectedCentroidsOfRenderedGridBallsMeetTheGoals) {
 }
 
 TEST(LocalizationTest, BadInputAndRaysThatMiss) {
-  const WorkCell cell = LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   const BallLocalizer localizer(cell);
   EXPECT_THROW(localizer.Locate({std::nan(""), 3.0}, 10.0), Error);
   EXPECT_THROW(localizer.Locate({300.0, 300.0}, -1.0), Error);
@@ -238,21 +238,21 @@ TEST(LocalizationTest, BadInputAndRaysThatMiss) {
 
 TEST(LocalizationTest, WorkCellFileCarriesTheCorrection) {
   std::mt19937_64 rng(testing::TestSeed() + 4);
-  WorkCell cell = LoadWorkCell("");
+  cell::WorkCell cell = cell::LoadWorkCell("");
   cell.radial_correction = RandomCorrection(&rng);
   const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "loc_cell";
   std::filesystem::create_directories(dir);
-  WriteWorkCellFile(dir / "cell.yaml", cell);
-  const WorkCell back = ReadWorkCellFile(dir / "cell.yaml");
+  cell::WriteWorkCellFile(dir / "cell.yaml", cell);
+  const cell::WorkCell back = cell::ReadWorkCellFile(dir / "cell.yaml");
   EXPECT_EQ(back.radial_correction.coefficients_px(), cell.radial_correction.coefficients_px());
   EXPECT_EQ(back.radial_correction.centre_px(), cell.radial_correction.centre_px());
   EXPECT_EQ(back.radial_correction.max_radius_px(), cell.radial_correction.max_radius_px());
   // A cell without a correction writes none (the lab cell's file is unchanged).
-  WriteWorkCellFile(dir / "plain.yaml", LoadWorkCell(""));
-  EXPECT_TRUE(ReadWorkCellFile(dir / "plain.yaml").radial_correction.empty());
+  cell::WriteWorkCellFile(dir / "plain.yaml", cell::LoadWorkCell(""));
+  EXPECT_TRUE(cell::ReadWorkCellFile(dir / "plain.yaml").radial_correction.empty());
   // A correction from another camera size is caught.
-  WorkCell small = cell;
-  small.camera = Camera(cell.camera.type(), 320, 240, cell.camera.params());
+  cell::WorkCell small = cell;
+  small.camera = camera::Camera(cell.camera.type(), 320, 240, cell.camera.params());
   EXPECT_THROW(small.Validate("small"), Error);
   // A bad value names the field.
   {
@@ -264,7 +264,7 @@ TEST(LocalizationTest, WorkCellFileCarriesTheCorrection) {
     std::ofstream(dir / "bad.yaml") << text;
   }
   try {
-    ReadWorkCellFile(dir / "bad.yaml");
+    cell::ReadWorkCellFile(dir / "bad.yaml");
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("max_radius_px"), std::string::npos) << e.what();

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "pickplace/calib/camera_io.h"
+#include "pickplace/camera/camera_io.h"
 #include "pickplace/core/error.h"
 #include "pickplace/testing/test_support.h"
 #include "registration_twin_data.h"
@@ -25,9 +25,10 @@ testing::TwinDataOptions ExactLens() {
 }
 
 TEST(RegistrationTest, PnPRecoversTheBoardPoseForEveryModel) {
-  const WorkCell cell = LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   const Eigen::Isometry3d camera_T_board = cell.base_T_camera.inverse() * cell.base_T_board;
-  for (const Camera& camera : {cell.camera, LoadCamera("", "lab_camera_kb4.yaml")}) {
+  for (const camera::Camera& camera :
+       {cell.camera, camera::LoadCamera("", "lab_camera_kb4.yaml")}) {
     SCOPED_TRACE(camera.ToString());
     std::vector<CornerObservation> corners;
     for (int id = 0; id < cell.board.NumInnerCorners(); ++id) {
@@ -49,7 +50,7 @@ TEST(RegistrationTest, NoiseFreeCornersGiveTheExactPose) {
   testing::TwinDataOptions o = ExactLens();
   o.corner_noise_px = 0.0;
   testing::TwinData data(o, testing::TestSeed());
-  const WorkCell& truth = data.true_cell();
+  const cell::WorkCell& truth = data.true_cell();
   RegistrationSummary s;
   RegistrationOptions ro;
   ro.corner_sigma_px = 0.3;
@@ -67,7 +68,7 @@ TEST(RegistrationTest, RecoversTrueBaseTCameraWithinItsUncertainty) {
   SCOPED_TRACE(seed);
   for (int trial = 0; trial < kTrials; ++trial) {
     testing::TwinData data(ExactLens(), seed + trial);
-    const WorkCell& truth = data.true_cell();
+    const cell::WorkCell& truth = data.true_cell();
     RegistrationSummary s;
     const auto base_T_camera =
         RegisterCamera(truth.camera, truth.board, truth.base_T_board, data.BoardViews(), {}, &s);
@@ -87,7 +88,7 @@ TEST(RegistrationTest, RecoversTrueBaseTCameraWithinItsUncertainty) {
 
 TEST(RegistrationTest, RejectsAGrossCornerOutlier) {
   testing::TwinData data(ExactLens(), testing::TestSeed() + 7);
-  const WorkCell& truth = data.true_cell();
+  const cell::WorkCell& truth = data.true_cell();
   std::vector<CalibrationView> views = data.BoardViews();
   ASSERT_FALSE(views[0].corners.empty());
   views[0].corners[0].pixel += Eigen::Vector2d(25.0, -18.0);  // a mislabelled corner
@@ -100,7 +101,7 @@ TEST(RegistrationTest, RejectsAGrossCornerOutlier) {
 }
 
 TEST(RegistrationTest, NoBoardIsAnExpectedFailure) {
-  const WorkCell cell = LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   RegistrationSummary s;
   std::vector<CalibrationView> views = {{"empty.png", {}}};
   EXPECT_FALSE(RegisterCamera(cell.camera, cell.board, cell.base_T_board, views, {}, &s));
@@ -109,7 +110,7 @@ TEST(RegistrationTest, NoBoardIsAnExpectedFailure) {
 }
 
 TEST(RegistrationTest, BadInputThrowsNamingTheImage) {
-  const WorkCell cell = LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   RegistrationSummary s;
   std::vector<CalibrationView> views = {{"bad.png", {{999, {1.0, 2.0}}}}};
   try {

@@ -22,7 +22,7 @@
 #include "pickplace/calib/joint_refinement.h"
 #include "pickplace/calib/localization.h"
 #include "pickplace/calib/registration.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/ground_truth.h"
 #include "pickplace/sim/renderer.h"
@@ -88,15 +88,15 @@ class TwinData {
  public:
   TwinData(const TwinDataOptions& options, uint64_t seed)
       : options_(options),
-        twin_(calib::LoadWorkCell(""), motion::RobotModel::Load(),
+        twin_(cell::LoadWorkCell(""), motion::RobotModel::Load(),
               datasets::LensResidual::Centered(
-                  calib::LoadWorkCell("").camera.width(), calib::LoadWorkCell("").camera.height(),
+                  cell::LoadWorkCell("").camera.width(), cell::LoadWorkCell("").camera.height(),
                   options.residual_amplitude_px, options.residual_period_px)),
         rng_(seed),
         seed_(seed) {}
 
   const sim::Twin& twin() const { return twin_; }
-  const calib::WorkCell& true_cell() const { return twin_.cell(); }
+  const cell::WorkCell& true_cell() const { return twin_.cell(); }
 
   // Fixed-camera images of the board at the cell's place, the arm at random poses.
   std::vector<calib::CalibrationView> BoardViews() {
@@ -135,8 +135,8 @@ class TwinData {
     o.gripper_probability = 0.0;
     sim::Scene scene = sim::SampleBallScene(twin_, o, seed_ + 17);
     scene.joint_angles.reset();
-    scene.arm_frames.clear();
-    const calib::Board& board = twin_.cell().board;
+    scene.arm.reset();
+    const cell::Board& board = twin_.cell().board;
     const Eigen::Isometry3d board_T_base = twin_.cell().base_T_board.inverse();
     std::vector<TwinBall> balls;
     for (TwinBall& t : Observe(scene, seed_ + 17, &grid_counts_)) {
@@ -172,8 +172,8 @@ class TwinData {
   const DetectionCounts& gripper_counts() const { return gripper_counts_; }
 
   // The intrinsic calibration a user would run first: hand-held board views, `model`.
-  std::optional<calib::Camera> Calibrate(calib::CameraModelType model,
-                                         calib::CalibrationSummary* summary) {
+  std::optional<camera::Camera> Calibrate(camera::CameraModelType model,
+                                          calib::CalibrationSummary* summary) {
     std::vector<calib::CalibrationView> views;
     sim::CalibrationViewOptions o;
     o.arm_probability = 0.0;
@@ -190,7 +190,7 @@ class TwinData {
     }
     calib::CalibrationOptions co;
     co.model = model;
-    const calib::Camera& cam = twin_.lens().camera();
+    const camera::Camera& cam = twin_.lens().camera();
     return calib::Calibrate(twin_.cell().board, cam.width(), cam.height(), views, co, summary);
   }
 
@@ -303,7 +303,7 @@ inline ErrorStats Stats(std::vector<double> errors) {
 }
 
 // Base-frame error [mm] of each ball located from its observed centroid; NaN when not located.
-inline std::vector<double> LocalizationErrors(const calib::WorkCell& cell,
+inline std::vector<double> LocalizationErrors(const cell::WorkCell& cell,
                                               const calib::LocalizationOptions& options,
                                               const std::vector<TwinBall>& balls) {
   const calib::BallLocalizer localizer(cell, options);
@@ -327,29 +327,29 @@ struct PipelineResult {
   calib::JointRefinementSummary joint;          // intrinsics + pose
   calib::JointRefinementSummary correction;     // plus the radial correction
   calib::JointRefinementSummary without_prior;  // the same without the intrinsics prior
-  std::optional<calib::Camera> without_prior_camera;
+  std::optional<camera::Camera> without_prior_camera;
   calib::CalibrationSummary calibration;
   std::vector<PipelineRow> rows;
   std::vector<TwinBall> test_balls;
   int train_balls = 0;
   DetectionCounts grid_counts;
   DetectionCounts gripper_counts;
-  std::optional<calib::WorkCell> final_cell;
+  std::optional<cell::WorkCell> final_cell;
   std::string failure;  // empty when every stage ran
 };
 
 // Hold-out: refine on the gripper sequence and the grid balls with (col + row) even, report on
 // the grid balls with (col + row) odd.
 inline PipelineResult RunPipeline(const TwinDataOptions& options, uint64_t seed,
-                                  calib::CameraModelType model) {
+                                  camera::CameraModelType model) {
   PipelineResult r;
   TwinData data(options, seed);
-  const std::optional<calib::Camera> camera = data.Calibrate(model, &r.calibration);
+  const std::optional<camera::Camera> camera = data.Calibrate(model, &r.calibration);
   if (!camera) {
     r.failure = "calibration: " + r.calibration.BriefReport();
     return r;
   }
-  calib::WorkCell cell = data.true_cell();
+  cell::WorkCell cell = data.true_cell();
   cell.camera = *camera;
   const std::vector<calib::CalibrationView> views = data.BoardViews();
   const auto base_T_camera =
@@ -391,7 +391,7 @@ inline PipelineResult RunPipeline(const TwinDataOptions& options, uint64_t seed,
   jo.ball_sigma_px =
       options.ball_finder ? calib::JointRefinementOptions{}.ball_sigma_px : options.ball_noise_px;
   jo.corner_sigma_px = options.corner_noise_px;
-  const std::optional<calib::WorkCell> joint = calib::RefineJointly(cell, train, jo, &r.joint);
+  const std::optional<cell::WorkCell> joint = calib::RefineJointly(cell, train, jo, &r.joint);
   if (!joint) {
     r.failure = r.joint.BriefReport();
     return r;
@@ -406,7 +406,7 @@ inline PipelineResult RunPipeline(const TwinDataOptions& options, uint64_t seed,
   r.rows.push_back({"+ radial correction", LocalizationErrors(*r.final_cell, full, r.test_balls)});
   // For comparison (not a stage): the same without the calibration's prior on the intrinsics.
   train.intrinsics_covariance.reset();
-  const std::optional<calib::WorkCell> no_prior =
+  const std::optional<cell::WorkCell> no_prior =
       calib::RefineJointly(cell, train, jo, &r.without_prior);
   if (!no_prior) {
     r.failure = "without the prior: " + r.without_prior.BriefReport();

@@ -5,7 +5,7 @@
 #include <memory>
 #include <vector>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/board_region.h"
 #include "pickplace/vision/color_classes.h"
@@ -22,7 +22,7 @@ constexpr double kHeldBallMaxRadiusRatio = 4.0;
 // The built-in colour classes; the board region (expected ball sizes, white balance) from `cell`.
 // Images with a held ball keep the region (its white balance) but accept balls up to
 // kHeldBallMaxRadiusRatio of the expected size. Not thread-safe (the detectors reuse buffers).
-inline BallFinder DetectorBallFinder(const calib::WorkCell& cell,
+inline BallFinder DetectorBallFinder(const cell::WorkCell& cell,
                                      const vision::BallDetectorOptions& options = {}) {
   vision::BallDetectorOptions held_options = options;
   held_options.max_radius_ratio = kHeldBallMaxRadiusRatio;

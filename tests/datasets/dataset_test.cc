@@ -8,7 +8,7 @@
 #include <fstream>
 #include <random>
 
-#include "pickplace/calib/camera_io.h"
+#include "pickplace/camera/camera_io.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/testing/test_support.h"
@@ -40,11 +40,11 @@ class DatasetTest : public ::testing::Test {
 
   // A dataset with full truth for a 64x48 camera.
   Dataset MakeTruthDataset() {
-    const calib::Camera camera = calib::LoadCamera("", "lab_camera.yaml");
-    const calib::Camera small(camera.type(), 64, 48, camera.params());
+    const camera::Camera camera = camera::LoadCamera("", "lab_camera.yaml");
+    const camera::Camera small(camera.type(), 64, 48, camera.params());
     Dataset d;
     d.dir = dir_;
-    d.board = calib::Board::Parse("4x5@20mm");
+    d.board = cell::Board::Parse("4x5@20mm");
     d.generator = "test";
     d.description = "two images";
     d.truth.emplace(TrueLens(small, LensResidual::Centered(64, 48, 0.3, 40.0)));
@@ -172,7 +172,7 @@ TEST_F(DatasetTest, PlainFolderNeedsABoardAndListsImagesInNaturalOrder) {
     }
   }
   EXPECT_THAT([&] { OpenDataset(dir_); }, ::testing::ThrowsMessage<Error>(HasSubstr("--board")));
-  const Dataset d = OpenDataset(dir_, calib::Board::Parse("7x10@25mm"));
+  const Dataset d = OpenDataset(dir_, cell::Board::Parse("7x10@25mm"));
   ASSERT_EQ(d.images.size(), 3u);
   EXPECT_EQ(d.images[0].file, "Image9.jpg");
   EXPECT_EQ(d.images[1].file, "Image81.png");
@@ -184,7 +184,7 @@ TEST_F(DatasetTest, UnreadableImagesAreReportedByNameAndNoneUsableIsAnError) {
   WriteImage("good.png");
   WriteText("broken.png", "this is not a PNG");
   WriteImage("small.png", 32, 24);
-  Dataset d = OpenDataset(dir_, calib::Board());
+  Dataset d = OpenDataset(dir_, cell::Board());
   d.image_size = Eigen::Vector2i(64, 48);
   d.images.push_back({"missing.png", std::nullopt});
   const LoadedImages loaded = LoadImages(d);
@@ -196,7 +196,7 @@ TEST_F(DatasetTest, UnreadableImagesAreReportedByNameAndNoneUsableIsAnError) {
   EXPECT_THAT(all, HasSubstr("broken.png: cannot decode"));
   EXPECT_THAT(all, HasSubstr("small.png: is 32x24"));
   // Without a known size, the first readable image sets it.
-  const LoadedImages plain = LoadImages(OpenDataset(dir_, calib::Board()));
+  const LoadedImages plain = LoadImages(OpenDataset(dir_, cell::Board()));
   ASSERT_EQ(plain.images.size(), 1u);
   ASSERT_EQ(plain.problems.size(), 2u);
   EXPECT_EQ(plain.problems[1].file, "small.png");
@@ -204,22 +204,22 @@ TEST_F(DatasetTest, UnreadableImagesAreReportedByNameAndNoneUsableIsAnError) {
 
   fs::remove(dir_ / "good.png");
   fs::remove(dir_ / "small.png");
-  const Dataset none = OpenDataset(dir_, calib::Board());
+  const Dataset none = OpenDataset(dir_, cell::Board());
   EXPECT_THAT([&] { LoadImages(none); },
               ::testing::ThrowsMessage<Error>(HasSubstr("no usable image")));
 }
 
 TEST_F(DatasetTest, MissingFolderAndEmptyFolderAreErrors) {
-  EXPECT_THAT([&] { OpenDataset(dir_ / "nope", calib::Board()); },
+  EXPECT_THAT([&] { OpenDataset(dir_ / "nope", cell::Board()); },
               ::testing::ThrowsMessage<Error>(HasSubstr("not found")));
-  EXPECT_THAT([&] { OpenDataset(dir_, calib::Board()); },
+  EXPECT_THAT([&] { OpenDataset(dir_, cell::Board()); },
               ::testing::ThrowsMessage<Error>(HasSubstr("no images")));
 }
 
 TEST_F(DatasetTest, BoardGivenOnTheCommandLineMustMatchTheManifest) {
   WriteManifest(MakeTruthDataset());
-  EXPECT_NO_THROW(OpenDataset(dir_, calib::Board::Parse("4x5@20mm")));
-  EXPECT_THAT([&] { OpenDataset(dir_, calib::Board::Parse("7x10@25mm")); },
+  EXPECT_NO_THROW(OpenDataset(dir_, cell::Board::Parse("4x5@20mm")));
+  EXPECT_THAT([&] { OpenDataset(dir_, cell::Board::Parse("7x10@25mm")); },
               ::testing::ThrowsMessage<Error>(HasSubstr("manifest says")));
 }
 

@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "pickplace/calib/camera_io.h"
+#include "pickplace/camera/camera_io.h"
 #include "pickplace/core/error.h"
 #include "pickplace/testing/test_support.h"
 
@@ -12,7 +12,7 @@ namespace pickplace::datasets {
 namespace {
 
 TEST(TrueLensTest, ResidualIsInvertedExactlyOverTheImage) {
-  const calib::Camera camera = calib::LoadCamera("", "lab_camera.yaml");
+  const camera::Camera camera = camera::LoadCamera("", "lab_camera.yaml");
   const TrueLens lens(camera, LensResidual::Centered(800, 600, 0.6, 250.0));
   std::mt19937_64 rng(testing::TestSeed());
   std::uniform_real_distribution<double> ux(-0.5, 799.5), uy(-0.5, 599.5);
@@ -30,7 +30,7 @@ TEST(TrueLensTest, ResidualIsInvertedExactlyOverTheImage) {
 }
 
 TEST(TrueLensTest, ResidualDisplacesRadiallyByItsAmplitude) {
-  const calib::Camera camera = calib::LoadCamera("", "lab_camera.yaml");
+  const camera::Camera camera = camera::LoadCamera("", "lab_camera.yaml");
   const LensResidual r = LensResidual::Centered(800, 600, 0.5, 200.0);
   const TrueLens plain(camera), rippled(camera, r);
   std::mt19937_64 rng(testing::TestSeed() + 1);
@@ -52,7 +52,7 @@ TEST(TrueLensTest, ResidualDisplacesRadiallyByItsAmplitude) {
 }
 
 TEST(TrueLensTest, NonInvertibleOrNonFiniteResidualsAreRejected) {
-  const calib::Camera camera = calib::LoadCamera("", "lab_camera.yaml");
+  const camera::Camera camera = camera::LoadCamera("", "lab_camera.yaml");
   std::string why;
   EXPECT_FALSE(LensResidual::Centered(800, 600, 40.0, 200.0).IsValid(&why));
   EXPECT_NE(why.find("invertible"), std::string::npos);

@@ -17,7 +17,9 @@ pickplace_add_test(NAME collision_checker_test SOURCES collision_checker_test.cc
                    DEPS pickplace::motion)
 pickplace_add_test(NAME trajectory_test SOURCES trajectory_test.cc DEPS pickplace::motion)
 pickplace_add_test(NAME cartesian_line_test SOURCES cartesian_line_test.cc DEPS pickplace::motion)
-# The planning tests use the built-in lab cell (pickplace::calib reads it).
-pickplace_add_test(NAME planning_test SOURCES planning_test.cc DEPS pickplace::motion pickplace::calib)
-pickplace_add_test(NAME roadmap_test SOURCES roadmap_test.cc DEPS pickplace::motion pickplace::calib)
-pickplace_add_test(NAME pick_place_test SOURCES pick_place_test.cc DEPS pickplace::motion pickplace::calib)
+# The planning tests use the built-in lab cell.
+pickplace_add_test(NAME planning_test SOURCES planning_test.cc DEPS pickplace::motion)
+pickplace_add_test(NAME roadmap_test SOURCES roadmap_test.cc DEPS pickplace::motion)
+pickplace_add_test(NAME pick_place_test SOURCES pick_place_test.cc DEPS pickplace::motion)
+# The work cell as the planner's collision world.
+pickplace_add_test(NAME collision_world_test SOURCES collision_world_test.cc DEPS pickplace::motion)

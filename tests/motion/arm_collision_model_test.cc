@@ -64,11 +64,11 @@ std::vector<Vector3d> SurfacePoints(const PosedArm& arm, ArmBody body, const Vec
     for (int corner = 0; corner < 8; ++corner) {
       const Vector3d sign((corner & 1) ? 1.0 : -1.0, (corner & 2) ? 1.0 : -1.0,
                           (corner & 4) ? 1.0 : -1.0);
-      points.push_back(b->base_T_box * sign.cwiseProduct(b->half_size));
+      points.push_back(b->frame_T_box * sign.cwiseProduct(b->half_size));
     }
     for (int i = 0; i < kPointsPerBody; ++i) {
       const Vector3d inside(2 * u(rng) - 1, 2 * u(rng) - 1, 2 * u(rng) - 1);
-      points.push_back(b->base_T_box * inside.cwiseProduct(b->half_size));
+      points.push_back(b->frame_T_box * inside.cwiseProduct(b->half_size));
     }
   } else if (const auto* s = std::get_if<Sphere>(&shape)) {
     points.push_back(s->center + s->radius * normal);

@@ -259,7 +259,7 @@ TEST(CollisionCheckerTest, GraspExemptsAndCarries) {
   const JointVector q = Deg(10, 40, 10);
   CollisionWorld world = TestWorld();
   const Vector3d p_housing =
-      CollisionChecker(Model(), world).arm().Pose(q).gripper.base_T_box.translation();
+      CollisionChecker(Model(), world).arm().Pose(q).gripper.frame_T_box.translation();
   const int ball = world.AddBall("grasped ball", p_housing, 10.0);
   CollisionChecker checker(Model(), std::move(world));
   const ClearanceReport hit = checker.Clearance(q);

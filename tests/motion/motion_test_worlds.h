@@ -1,6 +1,6 @@
 // Collision worlds and planning queries shared by the planning tests and benchmarks: the built-in
 // lab cell as a collision world, random extra obstacles in the arm's workspace, and random
-// valid configurations. Needs pickplace::calib (the lab cell file) at link time.
+// valid configurations.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -10,19 +10,18 @@
 #include <vector>
 
 #include "motion_test_models.h"
-#include "pickplace/calib/work_cell.h"
-#include "pickplace/calib/work_cell_collision.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/collision_checker.h"
 #include "pickplace/motion/collision_world.h"
 
 namespace pickplace::motion::testing {
 
-inline const calib::WorkCell& LabCell() {
-  static const calib::WorkCell cell = calib::LoadWorkCell("");
+inline const cell::WorkCell& LabCell() {
+  static const cell::WorkCell cell = cell::LoadWorkCell("");
   return cell;
 }
 
-inline CollisionWorld LabWorld() { return calib::MakeCollisionWorld(LabCell()); }
+inline CollisionWorld LabWorld() { return MakeCollisionWorld(LabCell()); }
 
 // Where random obstacles go: the part of the cell the arm sweeps, above the table [mm].
 struct ObstacleRegion {

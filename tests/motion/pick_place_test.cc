@@ -79,8 +79,8 @@ class PickPlaceTest : public ::testing::Test {
     primitives_ = std::make_unique<PickPlacePlanner>(checker_, MakePlanner(PlannerKind::kBoth));
   }
   Vector3d Drop(const char* color) const {
-    return calib::BinDropPoint(testing::LabCell(), *testing::LabCell().FindBin(color), kBallRadius,
-                               kDropHeight);
+    return cell::BinDropPoint(testing::LabCell(), *testing::LabCell().FindBin(color), kBallRadius,
+                              kDropHeight);
   }
 
   std::shared_ptr<CollisionChecker> checker_;
@@ -169,7 +169,7 @@ TEST_F(PickPlaceTest, EveryLabBinTakesABall) {
   ASSERT_EQ(testing::LabCell().bins.size(), balls.size());
   JointVector q = primitives_->options().camera_clear_q;
   int i = 0;
-  for (const calib::Bin& bin : testing::LabCell().bins) {
+  for (const cell::Bin& bin : testing::LabCell().bins) {
     const PrimitiveResult pick = primitives_->Pick(q, ball_index_[i], kBallRadius);
     ASSERT_TRUE(pick.ok()) << pick.message;
     const Vector3d drop = Drop(bin.color.c_str());

@@ -359,7 +359,7 @@ class FailureTest : public ::testing::TestWithParam<PlannerKind> {
   }
   // A sphere around the gripper housing's centre at q.
   static Shape AtGripper(const JointVector& q, double radius_mm = 8.0) {
-    return Sphere{ArmCollisionModel(Model()).Pose(q).gripper.base_T_box.translation(), radius_mm};
+    return Sphere{ArmCollisionModel(Model()).Pose(q).gripper.frame_T_box.translation(), radius_mm};
   }
 };
 

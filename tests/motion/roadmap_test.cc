@@ -94,7 +94,7 @@ Eigen::AlignedBox3d PointsBox(const Shape& shape) {
     const Box& b = std::get<Box>(shape);
     for (int corner = 0; corner < 8; ++corner) {
       const Eigen::Vector3d sign(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1);
-      box.extend(Eigen::Vector3d(b.base_T_box * b.half_size.cwiseProduct(sign)));
+      box.extend(Eigen::Vector3d(b.frame_T_box * b.half_size.cwiseProduct(sign)));
     }
   }
   return box;
@@ -301,8 +301,8 @@ TEST(RoadmapTest, CoversOnlyTheSameArmAndWorldsThatStartWithItsObjects) {
         using T = std::decay_t<decltype(shape)>;
         if constexpr (std::is_same_v<T, Sphere>) shape.center.x() += 1e-3;
         if constexpr (std::is_same_v<T, Capsule>) shape.a.x() += 1e-3;
-        if constexpr (std::is_same_v<T, Box>) shape.base_T_box.translation().x() += 1e-3;
-        if constexpr (std::is_same_v<T, Cylinder>) shape.base_T_cylinder.translation().x() += 1e-3;
+        if constexpr (std::is_same_v<T, Box>) shape.frame_T_box.translation().x() += 1e-3;
+        if constexpr (std::is_same_v<T, Cylinder>) shape.frame_T_cylinder.translation().x() += 1e-3;
         if constexpr (std::is_same_v<T, HalfSpace>) shape.offset += 1e-3;
       },
       moved.objects[o].shape);
@@ -453,7 +453,7 @@ TEST(RoadmapSearchTest, SeveralGoalsAndTheExemptBall) {
   const JointVector q_touch = *touch;
   const PosedArm posed = checker->arm().Pose(q_touch);
   CollisionWorld world = checker->world();
-  const int ball = world.AddBall("ball", posed.gripper.base_T_box.translation(), 12.0);
+  const int ball = world.AddBall("ball", posed.gripper.frame_T_box.translation(), 12.0);
   auto with_ball = std::make_shared<CollisionChecker>(Model(), std::move(world));
   ASSERT_FALSE(with_ball->IsValid(q_touch));
   with_ball->set_grasp({ball, 0.0});
@@ -686,7 +686,7 @@ BlockedRoadmap TwoBlockedNodes() {
   const ArmCollisionModel arm(Model());
   for (int i = 0; i < 2; ++i) {
     world.Add("blocker", ObjectKind::kObstacle,
-              Sphere{arm.Pose(blocked.roadmap->node(i)).gripper.base_T_box.translation(), 5.0});
+              Sphere{arm.Pose(blocked.roadmap->node(i)).gripper.frame_T_box.translation(), 5.0});
   }
   blocked.checker = std::make_shared<CollisionChecker>(Model(), std::move(world));
   return blocked;

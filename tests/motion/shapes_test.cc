@@ -1,4 +1,4 @@
-#include "pickplace/motion/shapes.h"
+#include "pickplace/motion/shape_distance.h"
 
 #include <gtest/gtest.h>
 
@@ -28,12 +28,12 @@ double MaxAlong(const Shape& shape, const Vector3d& n) {
       return std::max(n.dot(c.a), n.dot(c.b)) + c.radius * n.norm();
     }
     double operator()(const Box& b) const {
-      const Vector3d local = b.base_T_box.linear().transpose() * n;
-      return n.dot(b.base_T_box.translation()) + local.cwiseAbs().dot(b.half_size);
+      const Vector3d local = b.frame_T_box.linear().transpose() * n;
+      return n.dot(b.frame_T_box.translation()) + local.cwiseAbs().dot(b.half_size);
     }
     double operator()(const Cylinder& c) const {
-      const Vector3d local = c.base_T_cylinder.linear().transpose() * n;
-      return n.dot(c.base_T_cylinder.translation()) + c.radius * std::hypot(local.x(), local.y()) +
+      const Vector3d local = c.frame_T_cylinder.linear().transpose() * n;
+      return n.dot(c.frame_T_cylinder.translation()) + c.radius * std::hypot(local.x(), local.y()) +
              c.half_length * std::abs(local.z());
     }
     double operator()(const HalfSpace& h) const {
@@ -58,11 +58,11 @@ bool Contains(const Shape& shape, const Vector3d& p, double tol) {
       return (p - c.a - t * ab).norm() <= c.radius + tol;
     }
     bool operator()(const Box& b) const {
-      const Vector3d local = b.base_T_box.inverse() * p;
+      const Vector3d local = b.frame_T_box.inverse() * p;
       return (local.cwiseAbs() - b.half_size).maxCoeff() <= tol;
     }
     bool operator()(const Cylinder& c) const {
-      const Vector3d local = c.base_T_cylinder.inverse() * p;
+      const Vector3d local = c.frame_T_cylinder.inverse() * p;
       return std::hypot(local.x(), local.y()) <= c.radius + tol &&
              std::abs(local.z()) <= c.half_length + tol;
     }

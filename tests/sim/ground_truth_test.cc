@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/twin.h"
 #include "pickplace/testing/test_support.h"
@@ -46,7 +46,7 @@ TEST(GroundTruthTest, CornersAreTheLensProjectionsAndTheArmHidesTheTopRows) {
   const Twin& twin = LabTwin();
   const Scene scene = twin.EmptyScene();
   const datasets::ImageTruth truth = ComputeTruth(scene, twin.lens());
-  const calib::Board& board = twin.cell().board;
+  const cell::Board& board = twin.cell().board;
   ASSERT_EQ(static_cast<int>(truth.corners.size()), board.NumInnerCorners());
   int hidden = 0;
   for (int k = 0; k < board.NumInnerCorners(); ++k) {
@@ -63,18 +63,27 @@ TEST(GroundTruthTest, CornersAreTheLensProjectionsAndTheArmHidesTheTopRows) {
   EXPECT_GT(hidden, 2);
   // Without the arm every corner is visible.
   Scene no_arm = scene;
-  no_arm.arm_frames.clear();
+  no_arm.arm.reset();
   EXPECT_EQ(ComputeTruth(no_arm, twin.lens()).NumVisibleCorners(), board.NumInnerCorners());
 }
 
-TEST(GroundTruthTest, HiddenCornersAreDarkInTheImageAndVisibleOnesAreSaddles) {
+TEST(GroundTruthTest, HiddenCornersAreCoveredInTheImageAndVisibleOnesAreSaddles) {
   const Twin& twin = LabTwin();
   const Scene scene = twin.EmptyScene();
+  Scene no_arm = scene;
+  no_arm.arm.reset();
   const SyntheticImage shot = twin.Render(scene, RenderOptions::Sharp(), 1);
-  cv::Mat gray;
+  const SyntheticImage bare = twin.Render(no_arm, RenderOptions::Sharp(), 1);
+  cv::Mat gray, bare_gray;
   cv::cvtColor(shot.image, gray, cv::COLOR_BGR2GRAY);
-  const calib::Board& board = twin.cell().board;
+  cv::cvtColor(bare.image, bare_gray, cv::COLOR_BGR2GRAY);
+  // Pixels the arm changes by more than this many grey levels are covered by it.
+  constexpr int kCoveredGreyLevels = 30;
+  // A hidden corner's clearance ring is at least this much covered by the arm.
+  constexpr double kMinCoveredFraction = 0.01;
+  const cell::Board& board = twin.cell().board;
   const TruthOptions options;
+  int hidden = 0;
   for (int k = 0; k < board.NumInnerCorners(); ++k) {
     const datasets::CornerTruth& c = shot.truth.corners[k];
     // The clearance ring's radius in pixels, from the distance to the next corner.
@@ -87,20 +96,27 @@ TEST(GroundTruthTest, HiddenCornersAreDarkInTheImageAndVisibleOnesAreSaddles) {
                       static_cast<int>(std::lround(c.pixel.y())));
     const cv::Rect rect =
         cv::Rect(p.x - r, p.y - r, 2 * r + 1, 2 * r + 1) & cv::Rect(0, 0, gray.cols, gray.rows);
-    const double dark = cv::countNonZero(gray(rect) < 60) / static_cast<double>(rect.area());
+    const double area = static_cast<double>(rect.area());
+    const double dark = cv::countNonZero(gray(rect) < 60) / area;
+    cv::Mat change;
+    cv::absdiff(gray(rect), bare_gray(rect), change);
+    const double covered = cv::countNonZero(change > kCoveredGreyLevels) / area;
     if (c.visible) {
       EXPECT_NEAR(dark, 0.5, 0.15) << "visible corner " << k;  // a clean saddle
+      EXPECT_EQ(covered, 0.0) << "visible corner " << k;       // the arm is not near it
     } else {
-      EXPECT_GT(dark, 0.62) << "hidden corner " << k;  // the dark arm covers part of it
+      ++hidden;
+      EXPECT_GT(covered, kMinCoveredFraction) << "hidden corner " << k;  // the arm is over it
     }
   }
+  EXPECT_GT(hidden, 0);  // the rest pose's gripper hangs over the top rows
 }
 
 TEST(GroundTruthTest, BallOnACornerHidesItButNotItsNeighbours) {
   const Twin& twin = LabTwin();
   Scene scene = twin.EmptyScene();
-  scene.arm_frames.clear();
-  const calib::Board& board = twin.cell().board;
+  scene.arm.reset();
+  const cell::Board& board = twin.cell().board;
   const int col = 4, row = 3;
   scene.balls.push_back({"red", 10.0, twin.cell().BallOnBoard(col * 25.0, row * 25.0, 10.0)});
   const datasets::ImageTruth truth = ComputeTruth(scene, twin.lens());
@@ -117,7 +133,7 @@ TEST(GroundTruthTest, BallOnACornerHidesItButNotItsNeighbours) {
 // clearly from the projection of the ball's centre (the fisheye stretches the outer side).
 TEST(GroundTruthTest, SilhouetteCentroidMatchesTheRenderedBall) {
   const Twin& twin = LabTwin();
-  const calib::WorkCell& cell = twin.cell();
+  const cell::WorkCell& cell = twin.cell();
   // The first ball is near the image border, where the fisheye separates the two centres.
   std::vector<Eigen::Vector2d> board_xy = {{-20, 140}, {100, 60}, {210, 0}, {200, 115}};
   board_xy.resize(Scaled(static_cast<int>(board_xy.size())));
@@ -152,7 +168,7 @@ TEST(GroundTruthTest, SilhouetteCentroidMatchesTheRenderedBall) {
 TEST(GroundTruthTest, BallCutByTheBorderOrUnderTheGripperIsPartlyVisible) {
   const Twin& twin = LabTwin();
   Scene scene = twin.EmptyScene();
-  scene.arm_frames.clear();
+  scene.arm.reset();
   // A ball whose centre projects onto the image's left edge: about half of it is in the image.
   Eigen::Vector3d ray;
   ASSERT_TRUE(twin.lens().Unproject({-0.5, 300.0}, &ray));

@@ -32,10 +32,12 @@ double Sdf(const Box& b, const Eigen::Vector3d& p_frame) {
   return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
 }
 double Sdf(const Cylinder& c, const Eigen::Vector3d& p) {
-  const Eigen::Vector3d axis = (c.b - c.a).normalized();
-  const double len = (c.b - c.a).norm();
-  const double along = (p - c.a).dot(axis);
-  const double radial = (p - c.a - along * axis).norm();
+  const Eigen::Vector3d a = c.EndA();
+  const Eigen::Vector3d b = c.EndB();
+  const Eigen::Vector3d axis = (b - a).normalized();
+  const double len = (b - a).norm();
+  const double along = (p - a).dot(axis);
+  const double radial = (p - a - along * axis).norm();
   const Eigen::Vector2d d(radial - c.radius, std::abs(along - 0.5 * len) - 0.5 * len);
   return std::min(std::max(d.x(), d.y()), 0.0) + d.cwiseMax(0.0).norm();
 }
@@ -132,9 +134,7 @@ TEST(RayGeometryTest, CapsuleAgreesWithDistanceFieldMarch) {
 TEST(RayGeometryTest, CylinderAgreesWithDistanceFieldMarch) {
   CheckAgainstMarch<Cylinder>(
       "cylinder", testing::TestSeed() + 2,
-      +[](RandomScene& r) {
-        return Cylinder{r.V(30), r.V(30), r.U(3, 20)};
-      },
+      +[](RandomScene& r) { return Cylinder::Between(r.V(30), r.V(30), r.U(3, 20)); },
       IntersectCylinder);
 }
 
@@ -154,7 +154,7 @@ TEST(RayGeometryTest, RayAlongCapsuleAxisHitsTheCap) {
   ASSERT_TRUE(IntersectCapsule(ray, c, 0, 1e9, &hit));
   EXPECT_NEAR(hit.t, 95.0, kTolMm);
   EXPECT_NEAR(hit.normal.z(), -1.0, kTolMm);
-  const Cylinder cyl{{0, 0, 0}, {0, 0, 50}, 5};
+  const Cylinder cyl = Cylinder::Between({0, 0, 0}, {0, 0, 50}, 5);
   ASSERT_TRUE(IntersectCylinder(ray, cyl, 0, 1e9, &hit));
   EXPECT_NEAR(hit.t, 100.0, kTolMm);
 }
@@ -175,8 +175,9 @@ TEST(RayGeometryTest, BoundingSpheresContainTheirShapes) {
   for (int i = 0; i < 200; ++i) {
     const Capsule c{r.V(30), r.V(30), r.U(1, 10)};
     const Box b{RandomPose(r), Eigen::Vector3d(r.U(1, 20), r.U(1, 20), r.U(1, 20))};
-    const Cylinder y{r.V(30), r.V(30), r.U(1, 10)};
-    const Sphere sc = BoundingSphere(c), sb = BoundingSphere(b), sy = BoundingSphere(y);
+    const Cylinder y = Cylinder::Between(r.V(30), r.V(30), r.U(1, 10));
+    const Sphere sc = cell::BoundingSphere(c), sb = cell::BoundingSphere(b),
+                 sy = cell::BoundingSphere(y);
     for (int k = 0; k < 50; ++k) {
       const Eigen::Vector3d p = r.V(60);
       if (Sdf(c, p) <= 0) {

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/twin.h"
 #include "pickplace/testing/test_support.h"
@@ -36,7 +36,7 @@ TEST(RealDataTest, MatlabPosesPutCornersWhereMatlabFoundThem) {
   ASSERT_TRUE(in) << session;
   const nlohmann::json s = nlohmann::json::parse(in);
 
-  const calib::WorkCell cell = calib::LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   const Twin twin(cell, motion::RobotModel::Load());
   Eigen::Isometry3d board_T_matlab = Eigen::Isometry3d::Identity();
   board_T_matlab.translation() << 0, kMatlabFirstRow * cell.board.square_mm, 0;

@@ -5,8 +5,8 @@
 
 #include <Eigen/Core>
 
-#include "pickplace/calib/camera.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/camera/camera.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/twin.h"
 #include "pickplace/testing/test_support.h"
@@ -19,7 +19,7 @@ inline constexpr bool kSanitized = pickplace::testing::kSanitizedBuild;
 constexpr int Scaled(int n) { return kSanitized ? 1 : n; }
 
 inline const Twin& LabTwin() {
-  static const Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
+  static const Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   return twin;
 }
 
@@ -30,8 +30,8 @@ inline const Twin& SmallTwin() {
   Eigen::VectorXd params(9);
   params << 150, 150, 0.5 * (kW - 1), 0.5 * (kH - 1), -0.25, 0.06, 0.0005, -0.0003, 0;
   static const Twin twin(
-      calib::LoadWorkCell(""), motion::RobotModel::Load(),
-      datasets::TrueLens(calib::Camera(calib::CameraModelType::kPinholeRadtan, kW, kH, params)));
+      cell::LoadWorkCell(""), motion::RobotModel::Load(),
+      datasets::TrueLens(camera::Camera(camera::CameraModelType::kPinholeRadtan, kW, kH, params)));
   return twin;
 }
 

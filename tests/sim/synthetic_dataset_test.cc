@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/datasets/dataset.h"
@@ -84,7 +84,7 @@ TEST_F(SyntheticDatasetTest, CalibrationDatasetReadsBackWithConsistentTruth) {
       }
     }
   }
-  const calib::WorkCell cell = calib::ReadWorkCellFile(dir / d.truth->cell_file);
+  const cell::WorkCell cell = cell::ReadWorkCellFile(dir / d.truth->cell_file);
   EXPECT_TRUE(cell.base_T_camera.isApprox(d.truth->base_T_camera, 1e-12));
 }
 
@@ -116,8 +116,8 @@ TEST_F(SyntheticDatasetTest, RandomScenesVaryLightAndHaveSortedAndTouchingBalls)
   options.touching_fraction = 0.5;
   int off_board = 0, touching = 0, in_bins = 0, set_aside = 0, near_edge = 0;
   double min_light = 10, max_light = 0;
-  const calib::WorkCell& cell = twin.cell();
-  const calib::Board& board = cell.board;
+  const cell::WorkCell& cell = twin.cell();
+  const cell::Board& board = cell.board;
   // The printed sheet: the squares and their white margin, in the board frame [mm].
   const double sheet_lo = -board.square_mm - board.margin_mm;
   const Eigen::Vector2d sheet_hi(board.InnerCols() * board.square_mm + board.margin_mm,
@@ -131,7 +131,7 @@ TEST_F(SyntheticDatasetTest, RandomScenesVaryLightAndHaveSortedAndTouchingBalls)
       const Ball& ball = scene.balls[i];
       if (!cell.IsOverBoard(ball.p_base)) {
         ++off_board;
-        const calib::Bin* bin = cell.FindBin(ball.color);
+        const cell::Bin* bin = cell.FindBin(ball.color);
         if (bin != nullptr && (ball.p_base.head<2>() - bin->center_mm).cwiseAbs().maxCoeff() <
                                   0.5 * bin->size_mm.x()) {
           ++in_bins;
@@ -151,7 +151,7 @@ TEST_F(SyntheticDatasetTest, RandomScenesVaryLightAndHaveSortedAndTouchingBalls)
           const bool on_plate = std::abs(p_board.z() + ball.radius_mm) < 1e-9;
           const bool on_table = std::abs(ball.p_base.z() - cell.table_z_mm - ball.radius_mm) < 1e-9;
           EXPECT_TRUE(on_plate || on_table) << "floating: " << ball.p_base.transpose();
-          for (const calib::Bin& b : cell.bins) {
+          for (const cell::Bin& b : cell.bins) {
             const Eigen::Vector2d from_footprint =
                 (ball.p_base.head<2>() - b.center_mm).cwiseAbs() - 0.5 * b.size_mm.head<2>();
             EXPECT_GE(from_footprint.cwiseMax(0.0).norm(), ball.radius_mm)

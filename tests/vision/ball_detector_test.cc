@@ -35,7 +35,7 @@ constexpr double kMedianErrorPx = 0.3;
 constexpr double kMaxErrorPx = 4.0;
 
 const sim::Twin& LabTwin() {
-  static const sim::Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
+  static const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   return twin;
 }
 
@@ -76,7 +76,7 @@ void ExpectPerfect(const SceneScore& s, double max_error_px = kMaxErrorPx) {
 
 // A ball of `color` resting on the board at board (x, y) [mm].
 sim::Ball OnBoard(const std::string& color, double x_mm, double y_mm) {
-  const calib::WorkCell& cell = LabTwin().cell();
+  const cell::WorkCell& cell = LabTwin().cell();
   const double r = cell.BallRadius(color);
   return {color, r, cell.BallOnBoard(x_mm, y_mm, r), false};
 }
@@ -183,8 +183,8 @@ TEST(BallDetectorTest, BallPartlyHiddenByTheGripper) {
 
 // The lab cell with its red bin where the camera sees into it (the lab cell's bins stand just
 // beyond the image's edges). Bins are neutral plastic with a label strip of their colour.
-calib::WorkCell CellWithBinInView() {
-  calib::WorkCell cell = calib::LoadWorkCell("");
+cell::WorkCell CellWithBinInView() {
+  cell::WorkCell cell = cell::LoadWorkCell("");
   constexpr double kBinSizeMm = 55.0, kBinHeightMm = 30.0, kWallMm = 3.0;
   cell.bins = {{"red", Eigen::Vector2d(-70.0, -130.0),
                 Eigen::Vector3d(kBinSizeMm, kBinSizeMm, kBinHeightMm), kWallMm}};
@@ -196,10 +196,10 @@ calib::WorkCell CellWithBinInView() {
 // view in the lab cell.
 TEST(BallDetectorTest, BallsOffTheBoardAreReportedSeparately) {
   static const sim::Twin twin(CellWithBinInView(), motion::RobotModel::Load());
-  const calib::WorkCell& cell = twin.cell();
+  const cell::WorkCell& cell = twin.cell();
   sim::Scene scene = twin.EmptyScene();
   scene.balls = {OnBoard("green", 100.0, 100.0), OnBoard("yellow", 0.0, 0.0)};
-  const calib::Bin* bin = cell.FindBin("red");
+  const cell::Bin* bin = cell.FindBin("red");
   ASSERT_NE(bin, nullptr);
   const double r = cell.BallRadius("red");
   // Side by side against the far wall (the camera looks in over the wall at base +x).
@@ -344,7 +344,7 @@ TEST(RealImagesTest, CalibrationImagesHaveNoBalls) {
   }
   ASSERT_EQ(paths.size(), static_cast<size_t>(kImagesInSet)) << dir;
   std::sort(paths.begin(), paths.end());
-  const calib::WorkCell cell = calib::LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   const BoardRegion cell_region = BoardRegion::FromWorkCell(cell);
   const calib::CheckerboardDetector corners(cell.board);
   BallDetector detector(Classes());

@@ -21,14 +21,14 @@ Eigen::Vector2d ApplyHomography(const Eigen::Matrix3d& h, const Eigen::Vector2d&
 
 }  // namespace
 
-BoardRegion BoardRegion::FromWorkCell(const calib::WorkCell& cell) {
+BoardRegion BoardRegion::FromWorkCell(const cell::WorkCell& cell) {
   BoardRegion region(cell.board);
   region.cell_ = CellGeometry{cell.camera, cell.base_T_camera.inverse() * cell.base_T_board};
   region.ComputeWhiteSquareCenters(cell.camera.width(), cell.camera.height());
   return region;
 }
 
-std::optional<BoardRegion> BoardRegion::FromCorners(const calib::Board& board,
+std::optional<BoardRegion> BoardRegion::FromCorners(const cell::Board& board,
                                                     const calib::CornerDetection& detection,
                                                     std::string* why) {
   if (static_cast<int>(detection.corners.size()) < kMinHomographyCorners) {

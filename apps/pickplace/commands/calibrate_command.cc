@@ -11,9 +11,9 @@
 #include "../commands.h"
 #include "corner_detector_args.h"
 #include "pickplace/calib/calibration.h"
-#include "pickplace/calib/camera_io.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/calib/cross_validation.h"
+#include "pickplace/camera/camera_io.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/datasets/dataset.h"
@@ -78,7 +78,7 @@ nlohmann::json UncertaintyJson(const calib::ProjectionUncertainty& u) {
 
 nlohmann::json SummaryJson(const calib::CalibrationSummary& s) {
   nlohmann::json j;
-  j["model"] = std::string(calib::CameraModelName(s.model));
+  j["model"] = std::string(camera::CameraModelName(s.model));
   j["termination"] = std::string(calib::CalibrationTerminationName(s.termination));
   j["message"] = s.message;
   j["parameters"] = ParamsJson(s.param_names, s.params);
@@ -149,8 +149,8 @@ std::string QuoteReasons(const std::vector<std::pair<std::string, std::string>>&
 
 void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   calib::CalibrationOptions options;
-  options.model = calib::ParseCameraModelType(a.model);
-  if (!a.opencv_yaml.empty() && options.model == calib::CameraModelType::kScaramuzza) {
+  options.model = camera::ParseCameraModelType(a.model);
+  if (!a.opencv_yaml.empty() && options.model == camera::CameraModelType::kScaramuzza) {
     throw Error(
         "--opencv-yaml: OpenCV has no Scaramuzza model; calibrate with --model kb4 or "
         "--model pinhole to export to OpenCV");
@@ -167,8 +167,8 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("calibration options: " + why);
 
-  std::optional<calib::Board> board;
-  if (!a.board.empty()) board = calib::Board::Parse(a.board);
+  std::optional<cell::Board> board;
+  if (!a.board.empty()) board = cell::Board::Parse(a.board);
   const datasets::Dataset dataset = datasets::OpenDataset(a.dataset, board);
   const calib::CheckerboardDetectorOptions detector_options = ToDetectorOptions(a.detector);
   const calib::CheckerboardDetector detector(dataset.board, detector_options);
@@ -247,7 +247,7 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
                a.model);
 
   calib::CalibrationSummary summary;
-  const std::optional<calib::Camera> camera =
+  const std::optional<camera::Camera> camera =
       calib::Calibrate(dataset.board, size->width, size->height, views, options, &summary);
   if (!camera) {
     throw Error(fmt::format("calibration failed ({}): {}",
@@ -266,8 +266,8 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   const std::string header =
       fmt::format("pickplace calibrate {}: {} images used, RMS {:.4f} px, mean error {:.4f} px",
                   a.dataset, summary.images_used, summary.rms_px, summary.mean_error_px);
-  calib::WriteCameraFile(a.out, *camera, header);
-  if (!a.opencv_yaml.empty()) calib::WriteOpenCvCameraFile(a.opencv_yaml, *camera);
+  camera::WriteCameraFile(a.out, *camera, header);
+  if (!a.opencv_yaml.empty()) camera::WriteOpenCvCameraFile(a.opencv_yaml, *camera);
 
   nlohmann::json report = SummaryJson(summary);
   report["dataset"] = a.dataset;
@@ -372,7 +372,7 @@ void RegisterCalibrateCommand(CLI::App& app, const CommandContext& ctx) {
                   "Dataset folder: dataset.yaml and images, or plain images with --board")
       ->required();
   cmd->add_option("--board", args->board, "Board as ROWSxCOLS@SIZEmm in squares, e.g. 7x10@25mm");
-  cmd->add_option("--model", args->model, "Camera model: " + calib::CameraModelNamesList())
+  cmd->add_option("--model", args->model, "Camera model: " + camera::CameraModelNamesList())
       ->capture_default_str();
   cmd->add_option("--out", args->out, "Camera file to write (YAML)")->required();
   cmd->add_option("--report", args->report, "Report to write (JSON)");

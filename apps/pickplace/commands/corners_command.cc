@@ -53,8 +53,8 @@ void Draw(const cv::Mat& image, const calib::CornerDetection& d, const std::file
 
 void Run(const CornersArgs& a, const CommandContext& ctx) {
   namespace fs = std::filesystem;
-  std::optional<calib::Board> board;
-  if (!a.board.empty()) board = calib::Board::Parse(a.board);
+  std::optional<cell::Board> board;
+  if (!a.board.empty()) board = cell::Board::Parse(a.board);
   // One folder (a dataset), or image files.
   std::vector<std::string> files;
   std::optional<datasets::Dataset> dataset;

@@ -10,7 +10,7 @@
 
 #include "../commands.h"
 #include "pickplace/calib/checkerboard_detector.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/vision/ball_detector.h"
@@ -57,7 +57,7 @@ void WritePng(const std::filesystem::path& path, const cv::Mat& image) {
 
 std::optional<vision::BoardRegion> FindRegion(const DetectArgs& a, const cv::Mat& image) {
   if (!a.cell.empty()) {
-    const calib::WorkCell cell = calib::ReadWorkCellFile(a.cell);
+    const cell::WorkCell cell = cell::ReadWorkCellFile(a.cell);
     if (cell.camera.width() != image.cols || cell.camera.height() != image.rows) {
       throw Error(fmt::format("{}: field 'camera': the camera is {}x{} px but {} is {}x{}", a.cell,
                               cell.camera.width(), cell.camera.height(), a.image, image.cols,
@@ -65,7 +65,7 @@ std::optional<vision::BoardRegion> FindRegion(const DetectArgs& a, const cv::Mat
     }
     return vision::BoardRegion::FromWorkCell(cell);
   }
-  const calib::Board board = calib::Board::Parse(a.board);
+  const cell::Board board = cell::Board::Parse(a.board);
   const calib::CornerDetection corners = calib::CheckerboardDetector(board).Detect(image);
   std::string why = corners.reason;
   if (corners.ok()) {

@@ -8,7 +8,7 @@
 
 #include "../commands.h"
 #include "pickplace/calib/localization.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/board_region.h"
@@ -26,7 +26,7 @@ struct LocateArgs {
 };
 
 void Run(const LocateArgs& a, const CommandContext& ctx) {
-  const calib::WorkCell cell = calib::LoadWorkCell(a.cell);
+  const cell::WorkCell cell = cell::LoadWorkCell(a.cell);
   const cv::Mat image = cv::imread(a.image, cv::IMREAD_COLOR);
   if (image.empty()) throw Error(fmt::format("{}: cannot read the image", a.image));
   if (image.cols != cell.camera.width() || image.rows != cell.camera.height()) {

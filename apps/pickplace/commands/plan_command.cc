@@ -11,12 +11,12 @@
 #include <vector>
 
 #include "../commands.h"
-#include "pickplace/calib/work_cell.h"
-#include "pickplace/calib/work_cell_collision.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
 #include "pickplace/motion/collision_checker.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/motion_plan.h"
 #include "pickplace/motion/planner.h"
@@ -142,9 +142,9 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
   trajectory_options.interpolation = ParseInterpolation(o.interpolation);
 
   const motion::RobotModel model = motion::RobotModel::Load(o.robot_file);
-  const calib::WorkCell cell = calib::LoadWorkCell(o.cell_file);
+  const cell::WorkCell cell = cell::LoadWorkCell(o.cell_file);
   const auto checker =
-      std::make_shared<motion::CollisionChecker>(model, calib::MakeCollisionWorld(cell));
+      std::make_shared<motion::CollisionChecker>(model, motion::MakeCollisionWorld(cell));
   const std::vector<double> from_deg = ParseTriple(o.from, "--from");
   const JointVector q_from = DegVector(from_deg, "--from [deg]");
 

@@ -14,12 +14,12 @@
 #include <optional>
 
 #include "../commands.h"
-#include "pickplace/calib/camera_io.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/calib/joint_refinement.h"
 #include "pickplace/calib/localization.h"
 #include "pickplace/calib/registration.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/camera/camera_io.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/datasets/dataset.h"
@@ -78,7 +78,7 @@ nlohmann::json MatrixJson(const Eigen::MatrixXd& m) {
 // The board's corners in every image of `dir` (labels must be absolute: registration needs to
 // know which corner is which). No image with the board: empty, with the reason in *no_board.
 std::vector<calib::CalibrationView> DetectBoardViews(const datasets::Dataset& dataset,
-                                                     const calib::Camera& camera, int threads,
+                                                     const camera::Camera& camera, int threads,
                                                      nlohmann::json* images_json,
                                                      std::string* no_board) {
   const calib::CheckerboardDetector detector(dataset.board);
@@ -131,7 +131,7 @@ std::vector<calib::CalibrationView> DetectBoardViews(const datasets::Dataset& da
 // is predicted through the registered cell and takes the nearest detection of its colour within
 // kMatchGateRadii of its radius; a detection claimed by two known balls is dropped as ambiguous.
 std::vector<calib::BallObservation> DetectKnownBalls(const std::string& dir,
-                                                     const calib::WorkCell& cell,
+                                                     const cell::WorkCell& cell,
                                                      vision::BallDetector& detector,
                                                      vision::BallDetector& held_detector,
                                                      nlohmann::json* report) {
@@ -217,7 +217,7 @@ std::vector<calib::BallObservation> DetectKnownBalls(const std::string& dir,
 // The intrinsics' covariance from a calibration report (`covariance: {parameters, matrix}`),
 // checked against the camera: same model, same parameters in the same order, a finite symmetric
 // matrix with a non-negative diagonal.
-Eigen::MatrixXd ReadIntrinsicsCovariance(const std::string& path, const calib::Camera& camera) {
+Eigen::MatrixXd ReadIntrinsicsCovariance(const std::string& path, const camera::Camera& camera) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(ReadFileToString(path));
@@ -285,12 +285,12 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
     throw Error("--refine needs --balls: board corners alone do not determine the intrinsics");
   if (!a.calibration_report.empty() && !a.refine)
     throw Error("--calibration-report is the intrinsics prior of --refine; add --refine");
-  calib::WorkCell cell = calib::LoadWorkCell(a.cell);
-  cell.camera = calib::ReadCameraFile(a.camera);
+  cell::WorkCell cell = cell::LoadWorkCell(a.cell);
+  cell.camera = camera::ReadCameraFile(a.camera);
   std::optional<Eigen::MatrixXd> prior;
   if (!a.calibration_report.empty())
     prior = ReadIntrinsicsCovariance(a.calibration_report, cell.camera);
-  cell.radial_correction = calib::RadialCorrection();
+  cell.radial_correction = camera::RadialCorrection();
   const datasets::Dataset dataset = datasets::OpenDataset(a.board_images, cell.board);
   nlohmann::json report;
   nlohmann::json images = nlohmann::json::array();
@@ -357,7 +357,7 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
     options.refine_base_T_board = a.refine_board;
     options.estimate_radial_correction = !a.no_correction;
     calib::JointRefinementSummary js;
-    const std::optional<calib::WorkCell> refined = calib::RefineJointly(cell, data, options, &js);
+    const std::optional<cell::WorkCell> refined = calib::RefineJointly(cell, data, options, &js);
     spdlog::info("register: {}", js.BriefReport());
     report["joint_refinement"] = {
         {"termination", std::string(calib::JointRefinementTerminationName(js.termination))},
@@ -390,7 +390,7 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
     if (prior) {
       // How far the refinement moved each intrinsic, in the calibration's sigmas.
       nlohmann::json shift = nlohmann::json::object();
-      const Eigen::VectorXd before = calib::ReadCameraFile(a.camera).params();
+      const Eigen::VectorXd before = camera::ReadCameraFile(a.camera).params();
       for (int i = 0; i < cell.camera.num_params(); ++i) {
         const double var = (*prior)(i, i);
         shift[cell.camera.ParamName(i)] =
@@ -402,7 +402,7 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
     }
     brief += "\n" + js.BriefReport();
   }
-  calib::WriteWorkCellFile(a.out, cell);
+  cell::WriteWorkCellFile(a.out, cell);
   if (!a.report.empty()) WriteFileAtomically(a.report, report.dump(2) + "\n");
   if (ctx.global->json) {
     PrintJson(report);

@@ -4,9 +4,9 @@
 
 #include "../commands.h"
 #include "pickplace/calib/camera_fit.h"
-#include "pickplace/calib/camera_io.h"
-#include "pickplace/calib/camera_model_type.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/camera/camera_io.h"
+#include "pickplace/camera/camera_model_type.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/embedded_files.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/random.h"
@@ -18,13 +18,13 @@ namespace pickplace::app {
 namespace {
 
 // The built-in camera file of the lab lens for each model.
-std::string BuiltinCameraFor(calib::CameraModelType type) {
+std::string BuiltinCameraFor(camera::CameraModelType type) {
   switch (type) {
-    case calib::CameraModelType::kScaramuzza:
+    case camera::CameraModelType::kScaramuzza:
       return "lab_camera.yaml";
-    case calib::CameraModelType::kKannalaBrandt4:
+    case camera::CameraModelType::kKannalaBrandt4:
       return "lab_camera_kb4.yaml";
-    case calib::CameraModelType::kPinholeRadtan:
+    case camera::CameraModelType::kPinholeRadtan:
       return "lab_camera_pinhole.yaml";
   }
   return "lab_camera.yaml";
@@ -95,16 +95,16 @@ std::string CommandLine(const char* kind, const SynthArgs& a) {
 }
 
 void Run(sim::SyntheticKind kind, const SynthArgs& a, const CommandContext& ctx) {
-  calib::WorkCell cell = calib::LoadWorkCell(a.cell_file);
-  std::optional<calib::Camera> camera;
+  cell::WorkCell cell = cell::LoadWorkCell(a.cell_file);
+  std::optional<camera::Camera> camera;
   if (!a.camera_file.empty()) {
-    camera = calib::ReadCameraFile(a.camera_file);
+    camera = camera::ReadCameraFile(a.camera_file);
   } else if (!a.model.empty()) {
-    const calib::CameraModelType type = calib::ParseCameraModelType(a.model);
+    const camera::CameraModelType type = camera::ParseCameraModelType(a.model);
     if (type == cell.camera.type()) {
       camera = cell.camera;
     } else if (FindBuiltinConfig(BuiltinCameraFor(type))) {
-      camera = calib::LoadCamera("", BuiltinCameraFor(type));
+      camera = camera::LoadCamera("", BuiltinCameraFor(type));
     } else {
       // No stored calibration of the lab lens in this model: fit it to the cell's camera.
       calib::CameraFitSummary fit;
@@ -113,7 +113,7 @@ void Run(sim::SyntheticKind kind, const SynthArgs& a, const CommandContext& ctx)
       spdlog::info("twin lens: {}", fit.BriefReport());
     }
   }
-  const calib::Camera& lens_camera = camera ? *camera : cell.camera;
+  const camera::Camera& lens_camera = camera ? *camera : cell.camera;
   if (lens_camera.width() != cell.camera.width() || lens_camera.height() != cell.camera.height()) {
     spdlog::warn("twin lens is {}x{}, the cell's camera {}x{}", lens_camera.width(),
                  lens_camera.height(), cell.camera.width(), cell.camera.height());

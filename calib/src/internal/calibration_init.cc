@@ -7,7 +7,7 @@
 #include <limits>
 #include <numbers>
 
-#include "pickplace/calib/scaramuzza.h"
+#include "pickplace/camera/scaramuzza.h"
 
 namespace pickplace::calib::internal {
 namespace {
@@ -225,9 +225,9 @@ CentreFit FitForCentre(const std::vector<InitView>& views, const std::vector<int
   }
 
   // Score: reprojection RMS of the Scaramuzza camera with these poses.
-  Scaramuzza<double>::Params params;
+  camera::Scaramuzza<double>::Params params;
   params << fit.poly[0], fit.poly[1], fit.poly[2], fit.poly[3], c.x(), c.y(), 1.0, 0.0, 0.0;
-  const Scaramuzza<double> model(params);
+  const camera::Scaramuzza<double> model(params);
   double sum = 0.0;
   int n = 0;
   for (size_t ci = 0; ci < chosen.size(); ++ci) {
@@ -307,19 +307,20 @@ std::optional<RadialInit> InitializeRadial(const std::vector<InitView>& views, i
   return init;
 }
 
-std::vector<Eigen::VectorXd> InitialModelParams(CameraModelType type, const RadialInit& init,
+std::vector<Eigen::VectorXd> InitialModelParams(camera::CameraModelType type,
+                                                const RadialInit& init,
                                                 const std::vector<InitView>& views) {
   const double cx = init.centre.x(), cy = init.centre.y();
-  if (type == CameraModelType::kScaramuzza) {
+  if (type == camera::CameraModelType::kScaramuzza) {
     Eigen::VectorXd p(9);
     p << init.poly[0], init.poly[1], init.poly[2], init.poly[3], cx, cy, 1.0, 0.0, 0.0;
     return {p};
   }
   // The radial profile of the initial camera, theta(rho) = atan2(rho, f(rho)), sampled up to the
   // farthest corner (within the polynomial's valid range).
-  Scaramuzza<double>::Params sp;
+  camera::Scaramuzza<double>::Params sp;
   sp << init.poly[0], init.poly[1], init.poly[2], init.poly[3], cx, cy, 1.0, 0.0, 0.0;
-  const Scaramuzza<double> scaramuzza(sp);
+  const camera::Scaramuzza<double> scaramuzza(sp);
   double rho_max = 0.0;
   for (const InitView& v : views) {
     for (const Eigen::Vector2d& px : v.pixels)
@@ -335,7 +336,7 @@ std::vector<Eigen::VectorXd> InitialModelParams(CameraModelType type, const Radi
     profile.emplace_back(std::atan2(rho, f), rho);
   }
   // rho = sum_i g_i basis_i(theta) by linear least squares; the basis depends on the model.
-  const bool kb4 = type == CameraModelType::kKannalaBrandt4;
+  const bool kb4 = type == camera::CameraModelType::kKannalaBrandt4;
   const int max_terms = kb4 ? 5 : 4;
   std::vector<Eigen::VectorXd> out;
   for (int n = 1; n <= max_terms; ++n) {

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "pickplace/calib/camera_model_type.h"
+#include "pickplace/camera/camera_model_type.h"
 
 namespace pickplace::calib::internal {
 
@@ -45,7 +45,8 @@ std::optional<RadialInit> InitializeRadial(const std::vector<InitView>& views, i
 // Parameters of `type` fitted (linearly) to the radial profile of the initial camera, one set
 // per number of radial coefficients (high-order fits can fold over where the corners are sparse;
 // the caller keeps the set that reprojects best). Empty when every fit is degenerate.
-std::vector<Eigen::VectorXd> InitialModelParams(CameraModelType type, const RadialInit& init,
+std::vector<Eigen::VectorXd> InitialModelParams(camera::CameraModelType type,
+                                                const RadialInit& init,
                                                 const std::vector<InitView>& views);
 
 }  // namespace pickplace::calib::internal

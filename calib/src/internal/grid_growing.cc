@@ -75,7 +75,7 @@ double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return a.x() * b.y() - a.y() * b.x();
 }
 
-bool FitsBoard(int w, int h, const Board& board) {
+bool FitsBoard(int w, int h, const cell::Board& board) {
   return (w <= board.InnerCols() && h <= board.InnerRows()) ||
          (w <= board.InnerRows() && h <= board.InnerCols());
 }
@@ -87,7 +87,7 @@ int ExpectedPolarity(int polarity_00, int i, int j) {
 class GridGrower {
  public:
   GridGrower(const std::vector<SaddleCandidate>& candidates, const CandidateIndex& index,
-             const cv::Mat& smoothed, const Board& board,
+             const cv::Mat& smoothed, const cell::Board& board,
              const CheckerboardDetectorOptions& options, std::vector<int>* owner)
       : candidates_(candidates),
         index_(index),
@@ -488,7 +488,7 @@ class GridGrower {
   const std::vector<SaddleCandidate>& candidates_;
   const CandidateIndex& index_;
   const cv::Mat& smoothed_;
-  const Board& board_;
+  const cell::Board& board_;
   const CheckerboardDetectorOptions& options_;
   std::vector<int>& owner_;
   const double tolerance_;
@@ -540,7 +540,7 @@ double LineAngle(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 }
 
 std::vector<GrownGrid> GrowGrids(const std::vector<SaddleCandidate>& candidates,
-                                 const cv::Mat& smoothed, const Board& board,
+                                 const cv::Mat& smoothed, const cell::Board& board,
                                  const CheckerboardDetectorOptions& options) {
   const CandidateIndex index(candidates, smoothed.cols, smoothed.rows);
   std::vector<int> owner(candidates.size(), -1);

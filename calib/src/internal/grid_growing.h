@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "corner_grid.h"
-#include "pickplace/calib/board.h"
 #include "pickplace/calib/checkerboard_detector.h"
+#include "pickplace/cell/board.h"
 #include "saddle_candidates.h"
 
 namespace pickplace::calib::internal {
@@ -27,7 +27,7 @@ struct GrownGrid {
 // right-handed in the image (i to the right of j when x points right and y down), like the
 // board's own axes seen from the front, and no grid extends beyond the board's size.
 std::vector<GrownGrid> GrowGrids(const std::vector<SaddleCandidate>& candidates,
-                                 const cv::Mat& smoothed, const Board& board,
+                                 const cv::Mat& smoothed, const cell::Board& board,
                                  const CheckerboardDetectorOptions& options);
 
 // A grid from corners found by another detector, ordered row by row (`cols` per row), made

@@ -135,7 +135,7 @@ Eigen::Matrix2i Rotation(int quarter_turns) {
 
 }  // namespace
 
-GridLabelling LabelGrid(const GrownGrid& g, const cv::Mat& smoothed, const Board& board) {
+GridLabelling LabelGrid(const GrownGrid& g, const cv::Mat& smoothed, const cell::Board& board) {
   GridLabelling out;
   const CornerGrid& grid = g.grid;
   Eigen::Vector2i mn, mx;

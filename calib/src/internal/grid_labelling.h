@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "grid_growing.h"
-#include "pickplace/calib/board.h"
+#include "pickplace/cell/board.h"
 
 namespace pickplace::calib::internal {
 
@@ -31,6 +31,6 @@ struct GridLabelling {
   std::array<SideEvidence, 4> sides{};
 };
 
-GridLabelling LabelGrid(const GrownGrid& grid, const cv::Mat& smoothed, const Board& board);
+GridLabelling LabelGrid(const GrownGrid& grid, const cv::Mat& smoothed, const cell::Board& board);
 
 }  // namespace pickplace::calib::internal

@@ -43,10 +43,10 @@ Posed ToFcl(const Shape& shape) {
       return {std::make_shared<fcl::Capsuled>(c.radius, (c.b - c.a).norm()), AlongZ(c.a, c.b)};
     }
     Posed operator()(const Box& b) const {
-      return {std::make_shared<fcl::Boxd>(2.0 * b.half_size), b.base_T_box};
+      return {std::make_shared<fcl::Boxd>(2.0 * b.half_size), b.frame_T_box};
     }
     Posed operator()(const Cylinder& c) const {
-      return {std::make_shared<fcl::Cylinderd>(c.radius, 2.0 * c.half_length), c.base_T_cylinder};
+      return {std::make_shared<fcl::Cylinderd>(c.radius, 2.0 * c.half_length), c.frame_T_cylinder};
     }
     Posed operator()(const HalfSpace&) const { return {}; }
   };

@@ -26,33 +26,33 @@ struct SegmentSupport {
 };
 
 struct BoxSupport {
-  const Eigen::Isometry3d* base_T_box;
+  const Eigen::Isometry3d* frame_T_box;
   Eigen::Vector3d half_size;
   Eigen::Vector3d Support(const Eigen::Vector3d& d) const {
-    const Eigen::Vector3d local = base_T_box->linear().transpose() * d;
+    const Eigen::Vector3d local = frame_T_box->linear().transpose() * d;
     const Eigen::Vector3d corner(local.x() >= 0.0 ? half_size.x() : -half_size.x(),
                                  local.y() >= 0.0 ? half_size.y() : -half_size.y(),
                                  local.z() >= 0.0 ? half_size.z() : -half_size.z());
-    return *base_T_box * corner;
+    return *frame_T_box * corner;
   }
-  Eigen::Vector3d Center() const { return base_T_box->translation(); }
+  Eigen::Vector3d Center() const { return frame_T_box->translation(); }
 };
 
 struct CylinderSupport {
-  const Eigen::Isometry3d* base_T_cylinder;
+  const Eigen::Isometry3d* frame_T_cylinder;
   double radius;
   double half_length;
   Eigen::Vector3d Support(const Eigen::Vector3d& d) const {
-    const Eigen::Vector3d local = base_T_cylinder->linear().transpose() * d;
+    const Eigen::Vector3d local = frame_T_cylinder->linear().transpose() * d;
     const double radial = std::hypot(local.x(), local.y());
     Eigen::Vector3d p(0.0, 0.0, local.z() >= 0.0 ? half_length : -half_length);
     if (radial > 0.0) {
       p.x() = radius * local.x() / radial;
       p.y() = radius * local.y() / radial;
     }
-    return *base_T_cylinder * p;
+    return *frame_T_cylinder * p;
   }
-  Eigen::Vector3d Center() const { return base_T_cylinder->translation(); }
+  Eigen::Vector3d Center() const { return frame_T_cylinder->translation(); }
 };
 
 struct GjkResult {

@@ -57,6 +57,9 @@ class SceneGeometry {
 
  private:
   int Add(Primitive p);
+  // Adds a solid given in the base frame.
+  void AddSolid(const cell::Shape& base_shape, const Eigen::Isometry3d& camera_T_base,
+                Surface surface, const Eigen::Vector3d& albedo);
   bool HitPlate(const Ray& ray, double t_min, double t_max, SurfaceHit* hit) const;
 
   const Scene* scene_;

@@ -27,10 +27,10 @@
 #include <string_view>
 #include <vector>
 
-#include "pickplace/calib/board.h"
-#include "pickplace/calib/camera.h"
-#include "pickplace/calib/camera_model_type.h"
 #include "pickplace/calib/checkerboard_detector.h"
+#include "pickplace/camera/camera.h"
+#include "pickplace/camera/camera_model_type.h"
+#include "pickplace/cell/board.h"
 
 namespace pickplace::calib {
 
@@ -44,7 +44,7 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 std::string_view RobustLossName(RobustLoss loss);
 
 struct CalibrationOptions {
-  CameraModelType model = CameraModelType::kKannalaBrandt4;
+  camera::CameraModelType model = camera::CameraModelType::kKannalaBrandt4;
   // Parameters held at their initial values, by name ("cx", "k4", "c", ...). Unset: the model's
   // defaults (Scaramuzza fixes the stretch c, d, e at identity, as MATLAB does unless asked to
   // estimate the alignment; the others fix nothing).
@@ -139,7 +139,7 @@ struct ProjectionUncertainty {
 struct CalibrationSummary {
   CalibrationTermination termination = CalibrationTermination::kInitFailed;
   std::string message;
-  CameraModelType model = CameraModelType::kKannalaBrandt4;
+  camera::CameraModelType model = camera::CameraModelType::kKannalaBrandt4;
   std::vector<std::string> param_names;
   Eigen::VectorXd params;            // the result
   Eigen::VectorXd param_sigmas;      // standard deviations (0 for fixed parameters)
@@ -179,7 +179,7 @@ struct CalibrationSummary {
 // in_board_region). Calibrate() uses it with the cells its corners cover; a comparison fitting its
 // rotation over another region recomputes it with that region. Throws pickplace::Error when the
 // sizes do not match.
-ProjectionUncertainty ComputeProjectionUncertainty(const Camera& camera,
+ProjectionUncertainty ComputeProjectionUncertainty(const camera::Camera& camera,
                                                    const Eigen::MatrixXd& param_covariance,
                                                    int cols, int rows,
                                                    const std::vector<char>& rotation_region);
@@ -191,8 +191,9 @@ double LargestSigma(const Eigen::Matrix2d& covariance);
 // succeeded (summary->ok()), nullopt with the reason in *summary otherwise. Throws
 // pickplace::Error for invalid options or views (a corner id outside the board, a non-finite
 // pixel, a non-positive image size).
-std::optional<Camera> Calibrate(const Board& board, int width_px, int height_px,
-                                const std::vector<CalibrationView>& views,
-                                const CalibrationOptions& options, CalibrationSummary* summary);
+std::optional<camera::Camera> Calibrate(const cell::Board& board, int width_px, int height_px,
+                                        const std::vector<CalibrationView>& views,
+                                        const CalibrationOptions& options,
+                                        CalibrationSummary* summary);
 
 }  // namespace pickplace::calib

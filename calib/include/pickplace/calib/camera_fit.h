@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "pickplace/calib/camera.h"
+#include "pickplace/camera/camera.h"
 
 namespace pickplace::calib {
 
@@ -47,7 +47,7 @@ struct CameraFitSummary {
 // The camera of model `target` closest to `source` (same image size). Throws pickplace::Error for
 // invalid options; an unusable fit is reported in the summary (termination kFailed) and the
 // returned camera is then the initial guess.
-Camera FitCameraModel(const Camera& source, CameraModelType target, const CameraFitOptions& options,
-                      CameraFitSummary* summary);
+camera::Camera FitCameraModel(const camera::Camera& source, camera::CameraModelType target,
+                              const CameraFitOptions& options, CameraFitSummary* summary);
 
 }  // namespace pickplace::calib

@@ -24,8 +24,8 @@
 #include <string_view>
 #include <vector>
 
-#include "pickplace/calib/board.h"
 #include "pickplace/calib/corner_refinement.h"
+#include "pickplace/cell/board.h"
 
 namespace pickplace::calib {
 
@@ -124,17 +124,17 @@ struct CornerDetection {
 class CheckerboardDetector {
  public:
   // Throws pickplace::Error when the board or the options are invalid.
-  explicit CheckerboardDetector(const Board& board,
+  explicit CheckerboardDetector(const cell::Board& board,
                                 const CheckerboardDetectorOptions& options = {});
 
   // Any 8-bit image: grey, BGR or BGRA. Thread-safe (const, no shared state).
   CornerDetection Detect(const cv::Mat& image) const;
 
-  const Board& board() const { return board_; }
+  const cell::Board& board() const { return board_; }
   const CheckerboardDetectorOptions& options() const { return options_; }
 
  private:
-  Board board_;
+  cell::Board board_;
   CheckerboardDetectorOptions options_;
 };
 

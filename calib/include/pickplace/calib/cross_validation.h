@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "pickplace/calib/calibration.h"
-#include "pickplace/calib/camera.h"
+#include "pickplace/camera/camera.h"
 
 namespace pickplace::calib {
 
@@ -32,8 +32,8 @@ struct ProjectionDifference {
 // selects the cells the rotation is fitted on and the region figures are taken over; without it
 // the whole image is used. With fit_rotation false the frames are taken as identical. Throws
 // pickplace::Error when the image sizes differ or the grid is smaller than 2x2.
-ProjectionDifference CompareCameras(const Camera& a, const Camera& b, int cols, int rows,
-                                    const std::vector<char>* region = nullptr,
+ProjectionDifference CompareCameras(const camera::Camera& a, const camera::Camera& b, int cols,
+                                    int rows, const std::vector<char>* region = nullptr,
                                     bool fit_rotation = true);
 
 enum class CrossValidationSplit { kOddEven };
@@ -44,7 +44,7 @@ CrossValidationSplit ParseCrossValidationSplit(std::string_view name);
 struct CrossValidationResult {
   CalibrationSummary first;   // images 0, 2, 4, ... (the "odd" ones counting from 1)
   CalibrationSummary second;  // images 1, 3, 5, ...
-  std::optional<Camera> first_camera, second_camera;
+  std::optional<camera::Camera> first_camera, second_camera;
   std::optional<ProjectionDifference> difference;  // when both calibrations succeeded
   // Per grid pixel: the standard deviation of the difference in its worst direction, from the sum
   // of the halves' projection covariances with the rotation taken out over the compared region
@@ -58,7 +58,7 @@ struct CrossValidationResult {
 
 // Calibrates each half with `options` (uncertainty on) and compares them over the union of their
 // board regions.
-CrossValidationResult CrossValidate(const Board& board, int width_px, int height_px,
+CrossValidationResult CrossValidate(const cell::Board& board, int width_px, int height_px,
                                     const std::vector<CalibrationView>& views,
                                     const CalibrationOptions& options,
                                     CrossValidationSplit split = CrossValidationSplit::kOddEven);

@@ -28,8 +28,8 @@
 #include <vector>
 
 #include "pickplace/calib/calibration.h"
-#include "pickplace/calib/radial_correction.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/camera/radial_correction.h"
+#include "pickplace/cell/work_cell.h"
 
 namespace pickplace::calib {
 
@@ -134,8 +134,9 @@ struct JointRefinementSummary {
 // starting point; the rest is copied) and returns the refined cell, or nullopt with the reason in
 // *summary. Throws pickplace::Error for invalid options or data (a corner id outside the board,
 // a non-finite pixel or position, a prior of the wrong size), naming the observation.
-std::optional<WorkCell> RefineJointly(const WorkCell& initial, const JointRefinementData& data,
-                                      const JointRefinementOptions& options,
-                                      JointRefinementSummary* summary);
+std::optional<cell::WorkCell> RefineJointly(const cell::WorkCell& initial,
+                                            const JointRefinementData& data,
+                                            const JointRefinementOptions& options,
+                                            JointRefinementSummary* summary);
 
 }  // namespace pickplace::calib

@@ -18,9 +18,9 @@
 #include <string>
 #include <string_view>
 
-#include "pickplace/calib/camera.h"
-#include "pickplace/calib/radial_correction.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/camera/camera.h"
+#include "pickplace/camera/radial_correction.h"
+#include "pickplace/cell/work_cell.h"
 
 namespace pickplace::calib {
 
@@ -61,11 +61,11 @@ struct BallLocation {
 // The camera plus its radial correction: camera-frame points <-> observed pixels.
 class CorrectedCamera {
  public:
-  CorrectedCamera(Camera camera, RadialCorrection correction)
+  CorrectedCamera(camera::Camera camera, camera::RadialCorrection correction)
       : camera_(std::move(camera)), correction_(std::move(correction)) {}
 
-  const Camera& camera() const { return camera_; }
-  const RadialCorrection& correction() const { return correction_; }
+  const camera::Camera& camera() const { return camera_; }
+  const camera::RadialCorrection& correction() const { return correction_; }
   bool Project(const Eigen::Vector3d& p_camera, Eigen::Vector2d* pixel) const;
   bool Unproject(const Eigen::Vector2d& pixel, Eigen::Vector3d* ray) const;
   // Area centroid of the silhouette of a sphere (centre in the camera frame, radius [mm]) with
@@ -75,8 +75,8 @@ class CorrectedCamera {
                           Eigen::Vector2d* centroid_px) const;
 
  private:
-  Camera camera_;
-  RadialCorrection correction_;
+  camera::Camera camera_;
+  camera::RadialCorrection correction_;
 };
 
 class BallLocalizer {
@@ -85,7 +85,7 @@ class BallLocalizer {
   BallLocalizer(CorrectedCamera camera, const Eigen::Isometry3d& base_T_camera,
                 const Eigen::Isometry3d& base_T_board, const LocalizationOptions& options = {});
   // From a work cell (its camera, poses and radial correction).
-  explicit BallLocalizer(const WorkCell& cell, const LocalizationOptions& options = {});
+  explicit BallLocalizer(const cell::WorkCell& cell, const LocalizationOptions& options = {});
 
   // The centre of a ball of `radius_mm` resting on the board whose silhouette centroid is at
   // `centroid_px`. Throws pickplace::Error for a non-finite pixel or radius.

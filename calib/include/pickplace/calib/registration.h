@@ -23,10 +23,10 @@
 #include <string_view>
 #include <vector>
 
-#include "pickplace/calib/board.h"
 #include "pickplace/calib/calibration.h"
-#include "pickplace/calib/camera.h"
 #include "pickplace/calib/checkerboard_detector.h"
+#include "pickplace/camera/camera.h"
+#include "pickplace/cell/board.h"
 
 namespace pickplace::calib {
 
@@ -95,14 +95,16 @@ struct RegistrationSummary {
 
 // Board pose in one image by PnP for any camera model; nullopt with *why when fewer than 4
 // corners have rays in front of the camera or the solver fails. The labels must be absolute.
-std::optional<Eigen::Isometry3d> EstimateBoardPose(const Camera& camera, const Board& board,
+std::optional<Eigen::Isometry3d> EstimateBoardPose(const camera::Camera& camera,
+                                                   const cell::Board& board,
                                                    const std::vector<CornerObservation>& corners,
                                                    std::string* why);
 
 // base_T_camera from images of the board at base_T_board taken by the fixed camera. Returns
 // nullopt with the reason in *summary when it fails. Throws pickplace::Error for invalid options,
 // a corner id outside the board or a non-finite pixel (naming the image).
-std::optional<Eigen::Isometry3d> RegisterCamera(const Camera& camera, const Board& board,
+std::optional<Eigen::Isometry3d> RegisterCamera(const camera::Camera& camera,
+                                                const cell::Board& board,
                                                 const Eigen::Isometry3d& base_T_board,
                                                 const std::vector<CalibrationView>& views,
                                                 const RegistrationOptions& options,

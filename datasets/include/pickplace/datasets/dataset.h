@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "pickplace/calib/board.h"
+#include "pickplace/cell/board.h"
 #include "pickplace/datasets/true_lens.h"
 
 namespace pickplace::datasets {
@@ -75,7 +75,7 @@ struct CameraTruth {
 
 struct Dataset {
   std::filesystem::path dir;
-  calib::Board board;
+  cell::Board board;
   std::vector<DatasetImage> images;
   std::string description;
   std::string generator;                      // how it was made, e.g. the synth command line
@@ -90,7 +90,7 @@ struct Dataset {
 // required. With both a manifest and `board`, they must agree. Throws pickplace::Error naming the
 // file and field for a malformed manifest, a missing folder, or a folder with no images.
 Dataset OpenDataset(const std::filesystem::path& dir,
-                    const std::optional<calib::Board>& board = std::nullopt);
+                    const std::optional<cell::Board>& board = std::nullopt);
 Dataset ReadManifest(const std::filesystem::path& manifest_path);
 // Writes dir/dataset.yaml atomically (the images are written by whoever made them).
 void WriteManifest(const Dataset& dataset);

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "pickplace/calib/camera.h"
+#include "pickplace/camera/camera.h"
 
 namespace pickplace::datasets {
 
@@ -29,7 +29,7 @@ struct LensResidual {
 class TrueLens {
  public:
   // Throws pickplace::Error when the residual is invalid.
-  explicit TrueLens(calib::Camera camera, LensResidual residual = {});
+  explicit TrueLens(camera::Camera camera, LensResidual residual = {});
 
   // The model's projection followed by the residual; false outside the model's domain.
   bool Project(const Eigen::Vector3d& p_camera, Eigen::Vector2d* pixel) const;
@@ -39,13 +39,13 @@ class TrueLens {
     return camera_.IsInImage(pixel, border_px);
   }
 
-  const calib::Camera& camera() const { return camera_; }
+  const camera::Camera& camera() const { return camera_; }
   const LensResidual& residual() const { return residual_; }
   int width() const { return camera_.width(); }
   int height() const { return camera_.height(); }
 
  private:
-  calib::Camera camera_;
+  camera::Camera camera_;
   LensResidual residual_;
 };
 

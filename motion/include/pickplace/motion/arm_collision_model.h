@@ -22,7 +22,7 @@
 
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/robot_model.h"
-#include "pickplace/motion/shapes.h"
+#include "pickplace/motion/shape_distance.h"
 
 namespace pickplace::motion {
 

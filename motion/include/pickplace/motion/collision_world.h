@@ -12,7 +12,8 @@
 #include <string_view>
 #include <vector>
 
-#include "pickplace/motion/shapes.h"
+#include "pickplace/cell/work_cell.h"
+#include "pickplace/motion/shape_distance.h"
 
 namespace pickplace::motion {
 
@@ -40,5 +41,9 @@ struct CollisionWorld {
   int Find(std::string_view name) const;
   int size() const { return static_cast<int>(objects.size()); }
 };
+
+// The cell's solids (cell::CellSolids) as a world: the table, the plate and the bins' parts as
+// fixtures, the obstacles as obstacles.
+CollisionWorld MakeCollisionWorld(const cell::WorkCell& cell);
 
 }  // namespace pickplace::motion

@@ -2,7 +2,7 @@
 // queries in that cell plus per-query obstacles (balls, a box someone put down): Lazy PRM (Bohlin
 // & Kavraki 2000) with the static part certified in advance.
 //
-//   const CollisionChecker cell_checker(model, calib::MakeCollisionWorld(cell));
+//   const CollisionChecker cell_checker(model, motion::MakeCollisionWorld(cell));
 //   RoadmapSummary summary;
 //   std::shared_ptr<const Roadmap> roadmap = Roadmap::Build(cell_checker, {}, &summary);
 //   spdlog::info("{}", summary.BriefReport());     // "roadmap: 3000 nodes, 17342 edges, 0.41 s"

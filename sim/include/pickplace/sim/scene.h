@@ -10,7 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
+#include "pickplace/motion/arm_collision_model.h"
 
 namespace pickplace::sim {
 
@@ -58,37 +59,20 @@ struct Appearance {
       {"blue", {0.04, 0.12, 0.55}},   {"purple", {0.30, 0.06, 0.42}}};
 };
 
-// The arm's shape around its kinematic frames (DH frames T0..T4; T4's x runs along the forearm
-// and its z is the horizontal joint axis): a column from T0 to T2, capsules along the two links, a
-// gripper housing behind the tool point and two jaws on either side of it along T4's z. Sizes
-// follow the lab arm's look in the real images (dark servo housings, a large gripper).
-struct ArmShape {
-  double column_radius_mm = 38.0;                     // base column from T0 to T2 [mm]
-  double link_radius_mm = 17.0;                       // upper arm and forearm capsules [mm]
-  Eigen::Vector3d housing_size_mm{46.0, 60.0, 58.0};  // gripper housing along T4's x, y, z [mm]
-  double housing_offset_mm = -34.0;  // housing centre along T4's x from the tool point [mm]
-  Eigen::Vector3d jaw_size_mm{34.0, 30.0, 6.0};  // one jaw along T4's x, y, z [mm]
-  double jaw_gap_mm = 21.0;                      // distance between the jaws' inner faces [mm]
-
-  // A held ball's centre: the tool point (T4's origin).
-  static Eigen::Vector3d HeldBallCenter(const Eigen::Isometry3d& base_T_tool) {
-    return base_T_tool.translation();
-  }
-};
-
 struct Scene {
   // The cell as it stands: the board at the cell's base_T_board, no balls, no arm.
-  explicit Scene(calib::WorkCell work_cell)
+  explicit Scene(cell::WorkCell work_cell)
       : cell(std::move(work_cell)), base_T_board(cell.base_T_board) {}
 
-  calib::WorkCell cell;
+  cell::WorkCell cell;
   Eigen::Isometry3d base_T_board = Eigen::Isometry3d::Identity();  // this image's board pose
   std::vector<Ball> balls;
   std::optional<Eigen::Vector3d> joint_angles;  // the arm's joint angles when it is drawn [rad]
-  std::vector<Eigen::Isometry3d> arm_frames;    // base_T_T0 .. base_T_T4 from the kinematics
+  // The arm's bodies at joint_angles, as the planner checks them (motion::ArmCollisionModel: the
+  // robot file's collision volumes); the renderer draws the column, the links and the gripper.
+  std::optional<motion::PosedArm> arm;
   Lighting lighting;
   Appearance appearance;
-  ArmShape arm;
 };
 
 }  // namespace pickplace::sim

@@ -17,18 +17,18 @@
 #include <string>
 #include <vector>
 
-#include "pickplace/calib/board.h"
 #include "pickplace/calib/checkerboard_detector.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/board.h"
+#include "pickplace/cell/work_cell.h"
 
 namespace pickplace::vision {
 
 class BoardRegion {
  public:
   // From the work cell; the camera must have the image's size.
-  static BoardRegion FromWorkCell(const calib::WorkCell& cell);
+  static BoardRegion FromWorkCell(const cell::WorkCell& cell);
   // From detected corners (at least 4, not all on a line); nullopt with *why otherwise.
-  static std::optional<BoardRegion> FromCorners(const calib::Board& board,
+  static std::optional<BoardRegion> FromCorners(const cell::Board& board,
                                                 const calib::CornerDetection& detection,
                                                 std::string* why);
 
@@ -43,19 +43,19 @@ class BoardRegion {
   // Image positions of the centres of the board's white squares that are in the image (some may
   // be covered by balls or the arm; the white balance rejects those) [px].
   const std::vector<Eigen::Vector2d>& white_square_centers_px() const { return white_px_; }
-  const calib::Board& board() const { return board_; }
+  const cell::Board& board() const { return board_; }
   bool from_work_cell() const { return cell_.has_value(); }
 
  private:
-  explicit BoardRegion(calib::Board board) : board_(board) {}
+  explicit BoardRegion(cell::Board board) : board_(board) {}
   // Image of board-frame point (x, y, z); false when it does not project.
   bool ProjectBoardPoint(const Eigen::Vector3d& p_board, Eigen::Vector2d* pixel) const;
   void ComputeWhiteSquareCenters(int width_px, int height_px);
 
-  calib::Board board_;
+  cell::Board board_;
   // Exact geometry (from a work cell).
   struct CellGeometry {
-    calib::Camera camera;
+    camera::Camera camera;
     Eigen::Isometry3d camera_T_board;
   };
   std::optional<CellGeometry> cell_;
