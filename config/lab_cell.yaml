@@ -1,9 +1,9 @@
 # The lab work cell (WPI RBE3001 setup) in the robot's base frame: the twin renders it, the
 # planner avoids it, registration and localization start from it. Lengths in mm, poses as 4x4
-# rows (p_base = base_T_x * p_x). Read by calib::ReadWorkCell (calib/work_cell.h).
+# rows (p_base = base_T_x * p_x). Read by cell::ReadWorkCell (cell/work_cell.h).
 version: 2
 
-# The printed 7 x 10 board of 25 mm squares. Board frame (calib/board.h): origin at the first
+# The printed 7 x 10 board of 25 mm squares. Board frame (cell/board.h): origin at the first
 # inner corner of the FULL board, x along its 10-square side, y along its 7-square side, z into
 # the board. The real sheet's margins are uneven (about 8 mm left/top, 25 mm right/bottom, where
 # the logo is); 15 mm everywhere is the closest uniform margin.
@@ -64,7 +64,7 @@ ball_radius_mm: {default: 10, red: 10, orange: 10, yellow: 10, green: 10, blue: 
 # sheet at +y. 32 mm bins with 2 mm walls leave a 28 mm opening for a 20 mm ball; they stand 1 mm
 # apart, the first of each row at ~80 deg bearing (10 deg inside J1's limit). The file format
 # stands bins on the table, so the +y bins, 24 mm tall on the 6 mm plate, are written as 30 mm
-# from the table: every rim is at base z = 24. Checked in tests/calib/work_cell_collision_test.cc:
+# from the table: every rim is at base z = 24. Checked in tests/motion/collision_world_test.cc:
 # a held ball released 20 mm above each rim is reached by the pick-and-place primitives with a
 # collision-free plan, the descent at least 9 deg inside every joint limit and 13 mm beyond the
 # clearance margin. The camera sees the board, not these strips: the bins lie just beyond the

@@ -120,7 +120,7 @@ double InkFraction(const std::array<Eigen::Vector2d, 4>& quad, const cell::Board
   const double total = ClippedArea(quad, lo.x(), hi.x(), lo.y(), hi.y());
   if (!(total > 0.0)) return board.IsBlackAt(lo.x(), lo.y()) ? 1.0 : 0.0;
   double ink = 0.0;
-  // Square (c, r) spans x in [(c - 1) s, c s] and y in [(r - 1) s, r s] (calib/board.h).
+  // Square (c, r) spans x in [(c - 1) s, c s] and y in [(r - 1) s, r s] (cell/board.h).
   for (int c = static_cast<int>(std::floor(lo.x() / s)) + 1;
        c <= static_cast<int>(std::floor(hi.x() / s)) + 1; ++c) {
     for (int r = static_cast<int>(std::floor(lo.y() / s)) + 1;

@@ -1,10 +1,10 @@
 // What the arm must not touch, as convex shapes in the base frame: the table, the board's plate,
-// the bins, fixed obstacles (camera mast, walls) and the balls on the board. Plain data; the
-// conversion from a work-cell file lives on the calib side (calib/work_cell_collision.h).
+// the bins, fixed obstacles (camera mast, walls) and the balls on the board. MakeCollisionWorld
+// builds it from the cell's solids (cell/cell_solids.h), the same ones the twin draws; balls are
+// added by whoever knows where they are.
 //
-//   CollisionWorld world;
-//   world.Add("table", ObjectKind::kTable, HalfSpace{Eigen::Vector3d::UnitZ(), -6.0});
-//   const int ball = world.AddBall("ball 3 (red)", p_ball, 10.0);
+//   CollisionWorld world = MakeCollisionWorld(cell);
+//   const int ball = world.AddBall("ball 3 (red)", p_ball, cell.BallRadius("red"));
 //   CollisionChecker checker(model, world);     // collision_checker.h
 #pragma once
 
