@@ -3,9 +3,10 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <fmt/format.h>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
-#include <fmt/format.h>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -14,18 +15,46 @@
 
 namespace pickplace {
 
-void WriteFileAtomically(const std::filesystem::path& path, std::span<const unsigned char> bytes) {
-  namespace fs = std::filesystem;
+namespace {
+
+namespace fs = std::filesystem;
+
+// Temporary names are short and independent of the target's (a target name near the file
+// system's limit must still work), unique per process and call, and hidden.
+fs::path TemporaryName(const fs::path& dir) {
+  static std::atomic<unsigned> counter{0};
+  std::random_device rd;
+  return dir / fmt::format(".pickplace-{}-{}-{:08x}.tmp", getpid(), counter++, rd());
+}
+
+}  // namespace
+
+OutputTransaction::~OutputTransaction() {
+  for (const Staged& s : staged_) ::unlink(s.temporary.c_str());
+}
+
+void OutputTransaction::Stage(const fs::path& path, std::string_view contents) {
+  Stage(path, std::span<const unsigned char>(
+                  reinterpret_cast<const unsigned char*>(contents.data()), contents.size()));
+}
+
+void OutputTransaction::Stage(const fs::path& path, std::span<const unsigned char> bytes) {
+  if (path.empty()) throw Error("output file name is empty");
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) {
     throw Error(fmt::format("{}: cannot write: directory '{}' does not exist", path.string(),
                             dir.string()));
   }
-  // The temporary name is unique per process and call, in the target's directory so that the
-  // final rename stays on one file system.
-  std::random_device rd;
-  const fs::path tmp = dir / fmt::format(".{}.tmp.{}.{:08x}", path.filename().string(), getpid(), rd());
+  if (fs::is_directory(path, ec)) {
+    throw Error(fmt::format("{}: cannot write: is a directory", path.string()));
+  }
+  for (const Staged& s : staged_) {
+    if (fs::weakly_canonical(s.target, ec) == fs::weakly_canonical(path, ec)) {
+      throw Error(fmt::format("{}: named for two outputs of one command", path.string()));
+    }
+  }
+  const fs::path tmp = TemporaryName(dir);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) {
     throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(errno)));
@@ -47,17 +76,36 @@ void WriteFileAtomically(const std::filesystem::path& path, std::span<const unsi
     ::unlink(tmp.c_str());
     throw Error(fmt::format("{}: write failed: {}", path.string(), std::strerror(err)));
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    ::unlink(tmp.c_str());
-    throw Error(fmt::format("{}: cannot replace: {}", path.string(), std::strerror(err)));
+  staged_.push_back({path, tmp});
+}
+
+void OutputTransaction::Commit() {
+  while (!staged_.empty()) {
+    const Staged s = staged_.front();
+    if (::rename(s.temporary.c_str(), s.target.c_str()) != 0) {
+      const int err = errno;
+      throw Error(fmt::format("{}: cannot replace: {}", s.target.string(), std::strerror(err)));
+    }
+    staged_.erase(staged_.begin());
   }
 }
 
-void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents) {
-  WriteFileAtomically(path, std::span<const unsigned char>(
-                                reinterpret_cast<const unsigned char*>(contents.data()),
-                                contents.size()));
+std::vector<fs::path> OutputTransaction::targets() const {
+  std::vector<fs::path> out;
+  for (const Staged& s : staged_) out.push_back(s.target);
+  return out;
+}
+
+void WriteFileAtomically(const fs::path& path, std::span<const unsigned char> bytes) {
+  OutputTransaction out;
+  out.Stage(path, bytes);
+  out.Commit();
+}
+
+void WriteFileAtomically(const fs::path& path, std::string_view contents) {
+  OutputTransaction out;
+  out.Stage(path, contents);
+  out.Commit();
 }
 
 std::string ReadFileToString(const std::filesystem::path& path) {

@@ -1,7 +1,9 @@
 #include "pickplace/core/yaml.h"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <algorithm>
+#include <cmath>
+#include <vector>
 
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
@@ -12,6 +14,36 @@ namespace {
 // Tolerance for accepting a 3x3 block as a rotation: files carry about 15 significant digits, and
 // poses written by hand to 6 digits must still load.
 constexpr double kRotationTolerance = 1e-5;
+// Deeper nesting than this, or more nodes (aliases repeat a subtree without copying it, so a
+// short file can stand for billions of nodes), is not a file of ours.
+constexpr int kMaxDepth = 64;
+constexpr long kMaxNodes = 1'000'000;
+
+// yaml-cpp keeps every copy of a repeated key and answers lookups with the first, so a typo'd
+// duplicate would silently lose; this refuses them, naming the line (1-based) of the repeat.
+void RejectDuplicateKeys(const YAML::Node& node, const std::string& source, int depth,
+                         long* nodes) {
+  if (depth > kMaxDepth) {
+    throw Error(fmt::format("{}: nested deeper than {} levels", source, kMaxDepth));
+  }
+  if (++*nodes > kMaxNodes) {
+    throw Error(fmt::format("{}: more than {} values (aliases included)", source, kMaxNodes));
+  }
+  if (node.IsMap()) {
+    std::vector<std::string> seen;
+    for (const auto& kv : node) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("<complex>");
+      if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+        throw Error(
+            fmt::format("{}:{}: duplicate key '{}'", source, kv.first.Mark().line + 1, key));
+      }
+      seen.push_back(key);
+      RejectDuplicateKeys(kv.second, source, depth + 1, nodes);
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& child : node) RejectDuplicateKeys(child, source, depth + 1, nodes);
+  }
+}
 
 }  // namespace
 
@@ -27,6 +59,8 @@ YamlNode YamlNode::LoadString(const std::string& text, const std::string& source
     throw Error(fmt::format("{}: not valid YAML: {}", source, e.what()));
   }
   if (!node.IsDefined() || node.IsNull()) throw Error(fmt::format("{}: file is empty", source));
+  long nodes = 0;
+  RejectDuplicateKeys(node, source, 0, &nodes);
   return YamlNode(node, std::make_shared<const std::string>(source), "");
 }
 
@@ -45,7 +79,8 @@ std::string YamlNode::ValueText() const {
 YamlNode YamlNode::operator[](std::string_view key) const {
   std::optional<YamlNode> child = Find(key);
   if (!child) {
-    const std::string child_path = path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+    const std::string child_path =
+        path_.empty() ? std::string(key) : path_ + "." + std::string(key);
     YamlNode(node_, source_, child_path).Fail("missing");
   }
   return *child;
@@ -140,7 +175,8 @@ Eigen::Isometry3d YamlNode::AsPose() const {
     Fail("last row must be [0, 0, 0, 1]");
   }
   const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
-  const double orthonormality = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double orthonormality =
+      (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   if (orthonormality > kRotationTolerance || r.determinant() < 0.0) {
     Fail(fmt::format("rotation part is not a rotation (|R^T R - I| = {:.3g}, det = {:.6f})",
                      orthonormality, r.determinant()));

@@ -13,8 +13,8 @@ namespace {
 // Every config/*.yaml in the source tree is built in, byte for byte.
 TEST(EmbeddedFilesTest, MatchesSourceTree) {
   int files = 0;
-  for (const auto& entry :
-       std::filesystem::directory_iterator(std::filesystem::path(PICKPLACE_SOURCE_DIR) / "config")) {
+  for (const auto& entry : std::filesystem::directory_iterator(
+           std::filesystem::path(PICKPLACE_SOURCE_DIR) / "config")) {
     if (entry.path().extension() != ".yaml") continue;
     ++files;
     const auto text = FindBuiltinConfig(entry.path().filename().string());

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include "pickplace/core/error.h"
 
 namespace pickplace {
@@ -22,14 +24,33 @@ void ExpectErrorMentions(F fn, std::initializer_list<const char*> parts) {
 }
 
 TEST(YamlNodeTest, ReadsNestedValues) {
-  const YamlNode root = YamlNode::LoadString("a: {b: [1.5, 2, 3]}\nname: arm\nn: 4\nflag: true",
-                                             "test.yaml");
+  const YamlNode root =
+      YamlNode::LoadString("a: {b: [1.5, 2, 3]}\nname: arm\nn: 4\nflag: true", "test.yaml");
   EXPECT_EQ(root["a"]["b"].AsDoubles(3), (std::vector<double>{1.5, 2, 3}));
   EXPECT_EQ(root["name"].AsString(), "arm");
   EXPECT_EQ(root["n"].AsInt(), 4);
   EXPECT_TRUE(root["flag"].AsBool());
   EXPECT_EQ(root["a"]["b"].At(2).path(), "a.b[2]");
   EXPECT_FALSE(root.Find("missing").has_value());
+}
+
+TEST(YamlNodeTest, DuplicateKeysAreRefusedWithTheirLine) {
+  ExpectErrorMentions([] { YamlNode::LoadString("a: 1\nb: 2\na: 3\n", "cell.yaml"); },
+                      {"cell.yaml:3", "duplicate key 'a'"});
+  ExpectErrorMentions(
+      [] { YamlNode::LoadString("bins:\n  - {color: red, color: blue}\n", "cell.yaml"); },
+      {"cell.yaml:2", "duplicate key 'color'"});
+  EXPECT_NO_THROW(YamlNode::LoadString("a: {x: 1}\nb: {x: 2}\n", "ok.yaml"));
+}
+
+TEST(YamlNodeTest, AliasBombsAreRefused) {
+  std::string text = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 9; ++i) {
+    text += fmt::format("a{}: &a{} [", i, i);
+    for (int k = 0; k < 10; ++k) text += fmt::format("{}*a{}", k ? ", " : "", i - 1);
+    text += "]\n";
+  }
+  ExpectErrorMentions([&] { YamlNode::LoadString(text, "bomb.yaml"); }, {"bomb.yaml", "values"});
 }
 
 TEST(YamlNodeTest, MissingFieldNamesFileAndPath) {

@@ -7,6 +7,7 @@
 // pickplace::Error("config/rbe3001.yaml: field 'dh[0].d_mm': must be a finite number, got 'nan'").
 #pragma once
 
+#include <yaml-cpp/yaml.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <filesystem>
@@ -14,7 +15,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-#include <yaml-cpp/yaml.h>
 
 namespace pickplace {
 
@@ -39,7 +39,7 @@ class YamlNode {
   bool IsMap() const { return node_.IsMap(); }
   bool IsSequence() const { return node_.IsSequence(); }
 
-  double AsDouble() const;  // finite numbers only
+  double AsDouble() const;                               // finite numbers only
   double AsDoubleInRange(double min, double max) const;  // finite and within [min, max]
   int AsInt() const;
   bool AsBool() const;
