@@ -24,7 +24,7 @@ include(PickplaceHelpers)
 
 # Libraries in dependency order (docs/CONVENTIONS.md): core <- camera <- cell <- {calib, vision,
 # motion, datasets} <- sim <- apps.
-foreach(dir core camera cell motion calib datasets vision sim apps)
+foreach(dir core camera cell motion calib datasets vision sim tasks apps)
   if(dir STREQUAL "apps" AND NOT PICKPLACE_BUILD_APPS)
     continue()
   endif()

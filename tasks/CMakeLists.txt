@@ -1,0 +1,8 @@
+# pickplace::tasks: what the robot does for a person: sort the balls into their bins, follow a
+# moving ball, play tic-tac-toe. Each task runs on the interfaces of the libraries below it (a
+# camera as frames, the arm through the driver), so the same code drives the twin and the lab.
+pickplace_add_library(NAME tasks
+  SOURCES
+    src/tictactoe_game.cc
+  DEPS pickplace::core
+  PRIVATE_DEPS fmt::fmt)

@@ -1,0 +1,2 @@
+# Tests for pickplace::tasks.
+pickplace_add_test(NAME tictactoe_game_test SOURCES tictactoe_game_test.cc DEPS pickplace::tasks)
