@@ -3,6 +3,7 @@
 # camera as frames, the arm through the driver), so the same code drives the twin and the lab.
 pickplace_add_library(NAME tasks
   SOURCES
+    src/ball_filter.cc
     src/tictactoe_game.cc
-  DEPS pickplace::core
+  DEPS pickplace::core Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt)

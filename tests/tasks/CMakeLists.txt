@@ -1,2 +1,3 @@
 # Tests for pickplace::tasks.
 pickplace_add_test(NAME tictactoe_game_test SOURCES tictactoe_game_test.cc DEPS pickplace::tasks)
+pickplace_add_test(NAME ball_filter_test SOURCES ball_filter_test.cc DEPS pickplace::tasks)
