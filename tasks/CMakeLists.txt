@@ -4,6 +4,7 @@
 pickplace_add_library(NAME tasks
   SOURCES
     src/ball_filter.cc
+    src/intercept.cc
     src/tictactoe_game.cc
-  DEPS pickplace::core Eigen3::Eigen
+  DEPS pickplace::motion pickplace::core Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt)
