@@ -22,8 +22,9 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(PickplaceDependencies)
 include(PickplaceHelpers)
 
-# Libraries in dependency order: core <- motion, calib <- datasets, vision <- sim <- apps.
-foreach(dir core motion calib datasets vision sim apps)
+# Libraries in dependency order: core <- motion, calib <- datasets, vision; motion <- driver;
+# driver, datasets <- sim <- apps.
+foreach(dir core motion calib datasets vision driver sim apps)
   if(dir STREQUAL "apps" AND NOT PICKPLACE_BUILD_APPS)
     continue()
   endif()
