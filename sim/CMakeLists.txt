@@ -1,5 +1,6 @@
 # pickplace::sim: the digital twin: scene, exact ray geometry, renderer, ground truth, scene
-# sampling and synthetic datasets.
+# sampling and synthetic datasets; the simulated arm that speaks the arm's packets (in-process on
+# a simulated clock, or served over UDP).
 pickplace_add_library(NAME sim
   SOURCES
     src/ground_truth.cc
@@ -9,5 +10,11 @@ pickplace_add_library(NAME sim
     src/synthetic_dataset.cc
     src/scene_geometry.cc
     src/twin.cc
-  DEPS pickplace::datasets pickplace::motion pickplace::calib pickplace::core ${OpenCV_LIBS}
+    src/ball_drop.cc
+    src/simulated_arm.cc
+    src/in_process_transport.cc
+    src/arm_server.cc
+    src/arm_record_json.cc
+  DEPS pickplace::datasets pickplace::driver pickplace::motion pickplace::calib pickplace::core
+       nlohmann_json::nlohmann_json ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)

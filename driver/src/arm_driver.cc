@@ -22,6 +22,8 @@ constexpr int kStallHistory = 256;
 // A streamed setpoint's duration is at least this fraction of the control period, so that cycles
 // that bunch up after a late one do not ask the firmware for near-instant moves.
 constexpr double kMinDurationPeriods = 0.5;
+// A late cycle still waits this fraction of a period for its replies.
+constexpr double kMinReplyWaitPeriods = 0.5;
 // Absolute slack of the setpoint jump check [rad]: float32 rounding of the degrees on the wire.
 constexpr double kJumpSlackRad = 1e-6;
 // A sinusoidal move q0 + d (1 - cos(pi u)) / 2 over T peaks at pi/2 d/T in velocity and
@@ -837,7 +839,12 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
     const int query = n;
     x[n++].request = kPositionsQuery;
 
-    Transact(*transport_, std::span<Exchange>(x.data(), n), now + options_.reply_timeout_s);
+    // A cycle waits for its replies within its period (and the reply timeout): a lost packet
+    // costs one cycle's information, not the rate.
+    const double reply_deadline =
+        std::min(now + options_.reply_timeout_s,
+                 std::max(scheduled + period, now + kMinReplyWaitPeriods * period));
+    Transact(*transport_, std::span<Exchange>(x.data(), n), reply_deadline);
     if (command >= 0) {
       if (PacketId(x[command].request) == static_cast<uint32_t>(CommandId::kSetSetpoints)) {
         ++s.setpoints_sent;

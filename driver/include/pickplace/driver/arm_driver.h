@@ -89,8 +89,9 @@ struct DriverOptions {
   // protocol notes' habit on the real arm (2 ms round trip + 3 ms wait); loopback UDP and the
   // in-process arm sustain 500 Hz and more.
   double control_rate_hz = 200.0;
-  // How long one exchange waits for its replies [s]; later replies are dropped (the watchdog
-  // decides when too many are missing). Raise it for a link slower than this.
+  // How long one exchange waits for its replies [s]; a control cycle waits at most until the
+  // next one is due. Later replies are dropped, and the watchdog decides when too many are
+  // missing: a link whose round trip exceeds the control period needs a lower rate.
   double reply_timeout_s = 0.01;
   // Time the gripper needs to open and to close fully [s]; the driver waits this long, arm still.
   double gripper_open_s = 0.4;

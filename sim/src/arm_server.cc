@@ -1,0 +1,139 @@
+#include "pickplace/sim/arm_server.h"
+
+#include <arpa/inet.h>
+#include <fmt/format.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <random>
+
+#include "pickplace/core/error.h"
+#include "pickplace/driver/clock.h"
+
+namespace pickplace::sim {
+namespace {
+
+constexpr int kMaxPort = 65535;
+// Larger than a packet, so an oversized datagram is seen whole and ignored.
+constexpr size_t kReceiveBufferSize = 2048;
+
+struct PendingReply {
+  double due_s = 0.0;  // arm time to send it [s]
+  driver::Packet packet{};
+  sockaddr_in to{};
+};
+
+}  // namespace
+
+bool ArmServerOptions::IsValid(std::string* why) const {
+  if (port < 0 || port > kMaxPort) {
+    *why = fmt::format("armsim: port must be in 0..{}, got {}", kMaxPort, port);
+    return false;
+  }
+  if (!(drop_probability >= 0.0 && drop_probability <= 1.0)) {
+    *why = fmt::format("armsim: drop probability must be in [0, 1], got {}", drop_probability);
+    return false;
+  }
+  if (!(delay_s >= 0.0 && std::isfinite(delay_s))) {
+    *why = fmt::format("armsim: delay must be >= 0 s, got {}", delay_s);
+    return false;
+  }
+  return true;
+}
+
+ArmServer::ArmServer(SimulatedArm* arm, ArmServerOptions options)
+    : arm_(arm), options_(std::move(options)) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw Error(why);
+  const std::string where = fmt::format("{}:{}", options_.host, options_.port);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(options_.port));
+  if (inet_pton(AF_INET, options_.host.c_str(), &addr.sin_addr) != 1) {
+    throw Error(fmt::format("armsim: '{}' is not an IPv4 address", options_.host));
+  }
+  fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  if (fd_ < 0) throw Error(fmt::format("armsim {}: socket: {}", where, std::strerror(errno)));
+  if (bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0) {
+    const std::string reason = std::strerror(errno);
+    close(fd_);
+    throw Error(fmt::format("armsim: cannot listen on {}: {}", where, reason));
+  }
+  socklen_t len = sizeof(addr);
+  getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
+  port_ = ntohs(addr.sin_port);
+}
+
+ArmServer::~ArmServer() {
+  if (fd_ >= 0) close(fd_);
+}
+
+std::string ArmServer::address() const { return fmt::format("{}:{}", options_.host, port_); }
+
+void ArmServer::Run(const std::atomic<bool>& stop, double until_s) {
+  driver::SteadyClock wall;
+  const double offset = arm_->time_s();
+  const double tick = arm_->options().tick_s;
+  std::mt19937_64 rng(options_.seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const auto drop = [&] {
+    if (options_.drop_probability <= 0.0 || uniform(rng) >= options_.drop_probability) {
+      return false;
+    }
+    ++stats_.dropped;
+    return true;
+  };
+  std::deque<PendingReply> pending;
+  const auto send = [&](const driver::Packet& p, const sockaddr_in& to) {
+    if (sendto(fd_, p.data(), p.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof(to)) ==
+        static_cast<ssize_t>(p.size())) {
+      ++stats_.replied;
+    }
+  };
+  uint8_t buffer[kReceiveBufferSize];
+  while (!stop.load() && arm_->time_s() < until_s) {
+    double now = offset + wall.NowS();
+    arm_->AdvanceTo(now);
+    while (!pending.empty() && pending.front().due_s <= now) {
+      send(pending.front().packet, pending.front().to);
+      pending.pop_front();
+    }
+    double wake = now + tick;
+    if (!pending.empty()) wake = std::min(wake, pending.front().due_s);
+    const double wait_s = std::max(0.0, wake - now);
+    pollfd pfd{fd_, POLLIN, 0};
+    const timespec timeout{static_cast<time_t>(wait_s),
+                           static_cast<long>(std::fmod(wait_s, 1.0) * 1e9)};
+    ppoll(&pfd, 1, &timeout, nullptr);
+    for (;;) {
+      sockaddr_in from{};
+      socklen_t from_len = sizeof(from);
+      const ssize_t n =
+          recvfrom(fd_, buffer, sizeof(buffer), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+      if (n < 0) break;
+      ++stats_.received;
+      if (drop()) continue;
+      now = offset + wall.NowS();
+      arm_->AdvanceTo(now);
+      driver::Packet reply;
+      if (!arm_->Handle(std::span<const uint8_t>(buffer, static_cast<size_t>(n)), &reply)) {
+        ++stats_.ignored;
+        continue;
+      }
+      if (drop()) continue;
+      if (options_.delay_s > 0.0) {
+        pending.push_back({now + options_.delay_s, reply, from});
+      } else {
+        send(reply, from);
+      }
+    }
+  }
+}
+
+}  // namespace pickplace::sim
