@@ -11,6 +11,9 @@ add_executable(pickplace
   commands/plan_command.cc
   commands/register_command.cc
   commands/locate_command.cc
+  commands/arm_command.cc
+  commands/armsim_command.cc
+  commands/arm_connection.cc
   # one line per subcommand file
 )
 target_link_libraries(pickplace PRIVATE
@@ -20,6 +23,7 @@ target_link_libraries(pickplace PRIVATE
   pickplace::calib
   pickplace::datasets
   pickplace::vision
+  pickplace::driver
   # one line per library the commands use
   CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog
   pickplace::warnings pickplace::sanitize)

@@ -41,6 +41,8 @@ int Run(int argc, char** argv) {
   RegisterPlanCommand(app, ctx);
   RegisterRegisterCommand(app, ctx);
   RegisterLocateCommand(app, ctx);
+  RegisterArmCommand(app, ctx);
+  RegisterArmsimCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
 
   try {

@@ -189,6 +189,10 @@ bool DriverOptions::IsValid(std::string* why) const {
     *why = fmt::format("control_rate_hz must be > 0, got {}", control_rate_hz);
     return false;
   }
+  if (!(setpoint_lead_periods >= 1.0 && std::isfinite(setpoint_lead_periods))) {
+    *why = fmt::format("setpoint_lead_periods must be >= 1, got {}", setpoint_lead_periods);
+    return false;
+  }
   if (!(reply_timeout_s > 0.0 && std::isfinite(reply_timeout_s))) {
     *why = fmt::format("reply_timeout_s must be > 0, got {}", reply_timeout_s);
     return false;
@@ -299,8 +303,10 @@ class ArmDriver::Monitor {
   Monitor(const motion::RobotModel& model, const MonitorOptions& options)
       : model_(model), o_(options) {}
 
-  // One measurement at run time t; false with *fault filled when it trips.
-  bool Add(double t, const JointVector& reference, const JointVector& measured, Fault* fault) {
+  // One measurement at run time t [s]: the trajectory's position then, the measured one and the
+  // firmware's setpoint; false with *fault filled when a check trips.
+  bool Add(double t, const JointVector& reference, const JointVector& measured,
+           const JointVector& setpoint, Fault* fault) {
     const JointVector error = reference - measured;
     sum_sq_ += error.cwiseAbs2();
     max_ = max_.cwiseMax(error.cwiseAbs());
@@ -330,10 +336,17 @@ class ArmDriver::Monitor {
     }
     if (old != nullptr) {
       for (int j = 0; j < kNumJoints; ++j) {
-        const double moved = reference[j] - old->reference[j];
-        if (std::abs(moved) < o_.stall_min_travel_rad) continue;
+        // Against the setpoint the firmware was following: a driver that fell behind (the
+        // firmware holding its last setpoint) is not a stall.
+        // Its travel counts from where the joint was, when the joint was ahead of it (coasting
+        // on after the stream paused, it has nothing to follow until the setpoint passes it).
+        const double dir = setpoint[j] >= old->setpoint[j] ? 1.0 : -1.0;
+        const double from = dir * std::max(dir * old->setpoint[j], dir * old->measured[j]);
+        const double moved = setpoint[j] - from;
+        if (dir * moved < o_.stall_min_travel_rad) continue;
         const double followed = (measured[j] - old->measured[j]) / moved;
-        if (followed < o_.stall_follow_ratio && std::abs(error[j]) >= o_.stall_min_error_rad) {
+        const double behind = std::abs(setpoint[j] - measured[j]);
+        if (followed < o_.stall_follow_ratio && behind >= o_.stall_min_error_rad) {
           *fault = {FaultKind::kStall,
                     j,
                     t,
@@ -343,12 +356,12 @@ class ArmDriver::Monitor {
                                 "blocked): it moved {:.2f} of the setpoint's {:.2f} deg in "
                                 "{:.0f} ms, {:.2f} deg behind",
                                 model_.joint(j).name, t, followed, Deg(std::abs(moved)),
-                                (t - old->t) * 1e3, Deg(std::abs(error[j])))};
+                                (t - old->t) * 1e3, Deg(behind))};
           return false;
         }
       }
     }
-    history_[head_] = {t, reference, measured};
+    history_[head_] = {t, setpoint, measured};
     head_ = (head_ + 1) % kStallHistory;
     count_ = std::min(count_ + 1, kStallHistory);
     return true;
@@ -375,7 +388,7 @@ class ArmDriver::Monitor {
  private:
   struct Entry {
     double t = 0.0;
-    JointVector reference = JointVector::Zero();
+    JointVector setpoint = JointVector::Zero();
     JointVector measured = JointVector::Zero();
   };
   const motion::RobotModel& model_;
@@ -425,7 +438,8 @@ LinkOutcome ArmDriver::Query(std::span<Exchange> exchanges, double give_up_s) {
     if (status == LinkStatus::kOk) return {};
     if (clock.NowS() >= give_up_s) {
       if (status == LinkStatus::kIoError) {
-        return {LinkResult::kIoError, transport_->last_error()};
+        return {LinkResult::kIoError,
+                fmt::format("{} fails: {}", transport_->Describe(), transport_->last_error())};
       }
       return {LinkResult::kNoReply,
               fmt::format(
@@ -756,14 +770,22 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
   };
 
   // The firmware's last acknowledged target: streaming's setpoint jumps are measured from it.
+  // The last acknowledged target's trajectory time; whether any setpoint was acknowledged.
   double confirmed_s = 0.0;
-  JointVector confirmed_q = reference.from;
+  bool streamed = false;
+  const double lead = options_.setpoint_lead_periods * period;
   bool command_acked = false;  // the move's setpoint or the gripper byte
   double move_t0 = 0.0;        // run time the firmware move's (last) send went out [s]
   double last_reply = 0.0;     // run time of the last position reply [s]
   bool done = false;
 
+  // The trajectory's own clock runs with the wall's, but a late cycle advances it by at most the
+  // setpoint lead (what the firmware had to go on): when the driver falls behind, the trajectory
+  // slows down for a moment (the allowed duration scaling covers it) instead of asking the arm to
+  // catch up.
+  double trajectory_s = 0.0;
   const double t0 = clock.NowS();
+  double previous = t0;
   double now_s = 0.0;
   for (long k = 0; !done; ++k) {
     double scheduled = t0 + k * period;
@@ -775,6 +797,8 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
     clock.SleepUntilS(scheduled);
     const double now = clock.NowS();
     now_s = now - t0;
+    trajectory_s += std::min(now - previous, lead);
+    previous = now;
     s.max_cycle_late_s = std::max(s.max_cycle_late_s, now - scheduled);
     ++s.cycles;
     if (stop_requested_.load()) {
@@ -790,20 +814,24 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
     double target_s = 0.0;
     JointVector target_q = JointVector::Zero();
     if (streaming && confirmed_s < nominal) {
-      target_s = std::min(now_s + period, nominal);
-      double duration = std::max(target_s - confirmed_s, min_duration);
+      // The firmware should be at the trajectory's position now (at the arm's setpoint before
+      // the first is in): the target is `lead` ahead, reached in as long.
+      target_s = std::min(trajectory_s + lead, nominal);
+      double duration = std::max(target_s - trajectory_s, min_duration);
       target_q = reference.trajectory->Position(target_s);
-      if (confirmed_s == 0.0) {
+      const JointVector from_q =
+          streamed ? reference.trajectory->Position(trajectory_s) : reference.from;
+      if (!streamed) {
         // The first setpoint also covers the firmware setpoint's offset from the start (within
         // the start tolerance): it takes as long as the velocity limits need for that.
         for (int j = 0; j < kNumJoints; ++j) {
-          duration = std::max(
-              duration, std::abs(target_q[j] - confirmed_q[j]) / model_.joint(j).max_velocity);
+          duration =
+              std::max(duration, std::abs(target_q[j] - from_q[j]) / model_.joint(j).max_velocity);
         }
       }
       for (int j = 0; j < kNumJoints; ++j) {
         const motion::JointSpec& spec = model_.joint(j);
-        const double jump = std::abs(target_q[j] - confirmed_q[j]);
+        const double jump = std::abs(target_q[j] - from_q[j]);
         const double allowed =
             spec.max_velocity * duration * (1.0 + options_.safety.limit_tolerance) + kJumpSlackRad;
         const bool inside = target_q[j] >= spec.min - motion::kJointLimitTolerance &&
@@ -858,7 +886,7 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
         break;
       } else if (streaming) {
         confirmed_s = target_s;
-        confirmed_q = target_q;
+        streamed = true;
       } else {
         command_acked = true;
       }
@@ -876,20 +904,24 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
       }
       last_state_ = state;
       last_reply = now_s;
+      // Measured when asked: against the firmware's own move at that wall time, against a
+      // streamed trajectory at this cycle's time on its clock (a driver held up between the
+      // cycle's start and its send has not sent the setpoints for the time since).
       const double t_m = state.time_s - t0;
-      const JointVector ref = reference.Position(t_m, move_t0);
+      const double ref_t = streaming ? trajectory_s : t_m;
+      const JointVector ref = reference.Position(ref_t, move_t0);
       if (log != nullptr && log->samples.size() < log->samples.capacity()) {
-        log->samples.push_back({t_m, ref, state.position});
+        log->samples.push_back({t_m, ref, state.position, state.setpoint});
       }
       Fault f;
-      if (!monitor.Add(t_m, ref, state.position, &f)) {
+      if (!monitor.Add(t_m, ref, state.position, state.setpoint, &f)) {
         fault(f);
         break;
       }
       const bool commanded = streaming ? confirmed_s >= nominal : command_acked;
       const double end_s =
           reference.kind == ReferenceKind::kFirmwareMove ? move_t0 + nominal : nominal;
-      if (commanded && t_m >= end_s && monitor.Settled(t_m, goal, state.position)) {
+      if (commanded && ref_t >= end_s && monitor.Settled(t_m, goal, state.position)) {
         finish(ExecutionStatus::kSucceeded);
         break;
       }

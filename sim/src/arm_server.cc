@@ -7,7 +7,10 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <time.h>
 #include <cerrno>
+
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <deque>
@@ -65,6 +68,9 @@ ArmServer::ArmServer(SimulatedArm* arm, ArmServerOptions options)
     close(fd_);
     throw Error(fmt::format("armsim: cannot listen on {}: {}", where, reason));
   }
+  // Arrival time stamps for every datagram (see Run()).
+  const int on = 1;
+  setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof(on));
   socklen_t len = sizeof(addr);
   getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
   port_ = ntohs(addr.sin_port);
@@ -97,30 +103,48 @@ void ArmServer::Run(const std::atomic<bool>& stop, double until_s) {
     }
   };
   uint8_t buffer[kReceiveBufferSize];
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+  double last_arrival = 0.0;
   while (!stop.load() && arm_->time_s() < until_s) {
-    double now = offset + wall.NowS();
-    arm_->AdvanceTo(now);
-    while (!pending.empty() && pending.front().due_s <= now) {
-      send(pending.front().packet, pending.front().to);
-      pending.pop_front();
-    }
+    double now = wall.NowS();
     double wake = now + tick;
-    if (!pending.empty()) wake = std::min(wake, pending.front().due_s);
+    if (!pending.empty()) wake = std::min(wake, pending.front().due_s - offset);
     const double wait_s = std::max(0.0, wake - now);
     pollfd pfd{fd_, POLLIN, 0};
     const timespec timeout{static_cast<time_t>(wait_s),
                            static_cast<long>(std::fmod(wait_s, 1.0) * 1e9)};
     ppoll(&pfd, 1, &timeout, nullptr);
+    // Each packet acts at its arrival (the kernel's time stamp), so a server that was not
+    // scheduled for a while still runs the arm as a device would have; only its replies are late.
     for (;;) {
       sockaddr_in from{};
-      socklen_t from_len = sizeof(from);
-      const ssize_t n =
-          recvfrom(fd_, buffer, sizeof(buffer), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+      iovec iov{buffer, sizeof(buffer)};
+      msghdr msg{};
+      msg.msg_name = &from;
+      msg.msg_namelen = sizeof(from);
+      msg.msg_iov = &iov;
+      msg.msg_iovlen = 1;
+      msg.msg_control = control;
+      msg.msg_controllen = sizeof(control);
+      const ssize_t n = recvmsg(fd_, &msg, 0);
       if (n < 0) break;
       ++stats_.received;
+      now = wall.NowS();
+      double arrival = now;
+      for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+          timespec stamp{};
+          std::memcpy(&stamp, CMSG_DATA(c), sizeof(stamp));
+          timespec real{};
+          clock_gettime(CLOCK_REALTIME, &real);
+          const double age = (real.tv_sec - stamp.tv_sec) + 1e-9 * (real.tv_nsec - stamp.tv_nsec);
+          arrival = now - std::max(0.0, age);
+        }
+      }
+      arrival = std::clamp(arrival, last_arrival, now);
+      last_arrival = arrival;
       if (drop()) continue;
-      now = offset + wall.NowS();
-      arm_->AdvanceTo(now);
+      arm_->AdvanceTo(offset + arrival);
       driver::Packet reply;
       if (!arm_->Handle(std::span<const uint8_t>(buffer, static_cast<size_t>(n)), &reply)) {
         ++stats_.ignored;
@@ -128,10 +152,16 @@ void ArmServer::Run(const std::atomic<bool>& stop, double until_s) {
       }
       if (drop()) continue;
       if (options_.delay_s > 0.0) {
-        pending.push_back({now + options_.delay_s, reply, from});
+        pending.push_back({offset + arrival + options_.delay_s, reply, from});
       } else {
         send(reply, from);
       }
+    }
+    now = wall.NowS();
+    arm_->AdvanceTo(offset + now);
+    while (!pending.empty() && pending.front().due_s <= offset + now) {
+      send(pending.front().packet, pending.front().to);
+      pending.pop_front();
     }
   }
 }

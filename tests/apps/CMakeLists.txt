@@ -6,3 +6,12 @@ if(TARGET pickplace)
                    ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
   set_tests_properties(CommandLine.EndToEnd PROPERTIES LABELS cli TIMEOUT 300)
 endif()
+
+# The driver against `pickplace armsim` over UDP on loopback (the test starts the server itself).
+if(TARGET pickplace)
+  pickplace_add_test(NAME arm_udp_test SOURCES arm_udp_test.cc
+    DEPS pickplace::driver pickplace::calib nlohmann_json::nlohmann_json fmt::fmt
+    LABELS cli)
+  target_compile_definitions(arm_udp_test PRIVATE PICKPLACE_BINARY="$<TARGET_FILE:pickplace>")
+  add_dependencies(arm_udp_test pickplace)
+endif()

@@ -72,6 +72,30 @@ grep -q '"mean_error_px"' report.json || fail "report.json lacks mean_error_px"
 grep -q 'model: kb4' cam.yaml || fail "cam.yaml is not a kb4 camera file"
 ls -a | grep -q '\.tmp' && fail "temporary files left behind: $(ls -a)"
 
+# The arm: the simulated one in-process, then served over UDP by armsim (a free port, its record).
+expect 0 "position" "$pp" arm status --arm sim
+expect 0 "succeeded" "$pp" arm move 30,20,-10 --arm sim
+expect 1 "J3 target 80.00 deg is outside" "$pp" arm move 0,0,80
+expect 1 "3 comma-separated" "$pp" arm move 1,2
+expect 1 "'bogus'" "$pp" arm status --arm bogus
+expect 0 "succeeded" "$pp" arm gripper close
+expect 0 "tracking error RMS" "$pp" plan --from 0,0,0 --to 120,40,20 --execute
+"$pp" armsim --listen 127.0.0.1:0 --port-file armsim.port --record armsim.json >armsim.log 2>&1 &
+armsim_pid=$!
+for _ in $(seq 100); do [ -s armsim.port ] && break; sleep 0.1; done
+port=$(cat armsim.port 2>/dev/null)
+if [ -n "$port" ]; then
+  expect 0 "udp 127.0.0.1:$port" "$pp" arm status --arm "udp:127.0.0.1:$port"
+  expect 0 "execution +succeeded" "$pp" plan --from 0,0,0 --to 120,40,20 --execute \
+    --arm "udp:127.0.0.1:$port"
+else
+  fail "armsim did not report its port: $(cat armsim.log)"
+fi
+kill -TERM "$armsim_pid" 2>/dev/null
+wait "$armsim_pid" || fail "armsim exited with $?: $(cat armsim.log)"
+grep -q '"limit_violations": 0' armsim.json || fail "armsim.json: $(head -c 300 armsim.json)"
+expect 1 "does not answer|fails|did not answer" "$pp" arm home --arm "udp:127.0.0.1:${port:-9}"
+
 if [ "$failures" -ne 0 ]; then
   echo "$failures check(s) failed" >&2
   exit 1

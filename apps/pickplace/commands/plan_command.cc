@@ -2,7 +2,8 @@
 // trajectory in the work cell (the built-in lab cell unless --cell), sampled at the driver's rate
 // into a CSV of t,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3 [s, deg, deg/s, deg/s^2]. No path (start or
 // goal in collision, outside the limits, unreachable, nothing within the budget): the reason, and
-// exit status 3.
+// exit status 3. With --execute the trajectory is run on the arm --arm names (arm_connection.h)
+// and how it was followed is printed; a refusal or a fault exits 3.
 #include <fmt/format.h>
 
 #include <cmath>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "../commands.h"
+#include "arm_connection.h"
 #include "pickplace/calib/work_cell.h"
 #include "pickplace/calib/work_cell_collision.h"
 #include "pickplace/core/atomic_file.h"
@@ -48,6 +50,8 @@ struct PlanCommandOptions {
   std::string out;         // CSV path; empty: none
   double budget_ms = kDefaultBudgetMs;
   double rate_hz = kDefaultRateHz;
+  bool execute = false;     // run the trajectory on the arm
+  std::string arm = "sim";  // which arm (--arm)
 };
 
 JointVector DegVector(const std::vector<double>& v, const std::string& what) {
@@ -208,6 +212,12 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
   if (!o.out.empty()) WriteFileAtomically(o.out, csv);
   const motion::TrajectoryPeaks peaks = trajectory.Peaks();
   const Eigen::Vector3d p_end = motion::ToolPosition(model, q_end);
+  std::optional<driver::ExecutionSummary> execution;
+  if (o.execute && !trajectory.empty()) {
+    ArmLink arm = ConnectArm(o.arm, model, cell, q_from);
+    execution = arm.driver->Execute(trajectory, *checker);
+    CheckExecution(*execution, "plan --execute", ctx);
+  }
 
   if (ctx.global->json) {
     nlohmann::json waypoints = nlohmann::json::array();
@@ -231,7 +241,8 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
                {"timing_time_ms", motion.timing_time_s * 1e3},
                {"rate_hz", o.rate_hz},
                {"samples", rows},
-               {"out", o.out}});
+               {"out", o.out},
+               {"execution", execution ? ExecutionJson(*execution, model) : nlohmann::json()}});
     return;
   }
   fmt::print("robot        {} in cell {}\n", model.name(),
@@ -252,6 +263,8 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
       RadToDeg(peaks.acceleration[2]));
   fmt::print("tool at end  {:.2f} {:.2f} {:.2f} mm\n", p_end.x(), p_end.y(), p_end.z());
   if (!o.out.empty()) fmt::print("wrote        {} ({} rows)\n", o.out, rows);
+  if (execution) PrintExecution(*execution, model);
+  if (o.execute && trajectory.empty()) fmt::print("execution    nothing to run: at the goal\n");
 }
 
 }  // namespace
@@ -279,7 +292,12 @@ void RegisterPlanCommand(CLI::App& app, const CommandContext& ctx) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--robot", o->robot_file, "Robot file (default: the built-in rbe3001.yaml)")
       ->check(CLI::ExistingFile);
-  cmd->footer("Exit status 3 when there is no path (the reason is printed).\n");
+  cmd->add_flag("--execute", o->execute,
+                "Run the trajectory on the arm and print how it was followed");
+  cmd->add_option("--arm", o->arm, kArmFlagHelp)->capture_default_str();
+  cmd->footer(
+      "Exit status 3 when there is no path, or the execution is refused or faults (the reason is "
+      "printed).\n");
   cmd->callback([o, ctx]() { RunPlan(*o, ctx); });
 }
 

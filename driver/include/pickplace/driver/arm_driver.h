@@ -14,16 +14,18 @@
 // the limits, and no farther from the previous one than the velocity limits allow over its
 // duration. Nothing is ever clipped: a value over a limit is refused.
 //
-// Streaming: every control period the driver sends the trajectory's position one period ahead as
-// a linear 1848 setpoint whose duration is the trajectory time since the last acknowledged one (a
-// lost packet does not make the firmware hurry; the first also covers the firmware setpoint's
-// offset from the start at the velocity limits), reads the positions (1910) in the same exchange,
-// and monitors:
+// Streaming: every control period the driver sends the trajectory's position setpoint_lead_periods
+// ahead as a linear 1848 setpoint of that duration: the firmware, retargeted each period from
+// where its interpolation is, runs on the trajectory, and keeps moving through a late cycle or a
+// lost packet (the first setpoint also covers the firmware setpoint's offset from the start at the
+// velocity limits). It reads the positions (1910) in the same exchange, and monitors:
 // - path tolerance: each joint's measured position within a band around the trajectory's at the
-//   measurement time;
-// - stall or collision: a joint whose setpoint moved at least stall_min_travel over the last
-//   stall_window while the joint followed less than stall_follow_ratio of it (a blocked or dead
-//   joint), caught before its error reaches the path tolerance;
+//   measurement time (the trajectory's clock follows the wall's, slowed down when a cycle is late
+//   rather than jumping ahead);
+// - stall or collision: a joint whose firmware setpoint (as the arm reports it) moved at least
+//   stall_min_travel over the last stall_window while the joint followed less than
+//   stall_follow_ratio of it (a blocked or dead joint), caught before its error reaches the path
+//   tolerance;
 // - the goal: within the goal tolerance for settle_time after the trajectory's end, by
 //   duration * duration_scale + goal_time_margin at the latest;
 // - a watchdog: no positions for watchdog_s is a fault; a device that answers 99 (it does not
@@ -89,6 +91,9 @@ struct DriverOptions {
   // protocol notes' habit on the real arm (2 ms round trip + 3 ms wait); loopback UDP and the
   // in-process arm sustain 500 Hz and more.
   double control_rate_hz = 200.0;
+  // Each streamed setpoint targets the trajectory this many control periods ahead, interpolated
+  // by the firmware over as long, >= 1. Above 1 the firmware keeps moving through a late cycle.
+  double setpoint_lead_periods = 2.0;
   // How long one exchange waits for its replies [s]; a control cycle waits at most until the
   // next one is due. Later replies are dropped, and the watchdog decides when too many are
   // missing: a link whose round trip exceeds the control period needs a lower rate.
@@ -176,6 +181,7 @@ struct TrackingSample {
   double t_s = 0.0;                             // from the execution's start [s]
   JointVector reference = JointVector::Zero();  // the trajectory at t [rad]
   JointVector measured = JointVector::Zero();   // [rad]
+  JointVector setpoint = JointVector::Zero();   // the firmware's, as it reported it [rad]
 };
 
 // Reserved before a run and filled without reallocating (samples past the reserve are dropped).

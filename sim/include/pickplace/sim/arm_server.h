@@ -8,7 +8,8 @@
 //   std::thread t([&] { server.Run(stop); });        // connect to server.port()
 //
 // The arm's time follows the wall clock from Run() on: the firmware and physics run every tick,
-// and each packet acts at the tick it arrives in. Faults: each request and each reply is lost with
+// and each packet acts at the tick it arrived in (the kernel's receive time stamp), also when the
+// server itself was late to read it. Faults: each request and each reply is lost with
 // drop_probability (independently); every reply leaves delay_s after its request arrived (the
 // request acts at once). Datagrams that are not 64 bytes long are ignored.
 #pragma once
