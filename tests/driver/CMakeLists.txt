@@ -8,9 +8,11 @@ pickplace_add_test(NAME arm_driver_test SOURCES arm_driver_test.cc DEPS pickplac
 
 # libFuzzer over the decoders, with clang only (-fsanitize=fuzzer); not run by ctest:
 #   build/tests/driver/protocol_fuzzer -max_total_time=60
+# The codec is compiled into the target itself, so that libFuzzer's coverage instruments it.
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  add_executable(protocol_fuzzer protocol_fuzzer.cc)
-  target_link_libraries(protocol_fuzzer PRIVATE pickplace::driver pickplace::warnings)
+  add_executable(protocol_fuzzer protocol_fuzzer.cc ${PROJECT_SOURCE_DIR}/driver/src/protocol.cc)
+  target_include_directories(protocol_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/driver/include)
+  target_link_libraries(protocol_fuzzer PRIVATE pickplace::warnings)
   target_compile_options(protocol_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(protocol_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
