@@ -15,6 +15,6 @@ pickplace_add_library(NAME sim
     src/in_process_transport.cc
     src/arm_server.cc
     src/arm_record_json.cc
-  DEPS pickplace::datasets pickplace::driver pickplace::motion pickplace::calib pickplace::core
-       nlohmann_json::nlohmann_json ${OpenCV_LIBS}
+  DEPS pickplace::datasets pickplace::driver pickplace::motion pickplace::cell pickplace::camera
+    pickplace::core nlohmann_json::nlohmann_json ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)

@@ -12,11 +12,11 @@
 #include <thread>
 #include <vector>
 
-#include "pickplace/calib/work_cell.h"
-#include "pickplace/calib/work_cell_collision.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/units.h"
 #include "pickplace/driver/arm_driver.h"
 #include "pickplace/driver/udp_transport.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/sim/arm_server.h"
 #include "pickplace/sim/in_process_transport.h"
 #include "pickplace/sim/simulated_arm.h"
@@ -37,12 +37,12 @@ const motion::RobotModel& Robot() {
   static const motion::RobotModel model = motion::RobotModel::Load();
   return model;
 }
-const calib::WorkCell& Cell() {
-  static const calib::WorkCell cell = calib::LoadWorkCell("");
+const cell::WorkCell& Cell() {
+  static const cell::WorkCell cell = cell::LoadWorkCell("");
   return cell;
 }
 const motion::CollisionChecker& Checker() {
-  static const motion::CollisionChecker checker(Robot(), calib::MakeCollisionWorld(Cell()));
+  static const motion::CollisionChecker checker(Robot(), motion::MakeCollisionWorld(Cell()));
   return checker;
 }
 

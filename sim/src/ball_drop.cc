@@ -50,7 +50,7 @@ struct Rect {
   }
 };
 
-Rect Outer(const calib::Bin& bin) {
+Rect Outer(const cell::Bin& bin) {
   const Eigen::Vector2d half = 0.5 * bin.size_mm.head<2>();
   return {bin.center_mm - half, bin.center_mm + half};
 }
@@ -60,7 +60,7 @@ Rect Shrunk(const Rect& r, double by) {
 }
 
 // Lands on the board or the table below `p`, ignoring the bins.
-BallRest Ground(const calib::WorkCell& cell, Eigen::Vector3d p, double r) {
+BallRest Ground(const cell::WorkCell& cell, Eigen::Vector3d p, double r) {
   const Eigen::Vector3d q_board = cell.base_T_board.inverse() * p;
   const Rect plate{cell.plate.min_mm, cell.plate.max_mm};
   BallRest rest;
@@ -92,7 +92,7 @@ const char* ToString(Landing landing) {
   return "?";
 }
 
-std::string BallRest::Describe(const calib::WorkCell& cell) const {
+std::string BallRest::Describe(const cell::WorkCell& cell) const {
   const auto bin_name = [&](int b) {
     return b >= 0 && b < static_cast<int>(cell.bins.size()) ? "bin " + cell.bins[b].color
                                                             : std::string("bin ?");
@@ -103,7 +103,7 @@ std::string BallRest::Describe(const calib::WorkCell& cell) const {
   return text;
 }
 
-BallRest DropBall(const calib::WorkCell& cell, const Eigen::Vector3d& p_release, double radius_mm) {
+BallRest DropBall(const cell::WorkCell& cell, const Eigen::Vector3d& p_release, double radius_mm) {
   const double r = radius_mm;
   Eigen::Vector3d p = p_release;
   int rolled_off = -1;
@@ -116,7 +116,7 @@ BallRest DropBall(const calib::WorkCell& cell, const Eigen::Vector3d& p_release,
       }
     }
     if (hit < 0) break;
-    const calib::Bin& bin = cell.bins[hit];
+    const cell::Bin& bin = cell.bins[hit];
     const Rect outer = Outer(bin);
     const Rect inner = Shrunk(outer, bin.wall_mm);
     const double floor_z = cell.table_z_mm + bin.wall_mm;

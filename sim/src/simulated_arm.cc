@@ -6,9 +6,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "pickplace/calib/work_cell_collision.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/forward_kinematics.h"
 
 namespace pickplace::sim {
@@ -117,9 +117,9 @@ motion::RobotModel ContactModel(const motion::RobotModel& model) {
 
 namespace {
 
-motion::CollisionWorld ContactWorld(const calib::WorkCell& cell,
+motion::CollisionWorld ContactWorld(const cell::WorkCell& cell,
                                     const std::vector<motion::Sphere>& obstacles) {
-  motion::CollisionWorld world = calib::MakeCollisionWorld(cell);
+  motion::CollisionWorld world = motion::MakeCollisionWorld(cell);
   for (size_t i = 0; i < obstacles.size(); ++i) {
     world.Add(fmt::format("injected obstacle {}", i), motion::ObjectKind::kObstacle, obstacles[i]);
   }
@@ -134,7 +134,7 @@ SimulatedArmOptions Checked(SimulatedArmOptions options) {
 
 }  // namespace
 
-SimulatedArm::SimulatedArm(motion::RobotModel model, calib::WorkCell cell, std::vector<Ball> balls,
+SimulatedArm::SimulatedArm(motion::RobotModel model, cell::WorkCell cell, std::vector<Ball> balls,
                            SimulatedArmOptions options)
     : model_(std::move(model)),
       cell_(std::move(cell)),
@@ -496,9 +496,8 @@ void SimulatedArm::UpdateGripper() {
 }
 
 void SimulatedArm::PoseScene(Scene* scene) const {
-  const motion::LinkFrames<double> frames = motion::ForwardKinematics(model_, q_);
   scene->joint_angles = q_;
-  scene->arm_frames.assign(frames.begin(), frames.end());
+  scene->arm = arm_.Pose(q_);
   scene->balls = balls_;
 }
 

@@ -17,11 +17,11 @@
 #include <sstream>
 #include <thread>
 
-#include "pickplace/calib/work_cell.h"
-#include "pickplace/calib/work_cell_collision.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/units.h"
 #include "pickplace/driver/arm_driver.h"
 #include "pickplace/driver/udp_transport.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/motion_plan.h"
 #include "pickplace/motion/smooth_planner.h"
@@ -47,12 +47,12 @@ const motion::RobotModel& Robot() {
   static const motion::RobotModel model = motion::RobotModel::Load();
   return model;
 }
-const calib::WorkCell& Cell() {
-  static const calib::WorkCell cell = calib::LoadWorkCell("");
+const cell::WorkCell& Cell() {
+  static const cell::WorkCell cell = cell::LoadWorkCell("");
   return cell;
 }
 const motion::CollisionChecker& Checker() {
-  static const motion::CollisionChecker checker(Robot(), calib::MakeCollisionWorld(Cell()));
+  static const motion::CollisionChecker checker(Robot(), motion::MakeCollisionWorld(Cell()));
   return checker;
 }
 

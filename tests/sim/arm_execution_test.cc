@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "arm_test_support.h"
-#include "pickplace/calib/work_cell_collision.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/pick_place.h"
 #include "pickplace/motion/smooth_planner.h"
@@ -217,9 +217,9 @@ void RunProgram(driver::ArmDriver& driver, const motion::CollisionChecker& check
 
 TEST(ArmExecutionTest, PicksABallAndDropsItInItsBin) {
   constexpr double kRadius = 10.0;
-  const calib::WorkCell& cell = testing::Cell();
+  const cell::WorkCell& cell = testing::Cell();
   const Eigen::Vector3d p_ball = cell.BallOnBoard(100.0, 75.0, kRadius);
-  motion::CollisionWorld world = calib::MakeCollisionWorld(cell);
+  motion::CollisionWorld world = motion::MakeCollisionWorld(cell);
   const int ball = world.AddBall("ball 0 (red)", p_ball, kRadius);
   auto checker = std::make_shared<motion::CollisionChecker>(testing::Robot(), world);
   motion::PickPlacePlanner primitives(checker, motion::MakePlanner(motion::PlannerKind::kBoth));
@@ -236,7 +236,7 @@ TEST(ArmExecutionTest, PicksABallAndDropsItInItsBin) {
   ASSERT_EQ(rig.arm.held_ball(), 0);
   EXPECT_TRUE(rig.arm.balls()[0].in_gripper);
 
-  const Eigen::Vector3d drop = calib::BinDropPoint(cell, *cell.FindBin("red"), kRadius, 20.0);
+  const Eigen::Vector3d drop = cell::BinDropPoint(cell, *cell.FindBin("red"), kRadius, 20.0);
   const motion::CollisionChecker before_place(*checker);
   const motion::PrimitiveResult place = primitives.Place(pick.program.final_q, drop);
   ASSERT_TRUE(place.ok()) << place.message;
@@ -256,7 +256,7 @@ TEST(ArmExecutionTest, PicksABallAndDropsItInItsBin) {
   EXPECT_EQ(record.balls[1].kind, BallEventKind::kReleased);
   EXPECT_EQ(record.balls[1].where, "bin red");
   EXPECT_EQ(rig.arm.held_ball(), -1);
-  const calib::Bin& bin = *cell.FindBin("red");
+  const cell::Bin& bin = *cell.FindBin("red");
   const Eigen::Vector3d rest = rig.arm.balls()[0].p_base;
   EXPECT_LT((rest.head<2>() - bin.center_mm).cwiseAbs().maxCoeff(),
             0.5 * bin.size_mm.x() - bin.wall_mm - kRadius + 1e-9);

@@ -7,11 +7,11 @@
 #include <memory>
 #include <vector>
 
-#include "pickplace/calib/work_cell.h"
-#include "pickplace/calib/work_cell_collision.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/units.h"
 #include "pickplace/driver/arm_driver.h"
 #include "pickplace/motion/collision_checker.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/trajectory_generation.h"
 #include "pickplace/sim/in_process_transport.h"
 #include "pickplace/sim/simulated_arm.h"
@@ -23,13 +23,13 @@ inline const motion::RobotModel& Robot() {
   return model;
 }
 
-inline const calib::WorkCell& Cell() {
-  static const calib::WorkCell cell = calib::LoadWorkCell("");
+inline const cell::WorkCell& Cell() {
+  static const cell::WorkCell cell = cell::LoadWorkCell("");
   return cell;
 }
 
 inline const motion::CollisionChecker& CellChecker() {
-  static const motion::CollisionChecker checker(Robot(), calib::MakeCollisionWorld(Cell()));
+  static const motion::CollisionChecker checker(Robot(), motion::MakeCollisionWorld(Cell()));
   return checker;
 }
 

@@ -16,10 +16,10 @@ namespace {
 constexpr double kR = 10.0;     // the lab's balls [mm]
 constexpr double kHigh = 60.0;  // release height, above every rim [mm]
 
-const calib::WorkCell& Cell() { return testing::Cell(); }
-const calib::Bin& Red() { return *Cell().FindBin("red"); }
+const cell::WorkCell& Cell() { return testing::Cell(); }
+const cell::Bin& Red() { return *Cell().FindBin("red"); }
 
-double FloorZ(const calib::Bin& bin) { return Cell().table_z_mm + bin.wall_mm + kR; }
+double FloorZ(const cell::Bin& bin) { return Cell().table_z_mm + bin.wall_mm + kR; }
 
 // Whether the disc of radius r at c overlaps the rectangle centre +- half.
 bool Overlaps(const Eigen::Vector2d& c, double r, const Eigen::Vector2d& center,
@@ -40,7 +40,7 @@ TEST(BallDropTest, IntoABinWhenItFits) {
 }
 
 TEST(BallDropTest, OverTheRimItRollsToTheSideItIsMostlyOver) {
-  const calib::Bin& bin = Red();
+  const cell::Bin& bin = Red();
   const double inner = 0.5 * bin.size_mm.y() - bin.wall_mm;  // 14 mm
   // Centre 10 mm in from the centre towards -y: the ball overhangs the -y wall's top but is
   // mostly inside: it rolls in, just clear of the wall.
@@ -71,7 +71,7 @@ TEST(BallDropTest, OverTheRimItRollsToTheSideItIsMostlyOver) {
 
 TEST(BallDropTest, BetweenTwoBinsItEndsInOne) {
   // The red and orange bins stand 1 mm apart; a ball over the gap ends inside one of them.
-  const calib::Bin& orange = *Cell().FindBin("orange");
+  const cell::Bin& orange = *Cell().FindBin("orange");
   const double gap_x = 0.5 * (Red().center_mm.x() + 0.5 * Red().size_mm.x() + orange.center_mm.x() -
                               0.5 * orange.size_mm.x());
   const BallRest rest = DropBall(Cell(), Eigen::Vector3d(gap_x, Red().center_mm.y(), kHigh), kR);
@@ -105,13 +105,13 @@ TEST(BallDropTest, RestingBallsLieOnASurfaceAndNeverInAWall) {
     const Eigen::Vector2d c = rest.p_base.head<2>();
     if (rest.landing == Landing::kBin) {
       ++in_bins;
-      const calib::Bin& bin = Cell().bins[rest.bin];
+      const cell::Bin& bin = Cell().bins[rest.bin];
       const Eigen::Vector2d inner_half =
           0.5 * bin.size_mm.head<2>() - Eigen::Vector2d::Constant(bin.wall_mm);
       EXPECT_TRUE(((c - bin.center_mm).cwiseAbs().array() <= inner_half.array() - kR + 1e-9).all());
       EXPECT_DOUBLE_EQ(rest.p_base.z(), FloorZ(bin));
     } else {
-      for (const calib::Bin& bin : Cell().bins) {
+      for (const cell::Bin& bin : Cell().bins) {
         EXPECT_FALSE(Overlaps(c, kR, bin.center_mm, 0.5 * bin.size_mm.head<2>())) << bin.color;
       }
       const Eigen::Vector3d q = board_T_base * rest.p_base;
@@ -123,7 +123,7 @@ TEST(BallDropTest, RestingBallsLieOnASurfaceAndNeverInAWall) {
     rolled += rest.rolled_in || rest.rolled_off_bin >= 0;
     // A ball that fits inside a bin's walls falls straight down.
     for (int b = 0; b < static_cast<int>(Cell().bins.size()); ++b) {
-      const calib::Bin& bin = Cell().bins[b];
+      const cell::Bin& bin = Cell().bins[b];
       const Eigen::Vector2d inner_half =
           0.5 * bin.size_mm.head<2>() - Eigen::Vector2d::Constant(bin.wall_mm);
       if (((p.head<2>() - bin.center_mm).cwiseAbs().array() <= inner_half.array() - kR).all()) {

@@ -9,8 +9,8 @@
 #include <numbers>
 
 #include "arm_test_support.h"
-#include "pickplace/calib/work_cell_collision.h"
 #include "pickplace/core/error.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/inverse_kinematics.h"
 
@@ -217,7 +217,7 @@ TEST(SimulatedArmTest, ObstaclesBlockTheArmAndBallsDoNot) {
 
 TEST(SimulatedArmTest, TheGripperCatchesCarriesAndDropsABall) {
   // The tool over the board; a ball right there.
-  const calib::WorkCell& cell = testing::Cell();
+  const cell::WorkCell& cell = testing::Cell();
   const JointVector q_over = Deg(-10, 55, 10);
   SimulatedArmOptions o = Quiet();
   o.initial_q = q_over;
@@ -240,8 +240,8 @@ TEST(SimulatedArmTest, TheGripperCatchesCarriesAndDropsABall) {
   // Carried rigidly in the tool frame, where the jaws caught it: to above the red bin.
   const Eigen::Vector3d in_tool =
       motion::ForwardKinematics(Robot(), q_over)[motion::kToolFrame].inverse() * p_ball;
-  const calib::Bin& bin = *cell.FindBin("red");
-  const motion::IkResult ik = motion::SolveIk(Robot(), calib::BinDropPoint(cell, bin, 10.0, 20.0));
+  const cell::Bin& bin = *cell.FindBin("red");
+  const motion::IkResult ik = motion::SolveIk(Robot(), cell::BinDropPoint(cell, bin, 10.0, 20.0));
   ASSERT_NE(ik.Best(), nullptr);
   Send(arm, Setpoint(ik.Best()->q, 2.0, SetpointMode::kSinusoidal));
   arm.AdvanceTo(3.5);
@@ -278,8 +278,10 @@ TEST(SimulatedArmTest, TheSceneShowsTheArmAndTheBalls) {
   arm.PoseScene(&scene);
   ASSERT_TRUE(scene.joint_angles.has_value());
   EXPECT_EQ(*scene.joint_angles, o.initial_q);
-  ASSERT_EQ(scene.arm_frames.size(), 5u);
-  EXPECT_LT((scene.arm_frames[4].translation() - motion::ToolPosition(Robot(), o.initial_q)).norm(),
+  ASSERT_TRUE(scene.arm.has_value());
+  EXPECT_LT((scene.arm->frames[motion::kToolFrame].translation() -
+             motion::ToolPosition(Robot(), o.initial_q))
+                .norm(),
             1e-9);
   ASSERT_EQ(scene.balls.size(), 1u);
 }

@@ -10,11 +10,11 @@
 
 #include "../commands.h"
 #include "arm_connection.h"
-#include "pickplace/calib/work_cell.h"
-#include "pickplace/calib/work_cell_collision.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
 #include "pickplace/motion/collision_checker.h"
+#include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/forward_kinematics.h"
 
 namespace pickplace::app {
@@ -50,7 +50,7 @@ driver::DriverOptions Driver(const ArmCommandOptions& o) {
 
 void RunStatus(const ArmCommandOptions& o, const CommandContext& ctx) {
   const motion::RobotModel model = motion::RobotModel::Load(o.robot_file);
-  const calib::WorkCell cell = calib::LoadWorkCell(o.cell_file);
+  const cell::WorkCell cell = cell::LoadWorkCell(o.cell_file);
   ArmLink arm = ConnectArm(o.arm, model, cell, JointVector::Zero(), Driver(o));
   driver::ArmState state;
   const driver::LinkOutcome read = arm.driver->ReadVelocities(&state);
@@ -104,8 +104,8 @@ void RunMove(const ArmCommandOptions& o, bool home, const CommandContext& ctx) {
                             command, o.duration_s, o.speed));
   }
   const motion::RobotModel model = motion::RobotModel::Load(o.robot_file);
-  const calib::WorkCell cell = calib::LoadWorkCell(o.cell_file);
-  const motion::CollisionChecker checker(model, calib::MakeCollisionWorld(cell));
+  const cell::WorkCell cell = cell::LoadWorkCell(o.cell_file);
+  const motion::CollisionChecker checker(model, motion::MakeCollisionWorld(cell));
   ArmLink arm = ConnectArm(o.arm, model, cell, JointVector::Zero(), Driver(o));
   driver::MoveOptions move;
   move.mode = o.linear ? driver::SetpointMode::kLinear : driver::SetpointMode::kSinusoidal;
@@ -120,7 +120,7 @@ void RunGripper(const ArmCommandOptions& o, const CommandContext& ctx) {
     throw Error(fmt::format("arm gripper: '{}' is not open or close", o.gripper));
   }
   const motion::RobotModel model = motion::RobotModel::Load(o.robot_file);
-  const calib::WorkCell cell = calib::LoadWorkCell(o.cell_file);
+  const cell::WorkCell cell = cell::LoadWorkCell(o.cell_file);
   ArmLink arm = ConnectArm(o.arm, model, cell, JointVector::Zero(), Driver(o));
   const driver::ExecutionSummary s =
       o.gripper == "open" ? arm.driver->OpenGripper() : arm.driver->CloseGripper();

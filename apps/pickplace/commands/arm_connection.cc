@@ -50,7 +50,7 @@ JointVector ParseJointsDeg(const std::string& text, const std::string& what) {
 }
 
 ArmLink ConnectArm(const std::string& spec, const motion::RobotModel& model,
-                   const calib::WorkCell& cell, const JointVector& sim_start_q,
+                   const cell::WorkCell& cell, const JointVector& sim_start_q,
                    const driver::DriverOptions& options) {
   ArmLink link;
   if (spec == "sim") {

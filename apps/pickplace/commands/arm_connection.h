@@ -13,7 +13,7 @@
 #include <string>
 
 #include "../command.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/driver/arm_driver.h"
 #include "pickplace/driver/transport.h"
 #include "pickplace/motion/robot_model.h"
@@ -36,7 +36,7 @@ struct ArmLink {
 // `cell`. Throws pickplace::Error naming the spec when it is malformed or the device cannot be
 // opened.
 ArmLink ConnectArm(const std::string& spec, const motion::RobotModel& model,
-                   const calib::WorkCell& cell, const motion::JointVector& sim_start_q,
+                   const cell::WorkCell& cell, const motion::JointVector& sim_start_q,
                    const driver::DriverOptions& options = {});
 
 // "Q1,Q2,Q3" [deg] as radians; throws pickplace::Error naming `what` and the text.

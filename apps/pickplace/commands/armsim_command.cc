@@ -17,7 +17,7 @@
 
 #include "../commands.h"
 #include "arm_connection.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/sim/arm_record_json.h"
@@ -94,7 +94,7 @@ void RunArmsim(const ArmsimOptions& o, const CommandContext& ctx) {
                             o.duration_s, o.delay_ms));
   }
   const motion::RobotModel model = motion::RobotModel::Load(o.robot_file);
-  const calib::WorkCell cell = calib::LoadWorkCell(o.cell_file);
+  const cell::WorkCell cell = cell::LoadWorkCell(o.cell_file);
   sim::SimulatedArmOptions arm_options;
   arm_options.initial_q = ParseJointsDeg(o.start, "armsim: --start");
   arm_options.stall_joint = o.stall_joint - 1;

@@ -23,7 +23,7 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 
 namespace pickplace::sim {
 
@@ -41,10 +41,10 @@ struct BallRest {
   bool rolled_in = false;   // kBin: it touched a wall and rolled in off the rim
   int rolled_off_bin = -1;  // the bin whose wall it touched and rolled off outwards, or -1
   // "bin red", "bin red (rolled in off its rim)", "table (rolled off bin red's rim)", "board".
-  std::string Describe(const calib::WorkCell& cell) const;
+  std::string Describe(const cell::WorkCell& cell) const;
 };
 
 // A ball of `radius_mm` released with its centre at `p_release` [mm, base frame].
-BallRest DropBall(const calib::WorkCell& cell, const Eigen::Vector3d& p_release, double radius_mm);
+BallRest DropBall(const cell::WorkCell& cell, const Eigen::Vector3d& p_release, double radius_mm);
 
 }  // namespace pickplace::sim

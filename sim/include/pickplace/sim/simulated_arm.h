@@ -44,12 +44,12 @@
 #include <string>
 #include <vector>
 
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/driver/protocol.h"
 #include "pickplace/motion/arm_collision_model.h"
 #include "pickplace/motion/collision_checker.h"
 #include "pickplace/motion/robot_model.h"
-#include "pickplace/motion/shapes.h"
+#include "pickplace/motion/shape_distance.h"
 #include "pickplace/sim/ball_drop.h"
 #include "pickplace/sim/scene.h"
 
@@ -139,7 +139,7 @@ struct ArmRecord {
 class SimulatedArm {
  public:
   // Throws pickplace::Error on invalid options.
-  SimulatedArm(motion::RobotModel model, calib::WorkCell cell, std::vector<Ball> balls = {},
+  SimulatedArm(motion::RobotModel model, cell::WorkCell cell, std::vector<Ball> balls = {},
                SimulatedArmOptions options = {});
 
   // The device side of one packet at the current time: fills *reply and returns true, or false
@@ -159,7 +159,7 @@ class SimulatedArm {
   bool stalled() const { return stalled_; }
   const ArmRecord& record() const { return record_; }
   const motion::RobotModel& model() const { return model_; }
-  const calib::WorkCell& cell() const { return cell_; }
+  const cell::WorkCell& cell() const { return cell_; }
   const SimulatedArmOptions& options() const { return options_; }
 
   // Poses the arm and puts the balls where they are now, for rendering the scene.
@@ -189,7 +189,7 @@ class SimulatedArm {
   Eigen::Vector3d ToolPoint(const JointVector& q) const;
 
   motion::RobotModel model_;
-  calib::WorkCell cell_;
+  cell::WorkCell cell_;
   std::vector<Ball> balls_;
   SimulatedArmOptions options_;
   motion::ArmCollisionModel arm_;
