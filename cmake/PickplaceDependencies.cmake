@@ -11,6 +11,9 @@ find_package(ompl REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(fcl REQUIRED)
 find_package(Threads REQUIRED)
+# hidapi (the arm's USB HID transport) has no CMake config on Debian 12: its pkg-config file.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
 
 # OMPL 1.5 (Debian 12) exports variables, not a target: wrap them in one.
 if(NOT TARGET pickplace_ompl)

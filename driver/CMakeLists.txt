@@ -1,9 +1,6 @@
 # pickplace::driver: the arm's packet protocol, the transports (USB HID through hidapi, UDP) and
 # the ArmDriver with its safety checks and execution monitoring. The simulated arm that answers
 # the same packets lives in the twin (sim/).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
-
 pickplace_add_library(NAME driver
   SOURCES
     src/protocol.cc

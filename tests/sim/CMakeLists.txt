@@ -6,6 +6,7 @@ pickplace_add_test(NAME renderer_test SOURCES renderer_test.cc DEPS pickplace::s
 pickplace_add_test(NAME ground_truth_test SOURCES ground_truth_test.cc DEPS pickplace::sim)
 pickplace_add_test(NAME synthetic_dataset_test SOURCES synthetic_dataset_test.cc DEPS pickplace::sim)
 # The simulated arm, where balls land, and the driver against the arm in-process.
-pickplace_add_test(NAME arm_execution_test SOURCES arm_execution_test.cc DEPS pickplace::sim)
+pickplace_add_test(NAME arm_execution_test SOURCES arm_execution_test.cc allocation_counter.cc
+                   DEPS pickplace::sim)
 pickplace_add_test(NAME simulated_arm_test SOURCES simulated_arm_test.cc DEPS pickplace::sim)
 pickplace_add_test(NAME ball_drop_test SOURCES ball_drop_test.cc DEPS pickplace::sim)

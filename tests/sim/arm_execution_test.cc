@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "allocation_counter.h"
 #include "arm_test_support.h"
 #include "pickplace/motion/collision_world.h"
 #include "pickplace/motion/forward_kinematics.h"
@@ -63,6 +64,43 @@ TEST(ArmExecutionTest, FollowsATrajectoryWithinHalfADegreeRms) {
     EXPECT_EQ(rig.arm.record().Collisions(), 0);
     EXPECT_NEAR(s.cycles, s.elapsed_s * rate, 2);
   }
+}
+
+// The same path at half the speed (every segment stretched twice in time): twice the control
+// cycles, and not one allocation more.
+TEST(ArmExecutionTest, TheControlLoopDoesNotAllocate) {
+  const motion::JointTrajectory fast = Sweep();
+  std::vector<motion::TrajectorySegment> stretched = fast.segments();
+  constexpr double kStretch = 2.0;
+  for (motion::TrajectorySegment& seg : stretched) {
+    seg.t0 *= kStretch;
+    seg.duration *= kStretch;
+    for (auto& c : seg.c) {
+      for (int i = 0; i <= motion::kMaxPolynomialDegree; ++i) c[i] /= std::pow(kStretch, i);
+    }
+  }
+  const motion::JointTrajectory slow(stretched);
+  long allocations[2] = {0, 0};
+  int cycles[2] = {0, 0};
+  const motion::CollisionChecker& checker = testing::CellChecker();
+  {
+    InProcessRig warm_up;  // first-use initialisation anywhere below is not the loop's
+    ASSERT_TRUE(warm_up.driver.Execute(fast, checker).ok());
+  }
+  for (int run = 0; run < 2; ++run) {
+    InProcessRig rig;
+    const long before = pickplace::testing::AllocationCount();
+    const driver::ExecutionSummary s = rig.driver.Execute(run == 0 ? fast : slow, checker);
+    allocations[run] = pickplace::testing::AllocationCount() - before;
+    cycles[run] = s.cycles;
+    ASSERT_TRUE(s.ok()) << s.BriefReport();
+  }
+  EXPECT_GT(cycles[1], 1.8 * cycles[0]);
+  EXPECT_EQ(allocations[1], allocations[0]);
+  // The counter does count.
+  const long before = pickplace::testing::AllocationCount();
+  const std::vector<double> one(cycles[0]);
+  EXPECT_EQ(pickplace::testing::AllocationCount() - before, one.empty() ? 0 : 1);
 }
 
 TEST(ArmExecutionTest, AStalledJointIsCaughtWithin100Ms) {
