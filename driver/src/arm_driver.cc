@@ -769,7 +769,6 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
     s.message = f.message;
   };
 
-  // The firmware's last acknowledged target: streaming's setpoint jumps are measured from it.
   // The last acknowledged target's trajectory time; whether any setpoint was acknowledged.
   double confirmed_s = 0.0;
   bool streamed = false;

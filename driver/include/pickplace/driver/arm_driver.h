@@ -11,8 +11,8 @@
 // within the joint limits and the velocity and acceleration limits (exact peaks), is certified
 // collision-free by the caller's CollisionChecker (continuously, motion_plan.h's
 // IsTrajectoryValid), and starts where the arm is. Each streamed setpoint is checked again: within
-// the limits, and no farther from the previous one than the velocity limits allow over its
-// duration. Nothing is ever clipped: a value over a limit is refused.
+// the limits, and no farther from where the firmware's setpoint should be than the velocity
+// limits allow over its duration. Nothing is ever clipped: a value over a limit is refused.
 //
 // Streaming: every control period the driver sends the trajectory's position setpoint_lead_periods
 // ahead as a linear 1848 setpoint of that duration: the firmware, retargeted each period from
@@ -73,9 +73,10 @@ struct MonitorOptions {
   // plus goal_time_margin_s (MoveIt's allowed_execution_duration_scaling and goal margin).
   double duration_scale = 1.2;
   double goal_time_margin_s = 0.5;  // [s]
-  // Stall and collision detection, over the last stall_window_s [s]: a joint whose reference
-  // moved at least stall_min_travel_rad [rad] while it followed less than stall_follow_ratio of
-  // that (signed, along the reference's direction) and lags by at least stall_min_error_rad.
+  // Stall and collision detection, over the last stall_window_s [s]: a joint whose firmware
+  // setpoint moved at least stall_min_travel_rad [rad] beyond where the joint was, while the
+  // joint followed less than stall_follow_ratio of that (signed, along the setpoint's direction)
+  // and lags its setpoint by at least stall_min_error_rad [rad].
   double stall_window_s = 0.04;
   double stall_min_travel_rad = 0.00872664625997164788;  // 0.5 deg
   double stall_follow_ratio = 0.3;
@@ -173,7 +174,7 @@ struct Fault {
   double time_s = 0.0;  // from the execution's start [s]
   double value = 0.0;   // the figure that tripped (error [rad], silence [s], followed fraction)
   double limit = 0.0;   // its tolerance, in the same unit
-  std::string message;  // "J2 stalled at t = 1.532 s: followed 0.05 of 1.9 deg in 40 ms"
+  std::string message;  // "J2 does not follow its setpoint at t = 1.532 s (stalled or ..."
 };
 
 // One monitored cycle, for plots and reports.
