@@ -23,8 +23,8 @@ include(PickplaceDependencies)
 include(PickplaceHelpers)
 
 # Libraries in dependency order (docs/CONVENTIONS.md): core <- camera <- cell <- {calib, vision,
-# motion, datasets} <- sim <- apps.
-foreach(dir core camera cell motion calib datasets vision sim tasks apps)
+# motion, datasets}; motion <- driver; {datasets, motion, driver} <- sim <- apps.
+foreach(dir core camera cell motion driver calib datasets vision sim tasks apps)
   if(dir STREQUAL "apps" AND NOT PICKPLACE_BUILD_APPS)
     continue()
   endif()
