@@ -1,6 +1,6 @@
 # pickplace::sim: the digital twin: scene, exact ray geometry, renderer, ground truth, scene
 # sampling and synthetic datasets; the simulated arm that speaks the arm's packets (in-process on
-# a simulated clock, or served over UDP).
+# a simulated clock, or served over UDP); the twin's camera as a frame source.
 pickplace_add_library(NAME sim
   SOURCES
     src/ground_truth.cc
@@ -15,6 +15,7 @@ pickplace_add_library(NAME sim
     src/in_process_transport.cc
     src/arm_server.cc
     src/arm_record_json.cc
-  DEPS pickplace::datasets pickplace::driver pickplace::motion pickplace::cell pickplace::camera
+    src/twin_camera.cc
+  DEPS pickplace::vision pickplace::datasets pickplace::driver pickplace::motion pickplace::cell pickplace::camera
     pickplace::core nlohmann_json::nlohmann_json ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)

@@ -5,6 +5,9 @@ pickplace_add_library(NAME tasks
   SOURCES
     src/ball_filter.cc
     src/intercept.cc
+    src/sorter.cc
+    src/time_optimal.cc
     src/tictactoe_game.cc
-  DEPS pickplace::motion pickplace::core Eigen3::Eigen
+  DEPS pickplace::vision pickplace::calib pickplace::driver pickplace::motion pickplace::cell
+    pickplace::core Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt)

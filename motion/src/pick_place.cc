@@ -93,6 +93,7 @@ MotionStep PickPlacePlanner::GripperStep(const std::string& label, int command, 
   step.label = label;
   step.gripper_command = command;
   step.trajectory = Hold(q, duration_s);
+  step.grasp = checker_->grasp();
   return step;
 }
 
@@ -111,6 +112,7 @@ bool PickPlacePlanner::FreeMotion(const JointVector& q, const std::vector<JointV
   MotionStep step;
   step.label = label;
   step.trajectory = motion.trajectory;
+  step.grasp = checker_->grasp();
   program->steps.push_back(std::move(step));
   program->final_q = motion.plan.path.empty() ? q : motion.plan.path.back();
   return true;
@@ -198,11 +200,13 @@ PrimitiveResult PickPlacePlanner::Pick(const JointVector& q, int ball, double ba
   const RobotModel& model = checker_->robot();
   program.steps.push_back(
       GripperStep("open gripper", model.gripper().open_command, options_.gripper_open_s, q_above));
-  program.steps.push_back({StepKind::kMove, "descend to " + name, down.trajectory, -1});
+  program.steps.push_back({StepKind::kMove, "descend to " + name, down.trajectory, -1, descent});
   program.steps.push_back(GripperStep("close gripper", model.gripper().closed_command,
                                       options_.gripper_close_s, down.q_end));
+  program.steps.back().grasp = descent;
   // The lift retraces the checked descent; the ball, held now, was exempt along it.
-  program.steps.push_back({StepKind::kMove, "lift " + name, down.trajectory.Reversed(), -1});
+  program.steps.push_back(
+      {StepKind::kMove, "lift " + name, down.trajectory.Reversed(), -1, descent});
   program.final_q = q_above;
   held_object_ = ball;
   held_radius_ = ball_radius_mm;
@@ -229,11 +233,12 @@ PrimitiveResult PickPlacePlanner::Place(const JointVector& q, const Vector3d& dr
     return result;
   }
   const RobotModel& model = checker_->robot();
-  program.steps.push_back({StepKind::kMove, "descend to the drop point", down.trajectory, -1});
+  program.steps.push_back(
+      {StepKind::kMove, "descend to the drop point", down.trajectory, -1, carry});
   program.steps.push_back(GripperStep("open gripper", model.gripper().open_command,
                                       options_.gripper_open_s, down.q_end));
   // Retracing the descent without the ball checks a subset of what the descent checked.
-  program.steps.push_back({StepKind::kMove, "retreat", down.trajectory.Reversed(), -1});
+  program.steps.push_back({StepKind::kMove, "retreat", down.trajectory.Reversed(), -1, carry});
   program.final_q = q_above;
   checker_->set_grasp(GraspState{});
   checker_->SetObjectActive(held_object_, false);

@@ -51,6 +51,9 @@ struct MotionStep {
   std::string label;           // "move above ball", "descend", "close gripper", ...
   JointTrajectory trajectory;  // kMove: the motion; kGripper: a hold for the gripper's time
   int gripper_command = -1;    // kGripper: the command byte (RobotModel::gripper())
+  // The checker's grasp state the motion was certified with (the ball exempt during a descent,
+  // held while carried): whoever runs the step certifies it again under the same state.
+  GraspState grasp;
 };
 
 struct MotionProgram {
