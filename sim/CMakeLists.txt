@@ -16,6 +16,8 @@ pickplace_add_library(NAME sim
     src/arm_server.cc
     src/arm_record_json.cc
     src/twin_camera.cc
+    src/twin_link.cc
+    src/sort_scene.cc
   DEPS pickplace::vision pickplace::datasets pickplace::driver pickplace::motion pickplace::cell pickplace::camera
     pickplace::core nlohmann_json::nlohmann_json ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)

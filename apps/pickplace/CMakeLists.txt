@@ -14,6 +14,7 @@ add_executable(pickplace
   commands/arm_command.cc
   commands/armsim_command.cc
   commands/arm_connection.cc
+  commands/sort_command.cc
   # one line per subcommand file
 )
 target_link_libraries(pickplace PRIVATE
@@ -26,6 +27,7 @@ target_link_libraries(pickplace PRIVATE
   pickplace::datasets
   pickplace::vision
   pickplace::driver
+  pickplace::tasks
   # one line per library the commands use
   CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog
   pickplace::warnings pickplace::sanitize)

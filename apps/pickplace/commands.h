@@ -17,6 +17,7 @@ void RegisterRegisterCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterLocateCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterArmCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterArmsimCommand(CLI::App& app, const CommandContext& ctx);
+void RegisterSortCommand(CLI::App& app, const CommandContext& ctx);
 // Subcommands added by later work register here.
 
 }  // namespace pickplace::app

@@ -43,6 +43,7 @@ int Run(int argc, char** argv) {
   RegisterLocateCommand(app, ctx);
   RegisterArmCommand(app, ctx);
   RegisterArmsimCommand(app, ctx);
+  RegisterSortCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
 
   try {

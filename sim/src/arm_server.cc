@@ -1,5 +1,7 @@
 #include "pickplace/sim/arm_server.h"
 
+#include "pickplace/sim/twin_link.h"
+
 #include <arpa/inet.h>
 #include <fmt/format.h>
 #include <netinet/in.h>
@@ -143,9 +145,15 @@ void ArmServer::Run(const std::atomic<bool>& stop, double until_s) {
       }
       arrival = std::clamp(arrival, last_arrival, now);
       last_arrival = arrival;
-      if (drop()) continue;
       arm_->AdvanceTo(offset + arrival);
       driver::Packet reply;
+      // The twin's questions are not the arm's traffic: never dropped or delayed.
+      if (HandleTwinQuery(*arm_, std::span<const uint8_t>(buffer, static_cast<size_t>(n)),
+                          &reply)) {
+        send(reply, from);
+        continue;
+      }
+      if (drop()) continue;
       if (!arm_->Handle(std::span<const uint8_t>(buffer, static_cast<size_t>(n)), &reply)) {
         ++stats_.ignored;
         continue;

@@ -47,9 +47,7 @@ class ProgramRunner {
                 const motion::RobotModel* model, SortSummary* summary)
       : arm_(arm), checker_(checker), model_(model), summary_(summary) {}
 
-  bool Run(const motion::MotionProgram& program, double* arm_s, std::string* why) {
-    driver::Clock& clock = arm_->transport().clock();
-    const double t0 = clock.NowS();
+  bool Run(const motion::MotionProgram& program, std::string* why) {
     for (const motion::MotionStep& step : program.steps) {
       driver::ExecutionSummary s;
       if (step.kind == motion::StepKind::kGripper) {
@@ -65,11 +63,9 @@ class ProgramRunner {
       summary_->motion_time_s += s.elapsed_s;
       if (!s.ok()) {
         *why = fmt::format("{}: {}", step.label, s.BriefReport());
-        *arm_s += clock.NowS() - t0;
         return false;
       }
     }
-    *arm_s += clock.NowS() - t0;
     return true;
   }
 
@@ -248,9 +244,8 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
       *why = "cannot move to the camera-clear pose: " + move.message;
       return false;
     }
-    double arm_s = 0.0;
     ProgramRunner runner(&arm, checker.get(), &model_, &summary);
-    if (!runner.Run(move.program, &arm_s, why)) return false;
+    if (!runner.Run(move.program, why)) return false;
     q = move.program.final_q;
     return true;
   };
@@ -438,11 +433,13 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     SortedBall& ball = *chosen;
     ++ball.attempts;
     ProgramRunner runner(&arm, checker.get(), &model_, &summary);
-    if (!runner.Run(pick.program, &ball.pick_s, &why)) {
+    ball.pick_start_s = clock.NowS() - t_start;
+    if (!runner.Run(pick.program, &why)) {
       summary.arm_time_s = clock.NowS() - t_start;
       return finish(SortTermination::kDriverFault, why);
     }
     q = pick.program.final_q;
+    ball.pick_end_s = clock.NowS() - t_start;
     const cell::Bin& bin = *cell_.FindBin(ball.color);
     const Stopwatch plan_time;
     const motion::PrimitiveResult place =
@@ -455,10 +452,11 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
       return finish(SortTermination::kDriverFault, ball.reason);
     }
     say(fmt::format("ball {}: {} to the {} bin", ball.id, ball.color, bin.color));
-    if (!runner.Run(place.program, &ball.place_s, &why)) {
+    if (!runner.Run(place.program, &why)) {
       summary.arm_time_s = clock.NowS() - t_start;
       return finish(SortTermination::kDriverFault, why);
     }
+    ball.place_end_s = clock.NowS() - t_start;
     q = place.program.final_q;
     last_attempt = ball.id;
     if (!clear_camera(&why)) {

@@ -55,7 +55,7 @@ SortRun SortScene(const sim::Scene& scene, const SortOptions& options = {}) {
   sim::SimulatedArm arm(Model(), twin.cell(), scene.balls, arm_options);
   sim::InProcessTransport link(&arm);
   driver::ArmDriver driver(link, Model());
-  sim::TwinCamera camera(twin, scene, &arm);
+  sim::TwinCamera camera(twin, scene, sim::TwinCamera::Watching(&arm));
   Sorter sorter(twin.cell(), Model(), vision::LoadColorClasses(""), options);
   sorter.CheckSetup();
   SortHooks hooks;

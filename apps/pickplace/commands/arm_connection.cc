@@ -49,30 +49,35 @@ JointVector ParseJointsDeg(const std::string& text, const std::string& what) {
   return q;
 }
 
+std::pair<std::string, int> ParseUdpSpec(const std::string& spec) {
+  const std::string address = spec.rfind("udp:", 0) == 0 ? spec.substr(4) : spec;
+  const size_t colon = address.rfind(':');
+  int port = 0;
+  size_t used = 0;
+  try {
+    if (colon != std::string::npos) port = std::stoi(address.substr(colon + 1), &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (colon == std::string::npos || colon == 0 || used == 0 || used != address.size() - colon - 1 ||
+      port < 1 || port > 65535) {
+    throw Error(fmt::format("--arm '{}': expected udp:HOST:PORT (port 1-65535)", spec));
+  }
+  return {address.substr(0, colon), port};
+}
+
 ArmLink ConnectArm(const std::string& spec, const motion::RobotModel& model,
                    const cell::WorkCell& cell, const JointVector& sim_start_q,
-                   const driver::DriverOptions& options) {
+                   const driver::DriverOptions& options, std::vector<sim::Ball> sim_balls) {
   ArmLink link;
   if (spec == "sim") {
     sim::SimulatedArmOptions arm;
     arm.initial_q = sim_start_q;
-    link.sim = std::make_unique<sim::SimulatedArm>(model, cell, std::vector<sim::Ball>{}, arm);
+    link.sim = std::make_unique<sim::SimulatedArm>(model, cell, std::move(sim_balls), arm);
     link.transport = std::make_unique<sim::InProcessTransport>(link.sim.get());
   } else if (spec.rfind("udp:", 0) == 0) {
-    const std::string address = spec.substr(4);
-    const size_t colon = address.rfind(':');
-    int port = 0;
-    size_t used = 0;
-    try {
-      if (colon != std::string::npos) port = std::stoi(address.substr(colon + 1), &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (colon == std::string::npos || colon == 0 || used == 0 ||
-        used != address.size() - colon - 1) {
-      throw Error(fmt::format("--arm '{}': expected udp:HOST:PORT", spec));
-    }
-    link.transport = std::make_unique<driver::UdpTransport>(address.substr(0, colon), port);
+    const auto [host, port] = ParseUdpSpec(spec);
+    link.transport = std::make_unique<driver::UdpTransport>(host, port);
   } else if (spec == "hid") {
     std::string why;
     std::unique_ptr<driver::HidDevice> device =

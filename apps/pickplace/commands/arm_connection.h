@@ -11,6 +11,8 @@
 
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "../command.h"
 #include "pickplace/cell/work_cell.h"
@@ -33,11 +35,14 @@ struct ArmLink {
 };
 
 // Connects to the arm `spec` names; the simulated arm starts at rest at `sim_start_q` [rad] in
-// `cell`. Throws pickplace::Error naming the spec when it is malformed or the device cannot be
-// opened.
+// `cell` with `sim_balls`. Throws pickplace::Error naming the spec when it is malformed or the
+// device cannot be opened.
 ArmLink ConnectArm(const std::string& spec, const motion::RobotModel& model,
                    const cell::WorkCell& cell, const motion::JointVector& sim_start_q,
-                   const driver::DriverOptions& options = {});
+                   const driver::DriverOptions& options = {},
+                   std::vector<sim::Ball> sim_balls = {});
+// The host and port of a udp:HOST:PORT spec; throws pickplace::Error naming it when malformed.
+std::pair<std::string, int> ParseUdpSpec(const std::string& spec);
 
 // "Q1,Q2,Q3" [deg] as radians; throws pickplace::Error naming `what` and the text.
 motion::JointVector ParseJointsDeg(const std::string& text, const std::string& what);

@@ -3,17 +3,22 @@
 // a fresh noise seed per frame; the capture time is the simulation's.
 //
 //   SimulatedArm arm(model, cell, scene.balls);
-//   TwinCamera camera(twin, scene, &arm);        // scene: the light, appearance, board pose
+//   TwinCamera camera(twin, scene, TwinCamera::Watching(&arm));  // scene: light, board pose
 //   vision::Frame frame;
 //   camera.Grab(&frame, &why);                   // camera.last_scene() holds the truth
+//
+// The arm may run in this process (Watching) or be served by pickplace armsim (Asking: the
+// twin's questions of twin_link.h).
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "pickplace/sim/scene.h"
 #include "pickplace/sim/simulated_arm.h"
 #include "pickplace/sim/twin.h"
+#include "pickplace/sim/twin_link.h"
 #include "pickplace/vision/frame_source.h"
 
 namespace pickplace::sim {
@@ -26,9 +31,14 @@ struct TwinCameraOptions {
 
 class TwinCamera : public vision::FrameSource {
  public:
-  // `twin` and `arm` must outlive the camera. Throws pickplace::Error on invalid options.
-  TwinCamera(const Twin& twin, Scene scene, const SimulatedArm* arm,
-             TwinCameraOptions options = {});
+  // Poses the arm and the balls of a scene as they are now, and gives the arm's time [s]; false
+  // with *why when it cannot.
+  using Poser = std::function<bool(Scene* scene, double* time_s, std::string* why)>;
+  static Poser Watching(const SimulatedArm* arm);
+  static Poser Asking(RemoteTwin* remote);
+
+  // `twin` must outlive the camera. Throws pickplace::Error on invalid options.
+  TwinCamera(const Twin& twin, Scene scene, Poser poser, TwinCameraOptions options = {});
 
   vision::FrameStatus Grab(vision::Frame* frame, std::string* why) override;
   std::string Describe() const override { return "sim (the twin's camera)"; }
@@ -40,7 +50,7 @@ class TwinCamera : public vision::FrameSource {
  private:
   const Twin* twin_;
   Scene scene_;
-  const SimulatedArm* arm_;
+  Poser poser_;
   TwinCameraOptions options_;
   int frames_ = 0;
 };

@@ -59,8 +59,11 @@ struct SortedBall {
   std::optional<Eigen::Vector3d> true_base;                 // the twin's truth then [mm]
   double radius_mm = 0.0;
   int attempts = 0;      // picks tried
-  double pick_s = 0.0;   // arm time of its picks [s]
-  double place_s = 0.0;  // arm time of its place [s]
+  // Arm time from the run's start [s]: the last pick started, the gripper had the ball, it was
+  // released over its bin; nullopt for what did not happen.
+  std::optional<double> pick_start_s;
+  std::optional<double> pick_end_s;
+  std::optional<double> place_end_s;
   int first_photo = 0;   // the photo it was first seen in
   BallOutcome outcome = BallOutcome::kPending;
   std::string reason;  // why it was skipped or failed; "in its bin" when sorted
