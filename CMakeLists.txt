@@ -23,8 +23,8 @@ include(PickplaceDependencies)
 include(PickplaceHelpers)
 
 # Libraries in dependency order (docs/CONVENTIONS.md): core <- camera <- cell <- {calib, vision,
-# motion, datasets} <- sim <- apps.
-foreach(dir core camera cell motion calib datasets vision sim apps)
+# motion, datasets} <- sim <- apps; report needs only core.
+foreach(dir core camera cell motion calib datasets vision sim report apps)
   if(dir STREQUAL "apps" AND NOT PICKPLACE_BUILD_APPS)
     continue()
   endif()

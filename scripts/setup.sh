@@ -14,6 +14,9 @@ PACKAGES=(
   libhidapi-dev
   # Only the KDL comparison benchmark uses KDL.
   liborocos-kdl-dev
+  # The HTML reports embed Chart.js's browser build at build time; their tests render the page
+  # in headless Chromium (and skip without it).
+  libjs-chart.js chromium
 )
 
 missing=()

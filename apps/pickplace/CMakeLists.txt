@@ -11,6 +11,7 @@ add_executable(pickplace
   commands/plan_command.cc
   commands/register_command.cc
   commands/locate_command.cc
+  commands/report_command.cc
   # one line per subcommand file
 )
 target_link_libraries(pickplace PRIVATE
@@ -22,6 +23,7 @@ target_link_libraries(pickplace PRIVATE
   pickplace::calib
   pickplace::datasets
   pickplace::vision
+  pickplace::report
   # one line per library the commands use
   CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog
   pickplace::warnings pickplace::sanitize)

@@ -1,11 +1,13 @@
-// `pickplace calibrate DATASET --model M --out camera.yaml [--report report.json] ...`: intrinsic
-// calibration from a folder of checkerboard images (a dataset with dataset.yaml, or plain images
-// plus --board).
+// `pickplace calibrate DATASET --model M --out camera.yaml [--report report.json] [--html FILE]
+// ...`: intrinsic calibration from a folder of checkerboard images (a dataset with dataset.yaml,
+// or plain images plus --board). The report's format is documented in docs/REPORT.md.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <map>
+#include <set>
 #include <thread>
 
 #include "../commands.h"
@@ -16,13 +18,22 @@
 #include "pickplace/camera/camera_io.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/version.h"
 #include "pickplace/datasets/dataset.h"
+#include "pickplace/report/html_report.h"
 
 namespace pickplace::app {
 namespace {
 
 // Failure reasons quoted in an error message.
 constexpr int kMaxQuotedReasons = 3;
+// The report's format (docs/REPORT.md); readers check both.
+constexpr const char* kReportFormat = "pickplace-calibration-report";
+constexpr int kReportVersion = 1;
+// Corner pixels and residuals in the report are rounded to these: far below any corner's
+// precision, and they print in a few digits instead of seventeen.
+constexpr double kPixelRoundingPx = 1e-4;
+constexpr double kResidualRoundingPx = 1e-6;
 
 struct CalibrateArgs {
   std::string dataset;
@@ -30,6 +41,7 @@ struct CalibrateArgs {
   std::string model = "kb4";
   std::string out;
   std::string report;
+  std::string html;
   std::string opencv_yaml;
   std::string split;
   CornerDetectorArgs detector;
@@ -120,6 +132,52 @@ nlohmann::json SummaryJson(const calib::CalibrationSummary& s) {
   }
   j["dropped_corners"] = dropped;
   return j;
+}
+
+double RoundTo(double value, double step) { return std::round(value / step) * step; }
+
+// The board point of corner `id` as the calibration modelled it: on the plane, or on the warped
+// surface z = warp_x (1 - u^2) + warp_y (1 - v^2) with u, v in [-1, 1] across the inner corners
+// (CalibrationOptions::estimate_board_warp).
+Eigen::Vector3d ModelledBoardPoint(const cell::Board& board, int id,
+                                   const calib::CalibrationSummary& s) {
+  Eigen::Vector3d p = board.CornerPoint(id);
+  if (!s.board_warp_estimated) return p;
+  const Eigen::Vector2d centre_mm(0.5 * (board.InnerCols() - 1) * board.square_mm,
+                                  0.5 * (board.InnerRows() - 1) * board.square_mm);
+  const Eigen::Vector2d half_mm = centre_mm.cwiseMax(Eigen::Vector2d::Constant(1.0));
+  const Eigen::Vector2d uv = (p.head<2>() - centre_mm).cwiseQuotient(half_mm);
+  p.z() =
+      s.board_warp_mm.x() * (1.0 - uv.x() * uv.x()) + s.board_warp_mm.y() * (1.0 - uv.y() * uv.y());
+  return p;
+}
+
+// Every corner of a used image with its residual (detected - projected through the result and
+// the image's board pose) and whether the fit used it (outlier rejection drops some): columns
+// corner, x_px, y_px, dx_px, dy_px, used. A corner without a projection has null residuals.
+nlohmann::json ResidualsJson(const cell::Board& board, const camera::Camera& camera,
+                             const calib::CalibrationSummary& s, int image,
+                             const calib::CalibrationView& view,
+                             const std::set<std::pair<int, int>>& dropped) {
+  const Eigen::Isometry3d& camera_T_board = s.images[image].camera_T_board;
+  nlohmann::json rows = nlohmann::json::array();
+  for (const calib::CornerObservation& c : view.corners) {
+    Eigen::Vector2d uv;
+    const bool projected = camera.Project(camera_T_board * ModelledBoardPoint(board, c.id, s), &uv);
+    const bool used = dropped.count({image, c.id}) == 0;
+    nlohmann::json row = {c.id, RoundTo(c.pixel.x(), kPixelRoundingPx),
+                          RoundTo(c.pixel.y(), kPixelRoundingPx)};
+    if (projected && uv.allFinite()) {
+      row.push_back(RoundTo(c.pixel.x() - uv.x(), kResidualRoundingPx));
+      row.push_back(RoundTo(c.pixel.y() - uv.y(), kResidualRoundingPx));
+    } else {
+      row.push_back(nullptr);
+      row.push_back(nullptr);
+    }
+    row.push_back(used ? 1 : 0);
+    rows.push_back(row);
+  }
+  return rows;
 }
 
 // The distinct reasons with the files they apply to, for error messages.
@@ -270,8 +328,24 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   if (!a.opencv_yaml.empty()) camera::WriteOpenCvCameraFile(a.opencv_yaml, *camera);
 
   nlohmann::json report = SummaryJson(summary);
+  report["format"] = kReportFormat;
+  report["version"] = kReportVersion;
+  report["pickplace_version"] = kVersion;
+  report["camera_file"] = a.out;
   report["dataset"] = a.dataset;
+  report["dataset_description"] = dataset.description;
   report["board"] = dataset.board.ToString();
+  report["board_geometry"] = {{"squares_rows", dataset.board.squares_rows},
+                              {"squares_cols", dataset.board.squares_cols},
+                              {"square_mm", dataset.board.square_mm},
+                              {"margin_mm", dataset.board.margin_mm}};
+  report["options"] = {{"max_image_mean_error_px", options.max_image_mean_error_px},
+                       {"reject_outliers", options.reject_outliers},
+                       {"outlier_k_sigma", options.outlier_k_sigma},
+                       {"fix_principal_point", options.fix_principal_point},
+                       {"estimate_board_warp", options.estimate_board_warp}};
+  report["residuals_definition"] =
+      "per used image: [corner, x_px, y_px, dx_px, dy_px, used], residual = detected - projected";
   report["image_size"] = {size->width, size->height};
   report["detect_time_s"] = detect_time_s;
   report["detect_wall_time_s"] = batch.wall_time_s;
@@ -281,6 +355,8 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   nlohmann::json images = nlohmann::json::array();
   std::map<int, int> image_view;
   for (size_t v = 0; v < view_image.size(); ++v) image_view[view_image[v]] = static_cast<int>(v);
+  std::set<std::pair<int, int>> dropped;  // (view, corner id)
+  for (const calib::DroppedCorner& d : summary.dropped_corners) dropped.insert({d.image, d.id});
   for (int i = 0; i < n; ++i) {
     const calib::CornerDetection& d = batch.detections[i];
     nlohmann::json im = {{"file", dataset.images[i].file},
@@ -297,8 +373,13 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
                  {"max_error_px", r.max_error_px},
                  {"used", r.used},
                  {"reason", r.reason}});
-      if (r.used)
-        im.update({{"camera_T_board", PoseJson(r.camera_T_board)}, {"tilt_deg", r.tilt_deg}});
+      if (r.used) {
+        im.update({{"camera_T_board", PoseJson(r.camera_T_board)},
+                   {"tilt_deg", r.tilt_deg},
+                   {"distance_mm", r.camera_T_board.translation().norm()},
+                   {"residuals", ResidualsJson(dataset.board, *camera, summary, it->second,
+                                               views[it->second], dropped)}});
+      }
     }
     images.push_back(im);
   }
@@ -327,6 +408,11 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
     report["cross_validation"] = x;
   }
   if (!a.report.empty()) WriteFileAtomically(a.report, report.dump(2) + "\n");
+  if (!a.html.empty()) {
+    const report::ReportDocument document{a.report.empty() ? "pickplace calibrate" : a.report,
+                                          std::filesystem::current_path(), report};
+    WriteFileAtomically(a.html, report::BuildHtmlReport({document}, {}));
+  }
 
   if (ctx.global->json) {
     PrintJson(report);
@@ -352,8 +438,9 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
       fmt::print("cross-validation {}: a half did not calibrate ({}; {})\n", a.split,
                  xval->first.BriefReport(), xval->second.BriefReport());
     }
-    fmt::print("wrote {}{}{}\n", a.out, a.report.empty() ? "" : ", " + a.report,
-               a.opencv_yaml.empty() ? "" : ", " + a.opencv_yaml);
+    fmt::print("wrote {}{}{}{}\n", a.out, a.report.empty() ? "" : ", " + a.report,
+               a.opencv_yaml.empty() ? "" : ", " + a.opencv_yaml,
+               a.html.empty() ? "" : ", " + a.html);
   }
   if (summary.termination == calib::CalibrationTermination::kNoConvergence) {
     spdlog::warn("calibrate: the solver stopped at its iteration limit; check the result");
@@ -376,6 +463,8 @@ void RegisterCalibrateCommand(CLI::App& app, const CommandContext& ctx) {
       ->capture_default_str();
   cmd->add_option("--out", args->out, "Camera file to write (YAML)")->required();
   cmd->add_option("--report", args->report, "Report to write (JSON)");
+  cmd->add_option("--html", args->html,
+                  "Also write the run's report as one self-contained HTML page");
   cmd->add_option("--opencv-yaml", args->opencv_yaml,
                   "Also write the camera as OpenCV FileStorage YAML (kb4, pinhole)");
   cmd->add_flag("--fix-principal-point", args->fix_principal_point,

@@ -3,7 +3,8 @@
 // fixed camera is in the base frame, from images of the board at its place in the cell; with
 // --refine, the joint refinement of the intrinsics, base_T_camera and a radial correction from
 // balls at known positions, the intrinsics held near the calibration by its covariance (from
-// the report `pickplace calibrate --report` wrote).
+// the report `pickplace calibrate --report` wrote). The report's format is documented in
+// docs/REPORT.md.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
@@ -22,6 +23,7 @@
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/version.h"
 #include "pickplace/datasets/dataset.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/board_region.h"
@@ -41,6 +43,13 @@ constexpr double kHeldBallMaxRadiusRatio = 4.0;
 // Relative asymmetry of a covariance read from a report (JSON's 17 digits round-trip exactly, so
 // anything above rounding is a broken file).
 constexpr double kSymmetryTolerance = 1e-9;
+// The report's format (docs/REPORT.md); readers check both.
+constexpr const char* kReportFormat = "pickplace-registration-report";
+constexpr int kReportVersion = 1;
+// Percentile of the localization errors in the correction-steps table.
+constexpr double kErrorPercentile = 0.95;
+// Samples of the radial correction's displacement curve in the report.
+constexpr int kCorrectionCurveSamples = 64;
 
 struct RegisterArgs {
   std::string camera;
@@ -63,6 +72,18 @@ nlohmann::json PoseJson(const Eigen::Isometry3d& pose) {
     rows.push_back(
         {pose.matrix()(r, 0), pose.matrix()(r, 1), pose.matrix()(r, 2), pose.matrix()(r, 3)});
   return rows;
+}
+
+// Where a known ball came from, for the report.
+struct KnownBallSource {
+  std::string dataset;
+  std::string color;
+};
+
+nlohmann::json VectorJson(const Eigen::VectorXd& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
 }
 
 nlohmann::json MatrixJson(const Eigen::MatrixXd& m) {
@@ -134,7 +155,8 @@ std::vector<calib::BallObservation> DetectKnownBalls(const std::string& dir,
                                                      const cell::WorkCell& cell,
                                                      vision::BallDetector& detector,
                                                      vision::BallDetector& held_detector,
-                                                     nlohmann::json* report) {
+                                                     nlohmann::json* report,
+                                                     std::vector<KnownBallSource>* sources) {
   const datasets::Dataset ds = datasets::OpenDataset(dir);
   const calib::BallLocalizer predictor(cell);
   const vision::BoardRegion region = vision::BoardRegion::FromWorkCell(cell);
@@ -201,6 +223,7 @@ std::vector<calib::BallObservation> DetectKnownBalls(const std::string& dir,
       o.frame = b.in_gripper ? calib::PointFrame::kBase : calib::PointFrame::kBoard;
       o.position_mm = b.in_gripper ? b.p_base : Eigen::Vector3d(board_T_base * b.p_base);
       balls.push_back(o);
+      sources->push_back({dir, b.color});
     }
   }
   spdlog::info("register: {}: {} of {} known balls detected ({} not found, {} ambiguous)", dir,
@@ -279,6 +302,111 @@ Eigen::MatrixXd ReadIntrinsicsCovariance(const std::string& path, const camera::
   return C;
 }
 
+// One row of the correction-steps table: a cell and the localization options it is used with.
+struct LocalizationStep {
+  std::string name;
+  const cell::WorkCell* cell = nullptr;
+  calib::LocalizationOptions options;
+};
+
+// The balls resting on the board, localized from their detected centroids through each step's
+// cell and options, against their known centres (in the base frame through the step's own
+// base_T_board: the known centres are board-frame points). The last step is the result. Also the
+// board's inner corners projected through the result (the board as the camera sees it).
+nlohmann::json LocalizationJson(const std::vector<LocalizationStep>& steps,
+                                const std::vector<calib::BallObservation>& balls,
+                                const std::vector<KnownBallSource>& sources) {
+  nlohmann::json steps_json = nlohmann::json::array();
+  std::vector<std::vector<double>> errors(steps.size());
+  std::vector<calib::BallLocation> final_locations;
+  for (size_t s = 0; s < steps.size(); ++s) {
+    const calib::BallLocalizer localizer(*steps[s].cell, steps[s].options);
+    for (const calib::BallObservation& b : balls) {
+      if (b.frame != calib::PointFrame::kBoard) continue;
+      const calib::BallLocation at = localizer.Locate(b.pixel, b.radius_mm);
+      const Eigen::Vector3d truth = steps[s].cell->base_T_board * b.position_mm;
+      errors[s].push_back(at.ok() ? (at.p_base - truth).norm()
+                                  : std::numeric_limits<double>::quiet_NaN());
+      if (s + 1 == steps.size()) final_locations.push_back(at);
+    }
+  }
+  for (size_t s = 0; s < steps.size(); ++s) {
+    std::vector<double> finite;
+    for (double e : errors[s])
+      if (std::isfinite(e)) finite.push_back(e);
+    std::sort(finite.begin(), finite.end());
+    double sum = 0.0, sum2 = 0.0;
+    for (double e : finite) {
+      sum += e;
+      sum2 += e * e;
+    }
+    const size_t n = finite.size();
+    nlohmann::json errors_json = nlohmann::json::array();
+    for (double e : errors[s])
+      errors_json.push_back(std::isfinite(e) ? nlohmann::json(e) : nlohmann::json());
+    steps_json.push_back(
+        {{"name", steps[s].name},
+         {"height_compensation", steps[s].options.height_compensation},
+         {"silhouette_correction", steps[s].options.silhouette_correction},
+         {"radial_correction",
+          steps[s].options.radial_correction && !steps[s].cell->radial_correction.IsZero()},
+         {"balls", n},
+         {"mean_mm", n ? nlohmann::json(sum / n) : nlohmann::json()},
+         {"rms_mm", n ? nlohmann::json(std::sqrt(sum2 / n)) : nlohmann::json()},
+         {"p95_mm",
+          n ? nlohmann::json(
+                  finite[std::min(n - 1, static_cast<size_t>(std::ceil(kErrorPercentile * n)) - 1)])
+            : nlohmann::json()},
+         {"max_mm", n ? nlohmann::json(finite.back()) : nlohmann::json()},
+         {"errors_mm", errors_json}});
+  }
+  const cell::WorkCell& result = *steps.back().cell;
+  const calib::BallLocalizer predictor(result);
+  nlohmann::json balls_json = nlohmann::json::array();
+  size_t k = 0;
+  for (size_t i = 0; i < balls.size(); ++i) {
+    const calib::BallObservation& b = balls[i];
+    if (b.frame != calib::PointFrame::kBoard) continue;
+    const Eigen::Vector3d truth = result.base_T_board * b.position_mm;
+    const calib::BallLocation& at = final_locations[k++];
+    Eigen::Vector2d predicted;
+    const bool seen = predictor.PredictCentroid(truth, b.radius_mm, &predicted);
+    nlohmann::json j = {{"label", b.label},
+                        {"dataset", sources[i].dataset},
+                        {"color", sources[i].color},
+                        {"radius_mm", b.radius_mm},
+                        {"pixel", {b.pixel.x(), b.pixel.y()}},
+                        {"true_mm", {truth.x(), truth.y(), truth.z()}}};
+    j["predicted_px"] = seen ? nlohmann::json{predicted.x(), predicted.y()} : nlohmann::json();
+    j["located_mm"] =
+        at.ok() ? nlohmann::json{at.p_base.x(), at.p_base.y(), at.p_base.z()} : nlohmann::json();
+    j["error_mm"] = at.ok() ? nlohmann::json((at.p_base - truth).norm()) : nlohmann::json();
+    j["reason"] = at.reason;
+    balls_json.push_back(j);
+  }
+  // The inner corners through the result: row-major (Board::CornerIndex), null where a corner
+  // has no projection.
+  const Eigen::Isometry3d camera_T_board = result.base_T_camera.inverse() * result.base_T_board;
+  nlohmann::json corners = nlohmann::json::array();
+  for (int id = 0; id < result.board.NumInnerCorners(); ++id) {
+    Eigen::Vector2d px;
+    const bool ok =
+        predictor.camera().Project(camera_T_board * result.board.CornerPoint(id), &px) &&
+        px.allFinite();
+    corners.push_back(ok ? nlohmann::json{px.x(), px.y()} : nlohmann::json());
+  }
+  return {{"definition",
+           "balls resting on the board: detected centroid -> centre in the base frame, error = "
+           "|located - known| [mm]; the balls are those the refinement was fitted to (no "
+           "hold-out)"},
+          {"image_size", {result.camera.width(), result.camera.height()}},
+          {"board_inner_cols", result.board.InnerCols()},
+          {"board_inner_rows", result.board.InnerRows()},
+          {"board_corners_px", corners},
+          {"steps", steps_json},
+          {"balls", balls_json}};
+}
+
 void Run(const RegisterArgs& a, const CommandContext& ctx) {
   if (a.threads < 1) throw Error(fmt::format("--threads must be >= 1, got {}", a.threads));
   if (a.refine && a.balls.empty())
@@ -293,6 +421,14 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
   cell.radial_correction = camera::RadialCorrection();
   const datasets::Dataset dataset = datasets::OpenDataset(a.board_images, cell.board);
   nlohmann::json report;
+  report["format"] = kReportFormat;
+  report["version"] = kReportVersion;
+  report["pickplace_version"] = kVersion;
+  report["camera_file"] = a.camera;
+  report["camera_model"] = cell.camera.model_name();
+  report["board_images_dir"] = a.board_images;
+  report["board"] = cell.board.ToString();
+  report["cell_file"] = a.out;
   nlohmann::json images = nlohmann::json::array();
   std::string no_board;
   const std::vector<calib::CalibrationView> views =
@@ -330,6 +466,10 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
       {"definition", "[log(R_est R_true^T) rad; t_est - t_true mm], base frame"},
       {"matrix", MatrixJson(reg.covariance)}};
   std::string brief = reg.BriefReport();
+  const cell::WorkCell registered = cell;
+  std::vector<calib::BallObservation> known_balls;
+  std::vector<KnownBallSource> known_sources;
+  std::optional<cell::WorkCell> refined_without_correction;
 
   if (a.refine) {
     calib::JointRefinementData data;
@@ -347,9 +487,10 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
     nlohmann::json ball_report = nlohmann::json::array();
     for (const std::string& dir : a.balls) {
       const std::vector<calib::BallObservation> balls =
-          DetectKnownBalls(dir, cell, detector, held_detector, &ball_report);
+          DetectKnownBalls(dir, cell, detector, held_detector, &ball_report, &known_sources);
       data.balls.insert(data.balls.end(), balls.begin(), balls.end());
     }
+    known_balls = data.balls;
     report["balls"] = ball_report;
     if (data.balls.empty())
       throw Error("--balls: no usable ball (on the board or in the gripper) in any dataset");
@@ -374,8 +515,30 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
       *ctx.exit_code = kExitNoResult;
       return;
     }
+    if (options.estimate_radial_correction) {
+      // For the correction-steps table: the same refinement without the radial correction.
+      calib::JointRefinementOptions plain = options;
+      plain.estimate_radial_correction = false;
+      calib::JointRefinementSummary plain_summary;
+      refined_without_correction = calib::RefineJointly(cell, data, plain, &plain_summary);
+      spdlog::debug("register: without the radial correction: {}", plain_summary.BriefReport());
+    }
     cell = *refined;
     report["joint_refinement"]["base_T_camera"] = PoseJson(cell.base_T_camera);
+    report["joint_refinement"]["radial_correction_coefficients_px"] =
+        VectorJson(cell.radial_correction.coefficients_px());
+    report["joint_refinement"]["radial_correction_max_radius_px"] =
+        cell.radial_correction.max_radius_px();
+    report["joint_refinement"]["radial_correction_centre_px"] = {
+        cell.radial_correction.centre_px().x(), cell.radial_correction.centre_px().y()};
+    if (!cell.radial_correction.empty()) {
+      nlohmann::json curve = nlohmann::json::array();  // [r_px, delta_px]
+      for (int i = 0; i <= kCorrectionCurveSamples; ++i) {
+        const double r = cell.radial_correction.max_radius_px() * i / kCorrectionCurveSamples;
+        curve.push_back({r, cell.radial_correction.Delta(r)});
+      }
+      report["joint_refinement"]["radial_correction_curve"] = curve;
+    }
     report["joint_refinement"]["radial_correction"] = cell.radial_correction.ToString();
     nlohmann::json sig = nlohmann::json::object();
     for (size_t i = 0; i < js.param_names.size(); ++i) sig[js.param_names[i]] = js.param_sigmas[i];
@@ -401,6 +564,26 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
       report["joint_refinement"]["intrinsics_shift_sigmas"] = shift;
     }
     brief += "\n" + js.BriefReport();
+    calib::LocalizationOptions no_height;
+    no_height.height_compensation = false;
+    no_height.silhouette_correction = false;
+    no_height.radial_correction = false;
+    calib::LocalizationOptions height = no_height;
+    height.height_compensation = true;
+    calib::LocalizationOptions silhouette = height;
+    silhouette.silhouette_correction = true;
+    const calib::LocalizationOptions full;
+    std::vector<LocalizationStep> steps = {
+        {"registration, no height compensation", &registered, no_height},
+        {"+ height compensation", &registered, height},
+        {"+ silhouette correction", &registered, silhouette}};
+    if (refined_without_correction) {
+      steps.push_back({"+ joint refinement", &*refined_without_correction, full});
+      steps.push_back({"+ radial correction", &cell, full});
+    } else {
+      steps.push_back({"+ joint refinement", &cell, full});
+    }
+    report["localization"] = LocalizationJson(steps, known_balls, known_sources);
   }
   cell::WriteWorkCellFile(a.out, cell);
   if (!a.report.empty()) WriteFileAtomically(a.report, report.dump(2) + "\n");
