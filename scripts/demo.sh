@@ -53,3 +53,7 @@ $pp synth scene --out "$twin_dir/detect" --images 1 --balls 12 --seed 3
 $pp detect "$twin_dir/detect/scene_0.png" --cell "$twin_dir/detect/cell.yaml" \
   --overlay "$twin_dir/detect_overlay.png" --mask "$twin_dir/detect_mask.png"
 echo "   overlay in $twin_dir/detect_overlay.png, mask in $twin_dir/detect_mask.png"
+
+echo "== the run's report (pickplace report): one self-contained HTML page, docs/REPORT.md"
+$pp report "$twin_dir" --out "$twin_dir/report.html"
+echo "   open $twin_dir/report.html in a browser"
