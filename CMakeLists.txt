@@ -24,7 +24,7 @@ include(PickplaceHelpers)
 
 # Libraries in dependency order (docs/CONVENTIONS.md): core <- camera <- cell <- {calib, vision,
 # motion, datasets} <- sim <- apps; report needs only core.
-foreach(dir core camera cell motion calib datasets vision sim report apps)
+foreach(dir core camera cell motion calib datasets vision sim tasks report apps)
   if(dir STREQUAL "apps" AND NOT PICKPLACE_BUILD_APPS)
     continue()
   endif()
