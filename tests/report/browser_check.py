@@ -26,7 +26,7 @@ SKIP = 77
 # The page must finish drawing within this [s].
 RENDER_TIMEOUT_S = 30.0
 # Screenshots are checked at this scale of the page (smaller decodes faster in pure Python).
-CHECK_SCALE = 0.25
+CHECK_SCALE = 0.15
 # A section's screenshot is blank when fewer of its pixels than this fraction differ from the
 # page's background by more than INK_THRESHOLD in some channel, or it has fewer distinct colours
 # than MIN_COLOURS (quantised to 32 levels).
