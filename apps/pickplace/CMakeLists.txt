@@ -15,6 +15,7 @@ add_executable(pickplace
   commands/armsim_command.cc
   commands/arm_connection.cc
   commands/sort_command.cc
+  commands/report_command.cc
   # one line per subcommand file
 )
 target_link_libraries(pickplace PRIVATE
@@ -28,6 +29,7 @@ target_link_libraries(pickplace PRIVATE
   pickplace::vision
   pickplace::driver
   pickplace::tasks
+  pickplace::report
   # one line per library the commands use
   CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog
   pickplace::warnings pickplace::sanitize)

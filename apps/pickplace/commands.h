@@ -18,6 +18,7 @@ void RegisterLocateCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterArmCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterArmsimCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterSortCommand(CLI::App& app, const CommandContext& ctx);
+void RegisterReportCommand(CLI::App& app, const CommandContext& ctx);
 // Subcommands added by later work register here.
 
 }  // namespace pickplace::app

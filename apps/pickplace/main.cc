@@ -44,6 +44,7 @@ int Run(int argc, char** argv) {
   RegisterArmCommand(app, ctx);
   RegisterArmsimCommand(app, ctx);
   RegisterSortCommand(app, ctx);
+  RegisterReportCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
 
   try {
