@@ -92,6 +92,9 @@ bool SortOptions::IsValid(std::string* why) const {
   if (!(drop_height_mm >= 0.0 && std::isfinite(drop_height_mm))) {
     return fail(fmt::format("drop_height_mm must be >= 0, got {}", drop_height_mm));
   }
+  if (!(ball_clearance_mm >= 0.0 && std::isfinite(ball_clearance_mm))) {
+    return fail(fmt::format("ball_clearance_mm must be >= 0, got {}", ball_clearance_mm));
+  }
   std::string inner;
   if (!pick_place.IsValid(&inner)) return fail("pick_place: " + inner);
   return true;
@@ -370,10 +373,11 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     // The world with every ball on the board, each its own object.
     motion::CollisionWorld world = cell_world;
     std::vector<int> object_of_ball(summary.balls.size(), -1);
+    const double shrink = std::max(0.0, model_.collision().clearance - options_.ball_clearance_mm);
     for (int i = 0; i < static_cast<int>(seen.size()); ++i) {
       const int k = known_of_seen[i];
       object_of_ball[k] = world.AddBall(fmt::format("ball {} ({})", k, seen[i].color),
-                                        seen[i].p_base, seen[i].radius_mm);
+                                        seen[i].p_base, std::max(0.0, seen[i].radius_mm - shrink));
     }
     auto checker = std::make_shared<motion::CollisionChecker>(model_, world);
     motion::PickPlacePlanner planner(checker, motion::MakePlanner(motion::PlannerKind::kBoth),

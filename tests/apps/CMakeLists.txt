@@ -15,3 +15,11 @@ if(TARGET pickplace)
   target_compile_definitions(arm_udp_test PRIVATE PICKPLACE_BINARY="$<TARGET_FILE:pickplace>")
   add_dependencies(arm_udp_test pickplace)
 endif()
+
+# The sorting app through the simulated arm served over UDP (real time: about 10 s per ball).
+if(TARGET pickplace)
+  add_test(NAME CommandLine.SortOverUdp
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sort_udp_test.sh $<TARGET_FILE:pickplace>
+                   ${CMAKE_CURRENT_BINARY_DIR}/sort_udp_work)
+  set_tests_properties(CommandLine.SortOverUdp PROPERTIES LABELS cli TIMEOUT 300)
+endif()

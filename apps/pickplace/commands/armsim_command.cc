@@ -23,6 +23,8 @@
 #include "pickplace/sim/arm_record_json.h"
 #include "pickplace/sim/arm_server.h"
 #include "pickplace/sim/simulated_arm.h"
+#include "pickplace/sim/sort_scene.h"
+#include "pickplace/sim/twin.h"
 
 namespace pickplace::app {
 namespace {
@@ -41,6 +43,10 @@ struct ArmsimOptions {
   std::vector<std::string> obstacles;  // "x,y,z,r" [mm]
   double duration_s = 0.0;             // 0: until a signal
   uint64_t seed = 1;
+  // The twin's balls, as pickplace sort builds them: a scene file, or a random scene.
+  std::string scene_file;
+  int balls = 0;  // 0: no balls
+  uint64_t scene_seed = 1;
 };
 
 std::atomic<bool> g_stop{false};
@@ -101,7 +107,15 @@ void RunArmsim(const ArmsimOptions& o, const CommandContext& ctx) {
   arm_options.stall_after_s = o.stall_after_s;
   for (const std::string& text : o.obstacles) arm_options.obstacles.push_back(ParseObstacle(text));
   arm_options.seed = o.seed;
-  sim::SimulatedArm arm(model, cell, {}, arm_options);
+  std::vector<sim::Ball> balls;
+  if (!o.scene_file.empty() || o.balls > 0) {
+    // The lab cell as it truly is, as pickplace sort's twin camera draws it.
+    const sim::Twin twin(cell::LoadWorkCell(""), model);
+    balls = (o.scene_file.empty() ? sim::SampleSortScene(twin, o.balls, o.scene_seed)
+                                  : sim::ReadSortScene(twin, o.scene_file))
+                .balls;
+  }
+  sim::SimulatedArm arm(model, cell, std::move(balls), arm_options);
 
   sim::ArmServerOptions server_options;
   server_options.host = o.listen.substr(0, colon);
@@ -170,6 +184,12 @@ void RegisterArmsimCommand(CLI::App& app, const CommandContext& ctx) {
   cmd->add_option("--duration-s", o->duration_s, "Stop after this long [s] (0: at a signal)")
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the encoder noise and the drops")
+      ->capture_default_str();
+  cmd->add_option("--scene", o->scene_file, "Balls from a scene file (as pickplace sort --scene)");
+  cmd->add_option("--balls", o->balls, "Balls of a random scene (as pickplace sort --balls)")
+      ->capture_default_str();
+  cmd->add_option("--scene-seed", o->scene_seed,
+                  "Seed of the random scene (as pickplace sort --seed)")
       ->capture_default_str();
   cmd->callback([o, ctx]() { RunArmsim(*o, ctx); });
 }

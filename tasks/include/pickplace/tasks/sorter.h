@@ -42,6 +42,11 @@ struct SortOptions {
   int max_photos = 200;
   // The ball's bottom is this far above its bin's rim when it is released [mm].
   double drop_height_mm = 15.0;
+  // The arm keeps this from the balls on the board, less than the robot file's clearance from
+  // the cell: a ball brushed by the gripper is not a collision, and touching balls would
+  // otherwise block each other's picks [mm]. The balls enter the planner's world smaller by the
+  // difference.
+  double ball_clearance_mm = 0.5;
   // Pick and place motions: approach height, gripper times, the camera-clear pose, planning.
   motion::PickPlaceOptions pick_place;
 
@@ -58,13 +63,13 @@ struct SortedBall {
   Eigen::Vector3d detected_base = Eigen::Vector3d::Zero();  // where it was first located [mm]
   std::optional<Eigen::Vector3d> true_base;                 // the twin's truth then [mm]
   double radius_mm = 0.0;
-  int attempts = 0;      // picks tried
+  int attempts = 0;  // picks tried
   // Arm time from the run's start [s]: the last pick started, the gripper had the ball, it was
   // released over its bin; nullopt for what did not happen.
   std::optional<double> pick_start_s;
   std::optional<double> pick_end_s;
   std::optional<double> place_end_s;
-  int first_photo = 0;   // the photo it was first seen in
+  int first_photo = 0;  // the photo it was first seen in
   BallOutcome outcome = BallOutcome::kPending;
   std::string reason;  // why it was skipped or failed; "in its bin" when sorted
 };
