@@ -24,6 +24,7 @@
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/logging.h"
+#include "pickplace/core/statistics.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/ground_truth.h"
 #include "pickplace/sim/scene_sampling.h"
@@ -40,18 +41,6 @@ struct Args {
   double noise_px = 0.3;
   std::string only;  // run one section: corners, twin, real or speed (empty: all)
 };
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(q * (v.size() - 1))];
-}
 
 double Rms(const std::vector<double>& v) {
   double s = 0.0;
@@ -131,7 +120,7 @@ void CornerAccuracy(const Args& a) {
       fmt::print("| {} | {} | {} / {} | {:.4f} | {:.4f} | {:.4f} | {:.1f} |\n",
                  sharp ? "sharp, noise-free" : "default noise and blur",
                  CornerRefinementMethodName(m), found, visible, Rms(errors), Median(errors),
-                 Quantile(errors, 0.99), Median(times));
+                 Percentile(errors, 0.99), Median(times));
     }
   }
 }
@@ -253,7 +242,7 @@ void TwinCalibration(const Args& a) {
         root_mean(raw_err2), root_mean(predicted2), 100.0 * within / std::max(total, 1), within,
         total, maha / std::max<size_t>(maha_ratio.size(), 1), Median(xval_max_ratio), consistent,
         xval_max_ratio.size(), static_cast<double>(cells) / std::max(solved, 1), cells_missing,
-        Median(corners_per_view), Quantile(corners_per_view, 0.1), Median(solve_ms));
+        Median(corners_per_view), Percentile(corners_per_view, 0.1), Median(solve_ms));
   }
 }
 
@@ -308,7 +297,7 @@ void RealSet(const Args& a) {
       "Corners: found in {}/{} images, {} to {:.1f} per image (MATLAB: 36), median distance "
       "to MATLAB's points {:.4f} px (p90 {:.4f}), detection median {:.1f} ms per image.\n\n",
       n, n, min_corners, static_cast<double>(total_corners) / n, Median(distances),
-      Quantile(distances, 0.9), Median(times));
+      Percentile(distances, 0.9), Median(times));
   fmt::print(
       "Mean error (MATLAB's definition, mean corner error norm) / RMS, after outlier "
       "rejection (corners dropped in brackets). MATLAB: 0.1630 px on its corners.\n\n");

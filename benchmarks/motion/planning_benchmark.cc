@@ -38,6 +38,7 @@
 #include <variant>
 #include <vector>
 
+#include "pickplace/core/statistics.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/motion/motion_plan.h"
 #include "pickplace/motion/nlopt_planner.h"
@@ -325,15 +326,6 @@ void BM_Sampling(benchmark::State& state) {
 BENCHMARK(BM_Sampling)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond);
 
 // ---- The study ----
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
-  return v[k];
-}
-
-double Median(std::vector<double> v) { return Percentile(std::move(v), 0.5); }
 
 // This thread's CPU time [s]: on a machine shared with other jobs the wall clock also counts
 // the time the thread waited for a core, so the study reports both.

@@ -8,7 +8,9 @@
 #include <cmath>
 #include <limits>
 
+#include "internal/pose_math.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/statistics.h"
 
 namespace pickplace::calib {
 namespace {
@@ -19,19 +21,6 @@ constexpr double kRotationStepRad = 1e-7;
 constexpr double kRotationConvergedRad = 1e-12;
 // The halves agree when the difference stays within this many combined sigmas.
 constexpr double kConsistentSigmas = 2.0;
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  return v[mid];
-}
-
-Eigen::Matrix3d Exp(const Eigen::Vector3d& w) {
-  const double angle = w.norm();
-  if (angle == 0.0) return Eigen::Matrix3d::Identity();
-  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
-}
 
 }  // namespace
 
@@ -95,7 +84,8 @@ ProjectionDifference CompareCameras(const camera::Camera& a, const camera::Camer
           Eigen::Vector3d w = Eigen::Vector3d::Zero();
           w(c) = kRotationStepRad;
           Eigen::Vector2d up, um;
-          ok = b.Project(Exp(w) * R * rays[k], &up) && b.Project(Exp(-w) * R * rays[k], &um);
+          ok = b.Project(internal::RotationExp(w) * R * rays[k], &up) &&
+               b.Project(internal::RotationExp(-w) * R * rays[k], &um);
           J.col(c) = (up - um) / (2.0 * kRotationStepRad);
         }
         if (!ok) continue;
@@ -105,7 +95,7 @@ ProjectionDifference CompareCameras(const camera::Camera& a, const camera::Camer
       }
       const Eigen::Vector3d step = -JtJ.ldlt().solve(Jtr);
       if (!step.allFinite()) break;
-      R = Exp(step) * R;
+      R = internal::RotationExp(step) * R;
       if (step.norm() < kRotationConvergedRad) break;
     }
   }
@@ -185,7 +175,7 @@ CrossValidationResult CrossValidate(const cell::Board& board, int width_px, int 
     ratios.push_back(diff / r.combined_sigma_px[k]);
     r.max_ratio_region = std::max(r.max_ratio_region, ratios.back());
   }
-  r.median_ratio_region = Median(ratios);
+  r.median_ratio_region = ratios.empty() ? 0.0 : Median(ratios);
   r.consistent = !ratios.empty() && r.max_ratio_region <= kConsistentSigmas;
   return r;
 }

@@ -1,3 +1,3 @@
 pickplace_add_test(NAME core_test
-  SOURCES yaml_test.cc atomic_file_test.cc embedded_files_test.cc random_test.cc
+  SOURCES yaml_test.cc atomic_file_test.cc embedded_files_test.cc random_test.cc statistics_test.cc
   DEPS pickplace::core)

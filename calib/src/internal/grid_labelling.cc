@@ -6,6 +6,7 @@
 
 #include "homography.h"
 #include "image_sampling.h"
+#include "pickplace/core/statistics.h"
 
 namespace pickplace::calib::internal {
 namespace {
@@ -27,11 +28,6 @@ struct Levels {
   double black = 0.0;
   double white = 0.0;
 };
-
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 
 std::optional<Levels> SquareLevels(const GrownGrid& g, const cv::Mat& smoothed) {
   const CornerGrid& grid = g.grid;
