@@ -2,6 +2,8 @@
 # model to another, camera-to-base registration, localization and the joint refinement.
 pickplace_add_library(NAME calib
   SOURCES
+    # the least-squares loop every solver below shares
+    src/internal/robust_solve.cc
     # fitting one camera model to another
     src/camera_fit.cc
     # corner detection

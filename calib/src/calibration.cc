@@ -12,24 +12,21 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <numbers>
 
 #include "internal/calibration_init.h"
 #include "internal/corner_residual.h"
 #include "internal/homography.h"
+#include "internal/option_checks.h"
+#include "internal/robust_solve.h"
 #include "pickplace/camera/camera_models.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/statistics.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/core/units.h"
 
 namespace pickplace::calib {
 namespace {
 
-// Per-coordinate sigma from the median absolute residual (Gaussian consistency constant).
-constexpr double kMadToSigma = 1.0 / 0.6745;
-// Corners are never rejected below this error [px], however small the noise: refinement and
-// model errors of a few hundredths of a pixel are not outliers.
-constexpr double kMinOutlierThresholdPx = 0.25;
 // Rays this close to the image plane are left out of the pose homography (the plane
 // projection x/z blows up).
 constexpr double kMinRayZ = 0.1;
@@ -37,8 +34,8 @@ constexpr double kMinRayZ = 0.1;
 constexpr double kPoseErrorCapPx = 50.0;
 // At most this fraction of the images is dropped per rejection round (at least one).
 constexpr double kMaxImageRejectFraction = 0.1;
-// Covariance: relative eigenvalues below this make the covariance singular (unobservable).
-constexpr double kMinReciprocalCondition = 1e-14;
+// Gradient tolerance of each solve (the function and parameter tolerances are options).
+constexpr double kGradientTolerance = 1e-12;
 
 struct Observation {
   int image = 0;
@@ -46,7 +43,8 @@ struct Observation {
   Eigen::Vector2d pixel;
   Eigen::Vector2d board_mm;
   bool active = true;
-  double error_px = 0.0;
+  Eigen::Vector2d residual = Eigen::Vector2d::Zero();  // projection - pixel [px]
+  double error_px = 0.0;                               // its norm
 };
 
 // One image's pose camera_T_board as one Ceres block: quaternion (x, y, z, w), translation [mm].
@@ -94,13 +92,6 @@ std::vector<int> FixedIndices(camera::CameraModelType type, int num_params,
   return indices;
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  return v[mid];
-}
-
 double TiltDeg(const Eigen::Quaterniond& q) {
   const double c = std::abs((q * Eigen::Vector3d::UnitZ()).z());
   return RadToDeg(std::acos(std::min(1.0, c)));
@@ -137,23 +128,23 @@ class Calibrator {
     }
     s_.init_time_s = init_watch.ElapsedSeconds();
     s_.initial_rms_px = ComputeErrors().first;
-    ComputeScale();
+    internal::RobustSolver solver(
+        Settings(),
+        [this](ceres::Problem* problem, ceres::LossFunction* loss) { AddCorners(problem, loss); });
+    solver.ScaleBlock(intrinsics_.data(), kN, fixed_);
     spdlog::debug("calibration: initial {} RMS {:.3f} px from {} images",
                   camera::CameraModelName(Model::kType), s_.initial_rms_px, CountActiveImages());
 
-    const bool robust = options_.robust_loss != RobustLoss::kNone;
-    bool converged = true;
     ReinitializePoses();
-    for (int round = 0;; ++round) {
-      if (!Solve(robust, &converged)) return Finish(total);
-      if (!options_.reject_outliers || round >= options_.max_rejection_rounds) break;
-      ComputeErrors();
-      if (!RejectOutliers()) break;
-      if (!EnoughImages("left after outlier rejection")) return Finish(total);
+    const bool solved = solver.Run(options_.reject_outliers ? options_.max_rejection_rounds : 0,
+                                   [this] { return RejectionRound(); });
+    s_.solves = static_cast<int>(solver.solves().size());
+    s_.iterations = solver.iterations();
+    if (!solved) {
+      if (!solver.failure().empty()) Fail(CalibrationTermination::kSolverFailed, solver.failure());
+      return Finish(total);
     }
-    // The last solve saw every inlier; with a robust loss, finish with the squared loss so that
-    // the errors and the covariance mean what they say.
-    if (robust && !Solve(false, &converged)) return Finish(total);
+    const bool converged = solver.converged();
     const auto [rms, mean] = ComputeErrors();
     s_.rms_px = rms;
     s_.mean_error_px = mean;
@@ -172,7 +163,7 @@ class Calibrator {
     s_.message = converged ? "converged" : "stopped at the iteration limit";
     if (options_.compute_uncertainty) {
       const Stopwatch unc_watch;
-      const bool ok = ComputeUncertainty();
+      const bool ok = ComputeUncertainty(solver);
       s_.uncertainty_time_s = unc_watch.ElapsedSeconds();
       if (!ok) return Finish(total);
     }
@@ -223,7 +214,7 @@ class Calibrator {
       images_[i].active = true;
       for (const CornerObservation& c : v.corners) {
         const Eigen::Vector3d p = board_.CornerPoint(c.id);
-        obs_.push_back({static_cast<int>(i), c.id, c.pixel, p.head<2>(), true, 0.0});
+        obs_.push_back({static_cast<int>(i), c.id, c.pixel, p.head<2>(), true});
       }
     }
   }
@@ -372,102 +363,37 @@ class Calibrator {
     }
   }
 
-  std::unique_ptr<ceres::LossFunction> MakeLoss() const {
-    switch (options_.robust_loss) {
-      case RobustLoss::kHuber:
-        return std::make_unique<ceres::HuberLoss>(options_.robust_loss_scale_px);
-      case RobustLoss::kCauchy:
-        return std::make_unique<ceres::CauchyLoss>(options_.robust_loss_scale_px);
-      case RobustLoss::kNone:
-        break;
-    }
-    return nullptr;
+  internal::SolveSettings Settings() const {
+    internal::SolveSettings settings;
+    settings.name = "calibration";
+    settings.robust_loss = options_.robust_loss;
+    settings.robust_loss_scale = options_.robust_loss_scale_px;
+    settings.max_iterations = options_.max_iterations;
+    settings.function_tolerance = options_.function_tolerance;
+    settings.parameter_tolerance = options_.parameter_tolerance;
+    settings.gradient_tolerance = kGradientTolerance;
+    settings.linear_solver = ceres::DENSE_SCHUR;  // Ceres eliminates the poses first
+    settings.num_threads = options_.num_threads;
+    return settings;
   }
 
-  // Builds the problem over the active observations into problem_.
-  void BuildProblem(bool robust) {
-    ceres::Problem::Options po;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_ = std::make_unique<ceres::Problem>(po);
-    loss_ = robust ? MakeLoss() : nullptr;
+  // The active corners' residuals: intrinsics, the image's pose and, when estimated, the warp.
+  void AddCorners(ceres::Problem* problem, ceres::LossFunction* loss) {
     const internal::WarpShape* warp = options_.estimate_board_warp ? &warp_shape_ : nullptr;
     for (const Observation& o : obs_) {
       if (!o.active) continue;
       ImageState& st = images_[o.image];
-      auto* cost = new internal::CornerResidual<Model>(o.pixel, o.board_mm, warp, scale_.data());
+      ceres::CostFunction* cost =
+          internal::CornerResidual<Model>::Create(o.pixel, o.board_mm, warp);
       if (warp != nullptr) {
-        problem_->AddResidualBlock(cost, loss_.get(), scaled_.data(), st.pose.data(), warp_.data());
+        problem->AddResidualBlock(cost, loss, intrinsics_.data(), st.pose.data(), warp_.data());
       } else {
-        problem_->AddResidualBlock(cost, loss_.get(), scaled_.data(), st.pose.data());
+        problem->AddResidualBlock(cost, loss, intrinsics_.data(), st.pose.data());
       }
     }
     for (ImageState& st : images_) {
-      if (st.active) problem_->SetManifold(st.pose.data(), &pose_manifold_);
+      if (st.active) problem->SetManifold(st.pose.data(), &pose_manifold_);
     }
-    if (!fixed_.empty()) {
-      subset_manifold_ = std::make_unique<ceres::SubsetManifold>(kN, fixed_);
-      problem_->SetManifold(scaled_.data(), subset_manifold_.get());
-    }
-  }
-
-  // Jacobi scaling of the intrinsics from the initial Jacobians (see CornerResidual).
-  void ComputeScale() {
-    const Model model(Eigen::Map<const typename Model::Params>(intrinsics_.data()));
-    Eigen::Matrix<double, kN, 1> sum = Eigen::Matrix<double, kN, 1>::Zero();
-    int n = 0;
-    for (const Observation& o : obs_) {
-      if (!o.active) continue;
-      const ImageState& st = images_[o.image];
-      Eigen::Vector2d uv;
-      Eigen::Matrix<double, 2, 3> J_p;
-      Eigen::Matrix<double, 2, kN> J;
-      if (!model.Project(st.q() * Eigen::Vector3d(o.board_mm.x(), o.board_mm.y(), 0.0) + st.t(),
-                         &uv, &J_p, &J) ||
-          !J.allFinite()) {
-        continue;
-      }
-      sum += J.colwise().squaredNorm().transpose();
-      ++n;
-    }
-    for (int i = 0; i < kN; ++i) {
-      const double rms = n > 0 ? std::sqrt(sum(i) / n) : 0.0;
-      scale_[i] = rms > 0.0 && std::isfinite(rms) ? 1.0 / rms : 1.0;
-    }
-  }
-
-  bool Solve(bool robust, bool* converged) {
-    for (int i = 0; i < kN; ++i) scaled_[i] = intrinsics_[i] / scale_[i];
-    BuildProblem(robust);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    for (ImageState& st : images_) {
-      if (!st.active) continue;
-      ordering->AddElementToGroup(st.pose.data(), 0);
-    }
-    ordering->AddElementToGroup(scaled_.data(), 1);
-    if (options_.estimate_board_warp) ordering->AddElementToGroup(warp_.data(), 1);
-    so.linear_solver_ordering = ordering;
-    so.max_num_iterations = options_.max_iterations;
-    so.function_tolerance = options_.function_tolerance;
-    so.parameter_tolerance = options_.parameter_tolerance;
-    so.gradient_tolerance = 1e-12;
-    so.num_threads = options_.num_threads;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, problem_.get(), &summary);
-    for (int i = 0; i < kN; ++i) intrinsics_[i] = scaled_[i] * scale_[i];
-    ++s_.solves;
-    s_.iterations += static_cast<int>(summary.iterations.size());
-    spdlog::debug("calibration: solve {} ({}): {} iterations, cost {:.6g} -> {:.6g}", s_.solves,
-                  robust ? "robust" : "squared", summary.iterations.size(), summary.initial_cost,
-                  summary.final_cost);
-    if (summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost)) {
-      return Fail(CalibrationTermination::kSolverFailed, "solver failed: " + summary.message);
-    }
-    *converged = summary.termination_type == ceres::CONVERGENCE;
-    return true;
   }
 
   // Errors of every observation (also inactive ones, against their image's last pose); returns
@@ -485,13 +411,22 @@ class Calibrator {
       }
       Eigen::Vector2d uv = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
       model.Project(st.q() * p + st.t(), &uv);
-      o.error_px = uv.allFinite() ? (uv - o.pixel).norm() : std::numeric_limits<double>::infinity();
+      o.residual = uv - o.pixel;
+      o.error_px = uv.allFinite() ? o.residual.norm() : std::numeric_limits<double>::infinity();
       if (!o.active) continue;
       sum2 += o.error_px * o.error_px;
       sum += o.error_px;
       ++n;
     }
     return {std::sqrt(sum2 / std::max(n, 1)), sum / std::max(n, 1)};
+  }
+
+  // After a robust solve: the errors, then one round of rejection.
+  internal::RobustSolver::Round RejectionRound() {
+    using Round = internal::RobustSolver::Round;
+    ComputeErrors();
+    if (!RejectOutliers()) return Round::kUnchanged;
+    return EnoughImages("left after outlier rejection") ? Round::kChanged : Round::kStop;
   }
 
   // One round of rejection on the current errors; true when something was dropped.
@@ -528,20 +463,19 @@ class Calibrator {
     }
     for (Observation& o : obs_) o.active = o.active && images_[o.image].active;
     // Corners beyond k sigma.
-    std::vector<double> coords;
+    std::vector<Eigen::Vector2d> residuals;
     for (const Observation& o : obs_) {
-      if (o.active) coords.push_back(o.error_px / std::numbers::sqrt2);
+      if (o.active) residuals.push_back(o.residual);
     }
-    const double sigma = kMadToSigma * Median(coords);
-    const double threshold = std::max(options_.outlier_k_sigma * sigma, kMinOutlierThresholdPx);
-    for (size_t k = 0; k < obs_.size(); ++k) {
-      Observation& o = obs_[k];
-      if (!o.active || !(o.error_px > threshold)) continue;
+    const internal::OutlierTest test(residuals, options_.outlier_k_sigma,
+                                     internal::kMinCornerOutlierPx);
+    for (Observation& o : obs_) {
+      if (!o.active) continue;
+      std::optional<std::string> reason = test.Reason(o.residual);
+      if (!reason) continue;
       o.active = false;
       ++s_.corners_rejected;
-      s_.dropped_corners.push_back({o.image, o.id, o.pixel, o.error_px,
-                                    fmt::format("error {:.3f} px > {:.1f} sigma ({:.3f} px)",
-                                                o.error_px, options_.outlier_k_sigma, threshold)});
+      s_.dropped_corners.push_back({o.image, o.id, o.pixel, o.error_px, std::move(*reason)});
       dropped = true;
     }
     // Images left with too few corners.
@@ -605,7 +539,7 @@ class Calibrator {
                             options_.min_board_tilt_deg, max_tilt));
   }
 
-  bool ComputeUncertainty();
+  bool ComputeUncertainty(const internal::RobustSolver& solver);
 
   const cell::Board& board_;
   const int width_, height_;
@@ -617,67 +551,35 @@ class Calibrator {
   std::vector<Observation> obs_;
   std::vector<ImageState> images_;
   std::vector<double> intrinsics_;  // the model's parameters
-  std::array<double, kN> scale_{};  // Ceres optimises scaled_ = intrinsics_ / scale_
-  std::array<double, kN> scaled_{};
   std::array<double, 2> warp_{0.0, 0.0};
   internal::WarpShape warp_shape_;
   ceres::ProductManifold<ceres::EigenQuaternionManifold, ceres::EuclideanManifold<3>>
       pose_manifold_;
-  std::unique_ptr<ceres::SubsetManifold> subset_manifold_;
-  std::unique_ptr<ceres::LossFunction> loss_;
-  std::unique_ptr<ceres::Problem> problem_;
 };
 
 template <typename Model>
-bool Calibrator<Model>::ComputeUncertainty() {
+bool Calibrator<Model>::ComputeUncertainty(const internal::RobustSolver& solver) {
   // The intrinsics (and warp) block covariance; the poses are marginalised by Ceres.
-  std::vector<const double*> blocks = {scaled_.data()};
+  std::vector<const double*> blocks = {intrinsics_.data()};
   if (options_.estimate_board_warp) blocks.push_back(warp_.data());
-  const int n_images = CountActiveImages();
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::SPARSE_QR;
-  co.min_reciprocal_condition_number = kMinReciprocalCondition;
-  co.num_threads = options_.num_threads;
-  ceres::Covariance covariance(co);
-  if (!covariance.Compute(blocks, problem_.get())) {
+  const std::unique_ptr<ceres::Covariance> covariance = solver.Covariance(blocks, ceres::SPARSE_QR);
+  if (covariance == nullptr) {
     return Fail(CalibrationTermination::kDegenerate,
                 "degenerate views: the parameter covariance is singular, the images do not "
                 "determine the model (boards all parallel to the image, or too few views?)");
   }
-  const int n_free = kN - static_cast<int>(fixed_.size());
+  // In the model's parameters (fixed ones have zero variance), scaled by the residual variance.
   const int n_warp = options_.estimate_board_warp ? 2 : 0;
-  const int n_cov = n_free + n_warp;
-  const int n_tangent = n_cov + 6 * n_images;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(n_cov, n_cov);
-  covariance.GetCovarianceMatrixInTangentSpace(blocks, cov.data());
-  // Residual variance per coordinate with the degrees of freedom of the fit.
-  int n_residuals = 0;
-  for (const Observation& o : obs_) n_residuals += o.active ? 2 : 0;
-  double cost = 0.0;
-  problem_->Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-  const int dof = std::max(1, n_residuals - n_tangent);
-  const double sigma2 = 2.0 * cost / dof;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(kN + n_warp,
+                                                                             kN + n_warp);
+  covariance->GetCovarianceMatrix(blocks, cov.data());
+  const double sigma2 = solver.ResidualVariance();
   s_.residual_sigma_px = std::sqrt(sigma2);
   cov *= sigma2;
-
-  // Intrinsics covariance in the ambient parameters (fixed ones have zero variance).
-  std::vector<int> free_index;
-  for (int i = 0; i < kN; ++i) {
-    if (std::find(fixed_.begin(), fixed_.end(), i) == fixed_.end()) free_index.push_back(i);
-  }
-  // Back from the scaled block to the model's parameters.
-  for (int a = 0; a < n_free; ++a) {
-    cov.row(a) *= scale_[free_index[a]];
-    cov.col(a) *= scale_[free_index[a]];
-  }
-  s_.param_covariance = Eigen::MatrixXd::Zero(kN, kN);
-  for (int a = 0; a < n_free; ++a) {
-    for (int b = 0; b < n_free; ++b) s_.param_covariance(free_index[a], free_index[b]) = cov(a, b);
-  }
+  s_.param_covariance = cov.topLeftCorner(kN, kN);
   s_.param_sigmas = s_.param_covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
   if (n_warp > 0) {
-    s_.board_warp_sigma_mm = Eigen::Vector2d(std::sqrt(std::max(0.0, cov(n_free, n_free))),
-                                             std::sqrt(std::max(0.0, cov(n_free + 1, n_free + 1))));
+    s_.board_warp_sigma_mm = cov.diagonal().tail<2>().cwiseMax(0.0).cwiseSqrt();
   }
   const double focal_rel = s_.param_sigmas(0) / std::abs(intrinsics_[0]);
   if (!(focal_rel <= options_.max_focal_relative_sigma)) {
@@ -783,7 +685,7 @@ ProjectionUncertainty ComputeProjectionUncertainty(const camera::Camera& camera,
     if (rotation_region[k])
       u.max_sigma_board_region_px = std::max(u.max_sigma_board_region_px, sigma);
   }
-  u.median_sigma_px = Median(valid_sigmas);
+  u.median_sigma_px = valid_sigmas.empty() ? 0.0 : Median(std::move(valid_sigmas));
   return u;
 }
 
@@ -823,44 +725,20 @@ std::string_view CalibrationTerminationName(CalibrationTermination t) {
 }
 
 bool CalibrationOptions::IsValid(std::string* why) const {
-  auto fail = [why](const std::string& m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (!(robust_loss_scale_px > 0.0)) {
-    return fail(fmt::format("robust_loss_scale_px must be > 0, got {}", robust_loss_scale_px));
-  }
-  if (!(outlier_k_sigma > 1.0))
-    return fail(fmt::format("outlier_k_sigma must be > 1, got {}", outlier_k_sigma));
-  if (!(max_image_mean_error_px > 0.0)) {
-    return fail(
-        fmt::format("max_image_mean_error_px must be > 0, got {}", max_image_mean_error_px));
-  }
-  if (max_rejection_rounds < 0) {
-    return fail(fmt::format("max_rejection_rounds must be >= 0, got {}", max_rejection_rounds));
-  }
-  if (min_corners_per_image < 4) {
-    return fail(fmt::format("min_corners_per_image must be >= 4, got {}", min_corners_per_image));
-  }
-  if (min_images < 1) return fail(fmt::format("min_images must be >= 1, got {}", min_images));
-  if (!(min_board_tilt_deg >= 0.0 && min_board_tilt_deg < 90.0)) {
-    return fail(fmt::format("min_board_tilt_deg must be in [0, 90), got {}", min_board_tilt_deg));
-  }
-  if (!(max_focal_relative_sigma > 0.0)) {
-    return fail(
-        fmt::format("max_focal_relative_sigma must be > 0, got {}", max_focal_relative_sigma));
-  }
-  if (max_iterations < 1)
-    return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
-  if (!(function_tolerance > 0.0) || !(parameter_tolerance > 0.0)) {
-    return fail("function_tolerance and parameter_tolerance must be > 0");
-  }
-  if (num_threads < 1) return fail(fmt::format("num_threads must be >= 1, got {}", num_threads));
-  if (uncertainty_grid_cols < 2 || uncertainty_grid_rows < 2) {
-    return fail(fmt::format("the uncertainty grid must be at least 2x2, got {}x{}",
-                            uncertainty_grid_cols, uncertainty_grid_rows));
-  }
-  return true;
+  internal::OptionChecks check(why);
+  return check.Positive("robust_loss_scale_px", robust_loss_scale_px) &&
+         check.Greater("outlier_k_sigma", outlier_k_sigma, 1.0) &&
+         check.Positive("max_image_mean_error_px", max_image_mean_error_px) &&
+         check.AtLeast("max_rejection_rounds", max_rejection_rounds, 0) &&
+         check.AtLeast("min_corners_per_image", min_corners_per_image, 4) &&
+         check.AtLeast("min_images", min_images, 1) &&
+         check.Require(min_board_tilt_deg >= 0.0 && min_board_tilt_deg < 90.0, "min_board_tilt_deg",
+                       min_board_tilt_deg, "in [0, 90)") &&
+         check.Positive("max_focal_relative_sigma", max_focal_relative_sigma) &&
+         check.Solve(max_iterations, function_tolerance, parameter_tolerance) &&
+         check.AtLeast("num_threads", num_threads, 1) &&
+         check.AtLeast("uncertainty_grid_cols", uncertainty_grid_cols, 2) &&
+         check.AtLeast("uncertainty_grid_rows", uncertainty_grid_rows, 2);
 }
 
 std::string CalibrationSummary::BriefReport() const {

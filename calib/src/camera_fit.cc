@@ -9,6 +9,8 @@
 #include <optional>
 #include <vector>
 
+#include "internal/option_checks.h"
+#include "internal/robust_solve.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
 
@@ -21,8 +23,11 @@ constexpr double kFocalProbeAngle = 0.01;
 
 // target(ray) - pixel, with the model's analytic Jacobian.
 template <typename Model>
-class ReprojectionResidual : public ceres::SizedCostFunction<2, Model::kNumParams> {
+class ReprojectionResidual final : public ceres::SizedCostFunction<2, Model::kNumParams> {
  public:
+  static ceres::CostFunction* Create(const Eigen::Vector3d& ray, const Eigen::Vector2d& pixel) {
+    return new ReprojectionResidual(ray, pixel);
+  }
   ReprojectionResidual(const Eigen::Vector3d& ray, const Eigen::Vector2d& pixel)
       : ray_(ray), pixel_(pixel) {}
 
@@ -135,26 +140,27 @@ camera::Camera Fit(const camera::Camera& source, const CameraFitOptions& options
       return initial;
     }
   }
-  ceres::Problem problem;
-  for (const Sample& sample : samples) {
-    problem.AddResidualBlock(new ReprojectionResidual<Model>(sample.ray, sample.pixel), nullptr,
-                             params.data());
-  }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.function_tolerance = options.function_tolerance;
-  solver_options.gradient_tolerance = 0.0;
-  solver_options.parameter_tolerance = 0.0;
-  solver_options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary solver_summary;
-  ceres::Solve(solver_options, &problem, &solver_summary);
-  summary->iterations = static_cast<int>(solver_summary.iterations.size()) - 1;
+  internal::SolveSettings settings;
+  settings.name = "camera fit";
+  settings.robust_loss = RobustLoss::kNone;  // a model's own pixels have no outliers
+  settings.max_iterations = options.max_iterations;
+  settings.function_tolerance = options.function_tolerance;
+  settings.parameter_tolerance = 0.0;  // converge to rounding: function_tolerance alone decides
+  settings.gradient_tolerance = 0.0;
+  internal::RobustSolver solver(settings, [&](ceres::Problem* problem, ceres::LossFunction* loss) {
+    for (const Sample& sample : samples) {
+      problem->AddResidualBlock(ReprojectionResidual<Model>::Create(sample.ray, sample.pixel), loss,
+                                params.data());
+    }
+  });
+  solver.ScaleBlock(params.data(), Model::kNumParams);
+  const bool solved = solver.Run(0);
+  summary->iterations = solver.iterations();
 
   std::string why;
-  if (!solver_summary.IsSolutionUsable() || !Model::ParamsAreValid(params, &why)) {
+  if (!solved || !Model::ParamsAreValid(params, &why)) {
     summary->message = fmt::format("the solver found no usable {} parameters: {}{}", Model::kName,
-                                   solver_summary.message, why.empty() ? "" : "; " + why);
+                                   solver.failure(), why.empty() ? "" : "; " + why);
     return initial;
   }
   const Model model(params);
@@ -173,11 +179,10 @@ camera::Camera Fit(const camera::Camera& source, const CameraFitOptions& options
     ++summary->num_evaluated;
   }
   summary->rms_error_px = std::sqrt(sum_squared / std::max(summary->num_evaluated, 1));
-  summary->termination = solver_summary.termination_type == ceres::CONVERGENCE
-                             ? CameraFitSummary::Termination::kConverged
-                             : CameraFitSummary::Termination::kNoConvergence;
+  summary->termination = solver.converged() ? CameraFitSummary::Termination::kConverged
+                                            : CameraFitSummary::Termination::kNoConvergence;
   summary->message =
-      fmt::format("{} fit to {}: {}", Model::kName, source.model_name(), solver_summary.message);
+      fmt::format("{} fit to {}: {}", Model::kName, source.model_name(), solver.summary().message);
   summary->time_s = stopwatch.ElapsedSeconds();
   return camera::Camera(model, source.width(), source.height());
 }
@@ -185,21 +190,10 @@ camera::Camera Fit(const camera::Camera& source, const CameraFitOptions& options
 }  // namespace
 
 bool CameraFitOptions::IsValid(std::string* why) const {
-  const auto fail = [&](const std::string& message) {
-    if (why != nullptr) *why = message;
-    return false;
-  };
-  if (!(grid_step_px > 0.0))
-    return fail(fmt::format("grid_step_px must be > 0, got {}", grid_step_px));
-  if (!(evaluation_step_px > 0.0)) {
-    return fail(fmt::format("evaluation_step_px must be > 0, got {}", evaluation_step_px));
-  }
-  if (max_iterations <= 0)
-    return fail(fmt::format("max_iterations must be > 0, got {}", max_iterations));
-  if (!(function_tolerance >= 0.0)) {
-    return fail(fmt::format("function_tolerance must be >= 0, got {}", function_tolerance));
-  }
-  return true;
+  internal::OptionChecks check(why);
+  return check.Positive("grid_step_px", grid_step_px) &&
+         check.Positive("evaluation_step_px", evaluation_step_px) &&
+         check.Solve(max_iterations, function_tolerance, 0.0);
 }
 
 std::string CameraFitSummary::BriefReport() const {

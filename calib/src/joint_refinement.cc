@@ -1,17 +1,18 @@
 #include "pickplace/calib/joint_refinement.h"
 
 #include <ceres/ceres.h>
+#include <ceres/normal_prior.h>
 #include <fmt/format.h>
-#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <set>
 
 #include "internal/corner_residual.h"
+#include "internal/option_checks.h"
 #include "internal/pose_math.h"
+#include "internal/robust_solve.h"
 #include "pickplace/calib/localization.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
@@ -22,8 +23,8 @@ namespace {
 using PoseManifold =
     ceres::ProductManifold<ceres::EigenQuaternionManifold, ceres::EuclideanManifold<3>>;
 
-// Covariance: relative eigenvalues below this make the problem degenerate.
-constexpr double kMinReciprocalCondition = 1e-14;
+// Gradient tolerance of each solve (the function and parameter tolerances are options).
+constexpr double kGradientTolerance = 1e-14;
 // Spline segments of the radial correction beyond the farthest observation, where it falls to
 // zero (radial_correction.h): two keep the last data radius clear of the fall, whose first
 // segment can only reach 1/6 of a coefficient.
@@ -43,23 +44,31 @@ Eigen::Isometry3d PoseFromBlock(const std::array<double, 7>& b) {
 
 // One observed pixel of a known point: through camera_T_base (and base_T_board for board-frame
 // points), the model and the radial correction, plus a fixed offset (a ball's silhouette offset),
-// whitened by sigma. Blocks: scaled intrinsics (kN), camera_T_base (7), [radial (n)],
-// [base_T_board (7)].
+// whitened by sigma. Blocks: intrinsics (kN), camera_T_base (7), [radial (n)], [base_T_board
+// (7)]. Analytic derivatives, as CornerResidual's (the correction is not templated for Jets).
 template <typename Model>
 class ObservationResidual final : public ceres::CostFunction {
  public:
   static constexpr int kN = Model::kNumParams;
 
+  // `offset` and `correction_shape` outlive the residual; num_radial 0: no correction block.
+  static ceres::CostFunction* Create(const Eigen::Vector2d& observed, const Eigen::Vector3d& point,
+                                     bool in_board_frame, const Eigen::Vector2d* offset,
+                                     double sigma_px,
+                                     const camera::RadialCorrection* correction_shape,
+                                     int num_radial) {
+    return new ObservationResidual(observed, point, in_board_frame, offset, sigma_px,
+                                   correction_shape, num_radial);
+  }
+
   ObservationResidual(const Eigen::Vector2d& observed, const Eigen::Vector3d& point,
                       bool in_board_frame, const Eigen::Vector2d* offset, double sigma_px,
-                      const double* scale, const camera::RadialCorrection* correction_shape,
-                      int num_radial)
+                      const camera::RadialCorrection* correction_shape, int num_radial)
       : observed_(observed),
         point_(point),
         in_board_(in_board_frame),
         offset_(offset),
         inv_sigma_(1.0 / sigma_px),
-        scale_(scale),
         shape_(correction_shape),
         num_radial_(num_radial) {
     set_num_residuals(2);
@@ -71,9 +80,7 @@ class ObservationResidual final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    const Eigen::Map<const typename Model::Params> scaled(parameters[0]);
-    const Eigen::Map<const typename Model::Params> scale(scale_);
-    const Model model(scaled.cwiseProduct(scale));
+    const Model model{Eigen::Map<const typename Model::Params>(parameters[0])};
     const Eigen::Map<const Eigen::Quaterniond> q_cb(parameters[1]);
     const Eigen::Map<const Eigen::Vector3d> t_cb(parameters[1] + 4);
     const int board_block = num_radial_ > 0 ? 3 : 2;
@@ -105,7 +112,7 @@ class ObservationResidual final : public ceres::CostFunction {
     const Eigen::Matrix<double, 2, 3> J_uv_p = inv_sigma_ * J_c * J_p;
     if (jacobians[0] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, kN, Eigen::RowMajor>> J(jacobians[0]);
-      J = inv_sigma_ * J_c * J_params * scale.asDiagonal();
+      J = inv_sigma_ * J_c * J_params;
     }
     if (jacobians[1] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(jacobians[1]);
@@ -138,34 +145,8 @@ class ObservationResidual final : public ceres::CostFunction {
   bool in_board_;
   const Eigen::Vector2d* offset_;
   double inv_sigma_;
-  const double* scale_;
   const camera::RadialCorrection* shape_;
   int num_radial_;
-};
-
-// Linear prior r = A (x - x0) on one block (A: rows x block size).
-class LinearPrior final : public ceres::CostFunction {
- public:
-  LinearPrior(Eigen::MatrixXd A, Eigen::VectorXd x0) : A_(std::move(A)), x0_(std::move(x0)) {
-    set_num_residuals(static_cast<int>(A_.rows()));
-    mutable_parameter_block_sizes()->push_back(static_cast<int>(A_.cols()));
-  }
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
-    const Eigen::Map<const Eigen::VectorXd> x(parameters[0], A_.cols());
-    Eigen::Map<Eigen::VectorXd> r(residuals, A_.rows());
-    r = A_ * (x - x0_);
-    if (jacobians != nullptr && jacobians[0] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(
-          jacobians[0], A_.rows(), A_.cols());
-      J = A_;
-    }
-    return true;
-  }
-
- private:
-  Eigen::MatrixXd A_;
-  Eigen::VectorXd x0_;
 };
 
 struct Observation {
@@ -184,7 +165,16 @@ class JointRefiner {
 
   JointRefiner(const cell::WorkCell& cell, const JointRefinementData& data,
                const JointRefinementOptions& options, JointRefinementSummary* summary)
-      : cell_(cell), data_(data), options_(options), s_(summary) {
+      : cell_(cell),
+        data_(data),
+        options_(options),
+        s_(summary),
+        solver_(
+            Settings(options),
+            [this](ceres::Problem* problem, ceres::LossFunction* loss) {
+              AddObservations(problem, loss);
+            },
+            [this](ceres::Problem* problem) { AddPriors(problem); }) {
     for (int i = 0; i < kN; ++i) intrinsics0_[i] = cell.camera.params()[i];
     camera_T_base_ = PoseBlock(cell.base_T_camera.inverse());
     base_T_board_ = PoseBlock(cell.base_T_board);
@@ -227,7 +217,9 @@ class JointRefiner {
       obs_.push_back({b.pixel, b.position_mm, b.frame == PointFrame::kBoard, true, b.radius_mm,
                       Eigen::Vector2d::Zero()});
     }
-    ComputeScale();
+    fixed_ = FixedIntrinsics();
+    intrinsics_free_ = options.refine_intrinsics && static_cast<int>(fixed_.size()) < kN;
+    if (intrinsics_free_) solver_.ScaleBlock(intrinsics0_.data(), kN, fixed_);
   }
 
   std::optional<cell::WorkCell> Run() {
@@ -251,14 +243,27 @@ class JointRefiner {
     UpdateOffsets();
     s_->initial_corner_rms_px = Rms(false);
     s_->initial_ball_rms_px = Rms(true);
-    bool converged = false;
-    for (int solve = 0; solve < std::max(1, options_.silhouette_updates); ++solve) {
-      if (solve > 0) UpdateOffsets();
-      if (!Solve(options_.robust_loss != RobustLoss::kNone, &converged)) return std::nullopt;
+    // Each round re-evaluates the silhouette offsets (before each solve); the last solve uses the
+    // plain squared loss, for the covariance.
+    const bool solved = solver_.Run(
+        options_.silhouette_updates - 1, [] { return internal::RobustSolver::Round::kChanged; },
+        [this] {
+          if (!CorrectionIsInvertible()) return false;
+          UpdateOffsets();
+          return true;
+        });
+    s_->solves = static_cast<int>(solver_.solves().size());
+    s_->iterations = solver_.iterations();
+    for (const internal::SolveRecord& r : solver_.solves()) {
+      s_->solve_costs.push_back({r.robust, r.initial_cost, r.final_cost, r.iterations});
     }
-    // Final solve with the plain squared loss, for the covariance.
-    UpdateOffsets();
-    if (!Solve(false, &converged)) return std::nullopt;
+    if (!solved) {
+      if (!solver_.failure().empty())
+        return Fail(JointRefinementTermination::kSolverFailed, solver_.failure());
+      return std::nullopt;
+    }
+    if (!CorrectionIsInvertible()) return std::nullopt;
+    const bool converged = solver_.converged();
     s_->corner_rms_px = Rms(false);
     s_->ball_rms_px = Rms(true);
     if (options_.compute_covariance && !ComputeCovariance()) return std::nullopt;
@@ -333,171 +338,108 @@ class JointRefiner {
     return n > 0 ? std::sqrt(sum / n) : 0.0;
   }
 
-  // Jacobi scaling of the intrinsics (see CornerResidual): unit-sized steps for every
-  // coefficient, a well-conditioned covariance.
-  void ComputeScale() {
-    const Model model(Eigen::Map<const typename Model::Params>(intrinsics0_.data()));
-    const Eigen::Isometry3d camera_T_base = PoseFromBlock(camera_T_base_);
-    const Eigen::Isometry3d base_T_board = PoseFromBlock(base_T_board_);
-    Eigen::Matrix<double, kN, 1> sum = Eigen::Matrix<double, kN, 1>::Zero();
-    int n = 0;
-    for (const Observation& o : obs_) {
-      Eigen::Vector2d uv = Eigen::Vector2d::Zero();
-      Eigen::Matrix<double, 2, 3> J_p;
-      Eigen::Matrix<double, 2, kN> J;
-      if (!model.Project(camera_T_base * (o.in_board ? base_T_board * o.point : o.point), &uv, &J_p,
-                         &J) ||
-          !J.allFinite())
-        continue;
-      sum += J.colwise().squaredNorm().transpose();
-      ++n;
-    }
-    for (int i = 0; i < kN; ++i) {
-      const double rms = n > 0 ? std::sqrt(sum(i) / n) : 0.0;
-      scale_[i] = rms > 0.0 && std::isfinite(rms) ? 1.0 / rms : 1.0;
-    }
+  static internal::SolveSettings Settings(const JointRefinementOptions& options) {
+    internal::SolveSettings settings;
+    settings.name = "joint refinement";
+    settings.robust_loss = options.robust_loss;
+    settings.robust_loss_scale = options.robust_loss_scale;
+    settings.max_iterations = options.max_iterations;
+    settings.function_tolerance = options.function_tolerance;
+    settings.parameter_tolerance = options.parameter_tolerance;
+    settings.gradient_tolerance = kGradientTolerance;
+    return settings;
   }
 
-  // Which intrinsics are free, and the prior's square-root information on the free ones (in
-  // scaled units).
-  void SetUpIntrinsics(ceres::Problem* problem) {
-    fixed_.clear();
-    if (!options_.refine_intrinsics) {
-      problem->SetParameterBlockConstant(scaled_.data());
-      return;
+  // The intrinsics held fixed: those without variance in the prior, else by name.
+  std::vector<int> FixedIntrinsics() const {
+    std::vector<int> fixed;
+    for (int i = 0; i < kN; ++i) {
+      const bool no_variance =
+          data_.intrinsics_covariance && !((*data_.intrinsics_covariance)(i, i) > 0.0);
+      const bool named =
+          !data_.intrinsics_covariance &&
+          std::find(options_.fixed_parameters.begin(), options_.fixed_parameters.end(),
+                    cell_.camera.ParamName(i)) != options_.fixed_parameters.end();
+      if (no_variance || named) fixed.push_back(i);
     }
-    const camera::Camera& cam = cell_.camera;
-    if (data_.intrinsics_covariance) {
-      const Eigen::MatrixXd& C = *data_.intrinsics_covariance;
-      for (int i = 0; i < kN; ++i)
-        if (!(C(i, i) > 0.0)) fixed_.push_back(i);
-    } else {
-      for (int i = 0; i < kN; ++i) {
-        for (const std::string& name : options_.fixed_parameters)
-          if (name == cam.ParamName(i)) fixed_.push_back(i);
+    return fixed;
+  }
+
+  void AddObservations(ceres::Problem* problem, ceres::LossFunction* loss) {
+    const int n_radial = static_cast<int>(radial_.size());
+    for (const Observation& o : obs_) {
+      ceres::CostFunction* cost = ObservationResidual<Model>::Create(
+          o.pixel, o.point, o.in_board, o.is_ball ? &o.offset : nullptr,
+          o.is_ball ? options_.ball_sigma_px : options_.corner_sigma_px, &shape_, n_radial);
+      std::vector<double*> blocks = {intrinsics0_.data(), camera_T_base_.data()};
+      if (n_radial > 0) blocks.push_back(radial_.data());
+      if (o.in_board) blocks.push_back(base_T_board_.data());
+      problem->AddResidualBlock(cost, loss, blocks);
+    }
+    problem->SetManifold(camera_T_base_.data(), &pose_manifold_);
+    if (problem->HasParameterBlock(base_T_board_.data())) {
+      problem->SetManifold(base_T_board_.data(), &pose_manifold_);
+      if (!options_.refine_base_T_board) problem->SetParameterBlockConstant(base_T_board_.data());
+    }
+    if (n_radial > 0 && !options_.estimate_radial_correction) {
+      problem->SetParameterBlockConstant(radial_.data());
+    }
+    if (!intrinsics_free_) problem->SetParameterBlockConstant(intrinsics0_.data());
+  }
+
+  // The correction's regularisation and the intrinsics' prior from the calibration.
+  void AddPriors(ceres::Problem* problem) {
+    const int n_radial = static_cast<int>(radial_.size());
+    if (n_radial > 0 && options_.estimate_radial_correction) {
+      // A zero prior per coefficient, then the second differences.
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n_radial - 2, n_radial);
+      for (int i = 0; i < n_radial; ++i) A(i, i) = 1.0 / options_.radial_zero_sigma_px;
+      for (int i = 1; i + 1 < n_radial; ++i) {
+        const double w = 1.0 / options_.radial_smoothness_sigma_px;
+        A(n_radial + i - 1, i - 1) = w;
+        A(n_radial + i - 1, i) = -2.0 * w;
+        A(n_radial + i - 1, i + 1) = w;
       }
+      problem->AddResidualBlock(new ceres::NormalPrior(A, Eigen::VectorXd::Zero(n_radial)), nullptr,
+                                radial_.data());
     }
+    if (!intrinsics_free_ || !data_.intrinsics_covariance) return;
+    // r = L^-1 (x - x0) on the free parameters with C_free = L L^T, factored in the solver's
+    // scaled units (where C is well conditioned) and mapped back to the parameters.
+    const std::vector<double>& scale = solver_.Scale(intrinsics0_.data());
     std::vector<int> free;
     for (int i = 0; i < kN; ++i)
       if (std::find(fixed_.begin(), fixed_.end(), i) == fixed_.end()) free.push_back(i);
-    if (free.empty()) {
-      problem->SetParameterBlockConstant(scaled_.data());
-      return;
-    }
-    if (!fixed_.empty()) {
-      subset_ = std::make_unique<ceres::SubsetManifold>(kN, fixed_);
-      problem->SetManifold(scaled_.data(), subset_.get());
-    }
-    if (data_.intrinsics_covariance) {
-      // Prior on the free parameters: r = L^-1 (x - x0) with C_free = L L^T, in scaled units.
-      const int m = static_cast<int>(free.size());
-      Eigen::MatrixXd C(m, m);
-      for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b)
-          C(a, b) = (*data_.intrinsics_covariance)(free[a], free[b]) /
-                    (scale_[free[a]] * scale_[free[b]]);
-      const Eigen::LLT<Eigen::MatrixXd> llt(C);
-      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, kN);
-      const Eigen::MatrixXd Linv = llt.matrixL().solve(Eigen::MatrixXd::Identity(m, m));
-      for (int a = 0; a < m; ++a) A.col(free[a]) = Linv.col(a);
-      Eigen::VectorXd x0(kN);
-      for (int i = 0; i < kN; ++i) x0[i] = cell_.camera.params()[i] / scale_[i];
-      problem->AddResidualBlock(new LinearPrior(A, x0), nullptr, scaled_.data());
-    }
+    const int m = static_cast<int>(free.size());
+    Eigen::MatrixXd C(m, m);
+    for (int a = 0; a < m; ++a)
+      for (int b = 0; b < m; ++b)
+        C(a, b) =
+            (*data_.intrinsics_covariance)(free[a], free[b]) / (scale[free[a]] * scale[free[b]]);
+    const Eigen::MatrixXd Linv =
+        Eigen::LLT<Eigen::MatrixXd>(C).matrixL().solve(Eigen::MatrixXd::Identity(m, m));
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, kN);
+    for (int a = 0; a < m; ++a) A.col(free[a]) = Linv.col(a) / scale[free[a]];
+    problem->AddResidualBlock(new ceres::NormalPrior(A, cell_.camera.params()), nullptr,
+                              intrinsics0_.data());
   }
 
-  bool Solve(bool robust, bool* converged) {
-    for (int i = 0; i < kN; ++i) scaled_[i] = intrinsics0_[i] / scale_[i];
-    ceres::Problem::Options po;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_.reset();  // it refers to the loss and the manifolds below
-    loss_.reset();
-    subset_.reset();
-    problem_ = std::make_unique<ceres::Problem>(po);
-    if (robust && options_.robust_loss == RobustLoss::kHuber)
-      loss_ = std::make_unique<ceres::HuberLoss>(options_.robust_loss_scale);
-    if (robust && options_.robust_loss == RobustLoss::kCauchy)
-      loss_ = std::make_unique<ceres::CauchyLoss>(options_.robust_loss_scale);
-    const int n_radial = static_cast<int>(radial_.size());
-    for (const Observation& o : obs_) {
-      auto* cost = new ObservationResidual<Model>(
-          o.pixel, o.point, o.in_board, o.is_ball ? &o.offset : nullptr,
-          o.is_ball ? options_.ball_sigma_px : options_.corner_sigma_px, scale_.data(), &shape_,
-          n_radial);
-      std::vector<double*> blocks = {scaled_.data(), camera_T_base_.data()};
-      if (n_radial > 0) blocks.push_back(radial_.data());
-      if (o.in_board) blocks.push_back(base_T_board_.data());
-      problem_->AddResidualBlock(cost, loss_.get(), blocks);
-    }
-    problem_->SetManifold(camera_T_base_.data(), &pose_manifold_);
-    if (problem_->HasParameterBlock(base_T_board_.data())) {
-      problem_->SetManifold(base_T_board_.data(), &pose_manifold_);
-      if (!options_.refine_base_T_board) problem_->SetParameterBlockConstant(base_T_board_.data());
-    }
-    if (n_radial > 0) {
-      if (options_.estimate_radial_correction) {
-        // Regularisation: zero prior per coefficient, then the second differences.
-        Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n_radial - 2, n_radial);
-        for (int i = 0; i < n_radial; ++i) A(i, i) = 1.0 / options_.radial_zero_sigma_px;
-        for (int i = 1; i + 1 < n_radial; ++i) {
-          const double w = 1.0 / options_.radial_smoothness_sigma_px;
-          A(n_radial + i - 1, i - 1) = w;
-          A(n_radial + i - 1, i) = -2.0 * w;
-          A(n_radial + i - 1, i + 1) = w;
-        }
-        problem_->AddResidualBlock(new LinearPrior(A, Eigen::VectorXd::Zero(n_radial)), nullptr,
-                                   radial_.data());
-      } else {
-        problem_->SetParameterBlockConstant(radial_.data());
-      }
-    }
-    SetUpIntrinsics(problem_.get());
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = options_.max_iterations;
-    so.function_tolerance = options_.function_tolerance;
-    so.parameter_tolerance = options_.parameter_tolerance;
-    so.gradient_tolerance = 1e-14;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, problem_.get(), &summary);
-    for (int i = 0; i < kN; ++i) intrinsics0_[i] = scaled_[i] * scale_[i];
-    ++s_->solves;
-    s_->iterations += static_cast<int>(summary.iterations.size());
-    s_->solve_costs.push_back({robust, summary.initial_cost, summary.final_cost,
-                               static_cast<int>(summary.iterations.size())});
-    spdlog::debug("joint refinement: solve {} ({}): {} iterations, cost {:.6g} -> {:.6g}",
-                  s_->solves, robust ? "robust" : "squared", summary.iterations.size(),
-                  summary.initial_cost, summary.final_cost);
-    if (summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost)) {
-      Fail(JointRefinementTermination::kSolverFailed, "solver failed: " + summary.message);
-      return false;
-    }
-    // Keep the correction invertible; a fold means the data asked for something unphysical.
+  // Keeps the correction invertible; a fold means the data asked for something unphysical.
+  bool CorrectionIsInvertible() {
     std::string why;
-    if (n_radial > 0 && !Result().radial_correction.IsInvertible(&why)) {
-      Fail(JointRefinementTermination::kDegenerate, "radial correction: " + why);
-      return false;
-    }
-    *converged = summary.termination_type == ceres::CONVERGENCE;
-    return true;
+    if (radial_.empty() || Result().radial_correction.IsInvertible(&why)) return true;
+    Fail(JointRefinementTermination::kDegenerate, "radial correction: " + why);
+    return false;
   }
 
   bool ComputeCovariance() {
     std::vector<const double*> blocks = {camera_T_base_.data()};
-    const bool intrinsics_free = options_.refine_intrinsics && static_cast<int>(fixed_.size()) < kN;
-    if (intrinsics_free) blocks.push_back(scaled_.data());
+    if (intrinsics_free_) blocks.push_back(intrinsics0_.data());
     const bool radial_free = !radial_.empty() && options_.estimate_radial_correction;
     if (radial_free) blocks.push_back(radial_.data());
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.min_reciprocal_condition_number = kMinReciprocalCondition;
-    co.null_space_rank = 0;
-    ceres::Covariance covariance(co);
-    std::vector<std::pair<const double*, const double*>> pairs;
-    for (const double* b : blocks) pairs.push_back({b, b});
-    if (!covariance.Compute(pairs, problem_.get())) {
+    const std::unique_ptr<ceres::Covariance> covariance =
+        solver_.Covariance(blocks, ceres::DENSE_SVD);
+    if (covariance == nullptr) {
       Fail(JointRefinementTermination::kDegenerate,
            "the parameter covariance is singular: the observations do not determine the "
            "parameters (add balls at other heights, e.g. the gripper sequence, or fix more)");
@@ -505,26 +447,25 @@ class JointRefiner {
     }
     // Residuals are whitened by the given sigmas, so the covariance is already in units.
     Eigen::Matrix<double, 6, 6, Eigen::RowMajor> pose_cov;
-    covariance.GetCovarianceBlockInTangentSpace(camera_T_base_.data(), camera_T_base_.data(),
-                                                pose_cov.data());
+    covariance->GetCovarianceBlockInTangentSpace(camera_T_base_.data(), camera_T_base_.data(),
+                                                 pose_cov.data());
     s_->base_T_camera_covariance = internal::InversePoseCovariance(
         Eigen::Isometry3d::Identity(), PoseFromBlock(camera_T_base_), pose_cov);
     s_->param_names.clear();
     for (int i = 0; i < kN; ++i) s_->param_names.push_back(cell_.camera.ParamName(i));
     s_->param_sigmas = Eigen::VectorXd::Zero(kN);
-    if (intrinsics_free) {
+    if (intrinsics_free_) {
+      // In the model's parameters (the scaled tangent lifted by Ceres).
       Eigen::Matrix<double, kN, kN, Eigen::RowMajor> c;
-      covariance.GetCovarianceBlock(scaled_.data(), scaled_.data(), c.data());
-      for (int i = 0; i < kN; ++i)
-        s_->param_sigmas[i] = std::sqrt(std::max(0.0, c(i, i))) * scale_[i];
+      covariance->GetCovarianceBlock(intrinsics0_.data(), intrinsics0_.data(), c.data());
+      s_->param_sigmas = c.diagonal().cwiseMax(0.0).cwiseSqrt();
     }
     s_->radial_sigmas_px = Eigen::VectorXd::Zero(static_cast<int>(radial_.size()));
     if (radial_free) {
       const int n = static_cast<int>(radial_.size());
-      Eigen::MatrixXd c(n, n);
       Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cr(n, n);
-      covariance.GetCovarianceBlock(radial_.data(), radial_.data(), cr.data());
-      for (int i = 0; i < n; ++i) s_->radial_sigmas_px[i] = std::sqrt(std::max(0.0, cr(i, i)));
+      covariance->GetCovarianceBlock(radial_.data(), radial_.data(), cr.data());
+      s_->radial_sigmas_px = cr.diagonal().cwiseMax(0.0).cwiseSqrt();
     }
     return true;
   }
@@ -535,18 +476,15 @@ class JointRefiner {
   JointRefinementSummary* s_;
   std::vector<Observation> obs_;
   std::array<double, kN> intrinsics0_{};  // current model parameters
-  std::array<double, kN> scale_{};
-  std::array<double, kN> scaled_{};
   std::vector<int> fixed_;
+  bool intrinsics_free_ = false;  // refined, and not every parameter is fixed
   std::array<double, 7> camera_T_base_{};
   std::array<double, 7> base_T_board_{};
   camera::RadialCorrection
       shape_;  // centre and range of the correction (its coefficients: radial_)
   std::vector<double> radial_;
   PoseManifold pose_manifold_;
-  std::unique_ptr<ceres::SubsetManifold> subset_;
-  std::unique_ptr<ceres::LossFunction> loss_;
-  std::unique_ptr<ceres::Problem> problem_;
+  internal::RobustSolver solver_;
 };
 
 void CheckData(const cell::WorkCell& cell, const JointRefinementData& data) {
@@ -588,30 +526,18 @@ void CheckData(const cell::WorkCell& cell, const JointRefinementData& data) {
 }  // namespace
 
 bool JointRefinementOptions::IsValid(std::string* why) const {
-  auto fail = [why](const std::string& m) {
-    *why = m;
-    return false;
-  };
-  if (radial_coefficients < camera::RadialCorrection::kMinCoefficients)
-    return fail(fmt::format("radial_coefficients must be >= {}, got {}",
-                            camera::RadialCorrection::kMinCoefficients, radial_coefficients));
-  if (!(radial_max_radius_px >= 0.0))
-    return fail(fmt::format("radial_max_radius_px must be >= 0, got {}", radial_max_radius_px));
-  for (auto [name, v] : {std::pair{"radial_zero_sigma_px", radial_zero_sigma_px},
-                         {"radial_smoothness_sigma_px", radial_smoothness_sigma_px},
-                         {"corner_sigma_px", corner_sigma_px},
-                         {"ball_sigma_px", ball_sigma_px},
-                         {"robust_loss_scale", robust_loss_scale}}) {
-    if (!(v > 0.0) || !std::isfinite(v))
-      return fail(fmt::format("{} must be > 0, got {}", name, v));
-  }
-  if (silhouette_updates < 1)
-    return fail(fmt::format("silhouette_updates must be >= 1, got {}", silhouette_updates));
-  if (silhouette_points < 8)
-    return fail(fmt::format("silhouette_points must be >= 8, got {}", silhouette_points));
-  if (max_iterations < 1)
-    return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
-  return true;
+  internal::OptionChecks check(why);
+  return check.AtLeast("radial_coefficients", radial_coefficients,
+                       camera::RadialCorrection::kMinCoefficients) &&
+         check.NonNegative("radial_max_radius_px", radial_max_radius_px) &&
+         check.Positive("radial_zero_sigma_px", radial_zero_sigma_px) &&
+         check.Positive("radial_smoothness_sigma_px", radial_smoothness_sigma_px) &&
+         check.Positive("corner_sigma_px", corner_sigma_px) &&
+         check.Positive("ball_sigma_px", ball_sigma_px) &&
+         check.Positive("robust_loss_scale", robust_loss_scale) &&
+         check.AtLeast("silhouette_updates", silhouette_updates, 1) &&
+         check.AtLeast("silhouette_points", silhouette_points, 8) &&
+         check.Solve(max_iterations, function_tolerance, parameter_tolerance);
 }
 
 std::string_view JointRefinementTerminationName(JointRefinementTermination t) {

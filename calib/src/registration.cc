@@ -11,7 +11,9 @@
 #include <opencv2/calib3d.hpp>
 
 #include "internal/corner_residual.h"
+#include "internal/option_checks.h"
 #include "internal/pose_math.h"
+#include "internal/robust_solve.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
 
@@ -22,10 +24,8 @@ constexpr int kMinPnPCorners = 4;
 // Rays this close to perpendicular to the optical axis cannot go on the normalised plane (PnP
 // with IPPE works there); fisheye pixels beyond ~84 degrees are left out of the initial pose.
 constexpr double kMinRayZ = 0.1;
-// MAD -> standard deviation for Gaussian residuals.
-constexpr double kMadToSigma = 1.4826;
-// Covariance: relative eigenvalues below this make the pose unobservable.
-constexpr double kMinReciprocalCondition = 1e-14;
+// Gradient tolerance of each solve (the function and parameter tolerances are options).
+constexpr double kGradientTolerance = 1e-14;
 
 void CheckViews(const cell::Board& board, const std::vector<CalibrationView>& views) {
   for (const CalibrationView& v : views) {
@@ -46,21 +46,26 @@ void CheckViews(const cell::Board& board, const std::vector<CalibrationView>& vi
 
 struct Corner {
   int image = 0;
+  int id = 0;
   Eigen::Vector2d pixel;
   Eigen::Vector2d board_mm;
   bool active = true;
 };
 
-// The refinement of one camera_T_board over all corners, for one camera model.
+// The refinement of one camera_T_board over all corners, for one camera model (held fixed).
 template <typename Model>
 class PoseRefiner {
  public:
   static constexpr int kN = Model::kNumParams;
 
   PoseRefiner(const Model& model, std::vector<Corner> corners, const RegistrationOptions& options)
-      : model_(model), corners_(std::move(corners)), options_(options) {
+      : model_(model),
+        corners_(std::move(corners)),
+        options_(options),
+        solver_(Settings(options), [this](ceres::Problem* problem, ceres::LossFunction* loss) {
+          AddCorners(problem, loss);
+        }) {
     for (int i = 0; i < kN; ++i) intrinsics_[i] = model.params()[i];
-    unit_scale_.fill(1.0);
   }
 
   void SetPose(const Eigen::Isometry3d& camera_T_board) {
@@ -90,103 +95,78 @@ class PoseRefiner {
         std::count_if(corners_.begin(), corners_.end(), [](const Corner& c) { return c.active; }));
   }
 
-  // Solves; false on a Ceres failure.
-  bool Solve(bool robust, bool* converged, int* iterations, std::string* why) {
-    problem_.reset();  // it refers to the loss below
-    loss_.reset();
-    if (robust && options_.robust_loss == RobustLoss::kHuber)
-      loss_ = std::make_unique<ceres::HuberLoss>(options_.robust_loss_scale_px);
-    if (robust && options_.robust_loss == RobustLoss::kCauchy)
-      loss_ = std::make_unique<ceres::CauchyLoss>(options_.robust_loss_scale_px);
-    ceres::Problem::Options po;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_ = std::make_unique<ceres::Problem>(po);
-    for (const Corner& c : corners_) {
-      if (!c.active) continue;
-      auto* cost =
-          new internal::CornerResidual<Model>(c.pixel, c.board_mm, nullptr, unit_scale_.data());
-      problem_->AddResidualBlock(cost, loss_.get(), intrinsics_.data(), pose_.data());
-    }
-    problem_->SetParameterBlockConstant(intrinsics_.data());
-    problem_->SetManifold(pose_.data(), &pose_manifold_);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = options_.max_iterations;
-    so.function_tolerance = options_.function_tolerance;
-    so.parameter_tolerance = options_.parameter_tolerance;
-    so.gradient_tolerance = 1e-14;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, problem_.get(), &summary);
-    *iterations += static_cast<int>(summary.iterations.size());
-    if (summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost)) {
-      *why = "solver failed: " + summary.message;
-      return false;
-    }
-    *converged = summary.termination_type == ceres::CONVERGENCE;
-    return true;
+  // The robust solve, one rejection round, the final solve. False when Ceres failed (why in
+  // failure()) or too few corners are left (why in *summary).
+  bool Solve(RegistrationSummary* summary) {
+    const bool solved = solver_.Run(options_.reject_outliers ? 1 : 0, [&] {
+      if (RejectOutliers(summary) == 0) return internal::RobustSolver::Round::kUnchanged;
+      if (ActiveCount() >= options_.min_corners) return internal::RobustSolver::Round::kChanged;
+      summary->termination = RegistrationTermination::kTooFewCorners;
+      summary->message = fmt::format("{} corners left after outlier rejection, need at least {}",
+                                     ActiveCount(), options_.min_corners);
+      return internal::RobustSolver::Round::kStop;
+    });
+    summary->iterations = solver_.iterations();
+    return solved;
   }
 
-  // Drops corners beyond k robust sigmas; returns how many.
-  int RejectOutliers() {
-    std::vector<double> abs_coords;
+  const internal::RobustSolver& solver() const { return solver_; }
+  const std::vector<Corner>& corners() const { return corners_; }
+  double* pose() { return pose_.data(); }
+
+ private:
+  static internal::SolveSettings Settings(const RegistrationOptions& options) {
+    internal::SolveSettings settings;
+    settings.name = "registration";
+    settings.robust_loss = options.robust_loss;
+    settings.robust_loss_scale = options.robust_loss_scale_px;
+    settings.max_iterations = options.max_iterations;
+    settings.function_tolerance = options.function_tolerance;
+    settings.parameter_tolerance = options.parameter_tolerance;
+    settings.gradient_tolerance = kGradientTolerance;
+    return settings;
+  }
+
+  void AddCorners(ceres::Problem* problem, ceres::LossFunction* loss) {
     for (const Corner& c : corners_) {
       if (!c.active) continue;
-      const Eigen::Vector2d r = Residual(c);
-      abs_coords.push_back(std::abs(r.x()));
-      abs_coords.push_back(std::abs(r.y()));
+      problem->AddResidualBlock(internal::CornerResidual<Model>::Create(c.pixel, c.board_mm), loss,
+                                intrinsics_.data(), pose_.data());
     }
-    if (abs_coords.empty()) return 0;
-    std::nth_element(abs_coords.begin(), abs_coords.begin() + abs_coords.size() / 2,
-                     abs_coords.end());
-    const double sigma = kMadToSigma * abs_coords[abs_coords.size() / 2];
+    problem->SetParameterBlockConstant(intrinsics_.data());
+    problem->SetManifold(pose_.data(), &pose_manifold_);
+  }
+
+  // Drops the corners beyond k robust sigmas, with their reasons; returns how many.
+  int RejectOutliers(RegistrationSummary* summary) {
+    std::vector<Eigen::Vector2d> residuals;
+    for (const Corner& c : corners_) {
+      if (c.active) residuals.push_back(Residual(c));
+    }
+    const internal::OutlierTest test(residuals, options_.outlier_k_sigma,
+                                     internal::kMinCornerOutlierPx);
     int dropped = 0;
     for (Corner& c : corners_) {
       if (!c.active) continue;
       const Eigen::Vector2d r = Residual(c);
-      if (!r.allFinite() || r.cwiseAbs().maxCoeff() > options_.outlier_k_sigma * sigma) {
-        c.active = false;
-        ++dropped;
-      }
+      std::optional<std::string> reason = test.Reason(r);
+      if (!reason) continue;
+      c.active = false;
+      summary->dropped_corners.push_back({c.image, c.id, c.pixel, r.norm(), std::move(*reason)});
+      ++dropped;
     }
+    summary->corners_rejected += dropped;
     return dropped;
   }
 
-  // Tangent-space covariance of the pose (rotation: left perturbation in the camera frame, then
-  // translation), unscaled (per unit residual variance).
-  bool PoseCovariance(Eigen::Matrix<double, 6, 6>* cov) {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.min_reciprocal_condition_number = kMinReciprocalCondition;
-    ceres::Covariance covariance(co);
-    std::vector<std::pair<const double*, const double*>> blocks = {{pose_.data(), pose_.data()}};
-    if (!covariance.Compute(blocks, problem_.get())) return false;
-    Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
-    covariance.GetCovarianceBlockInTangentSpace(pose_.data(), pose_.data(), c.data());
-    *cov = c;
-    return true;
-  }
-
-  double Cost() {
-    double cost = 0.0;
-    problem_->Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-    return cost;
-  }
-
-  const std::vector<Corner>& corners() const { return corners_; }
-
- private:
   Model model_;
   std::vector<Corner> corners_;
   RegistrationOptions options_;
   std::array<double, kN> intrinsics_{};
-  std::array<double, kN> unit_scale_{};
   std::array<double, 7> pose_{};
   ceres::ProductManifold<ceres::EigenQuaternionManifold, ceres::EuclideanManifold<3>>
       pose_manifold_;
-  std::unique_ptr<ceres::LossFunction> loss_;
-  std::unique_ptr<ceres::Problem> problem_;
+  internal::RobustSolver solver_;
 };
 
 template <typename Model>
@@ -201,7 +181,7 @@ std::optional<Eigen::Isometry3d> RegisterWithModel(const Model& model, const cam
   std::vector<Eigen::Isometry3d> candidates;
   for (int i = 0; i < static_cast<int>(views.size()); ++i) {
     for (const CornerObservation& c : views[i].corners)
-      corners.push_back({i, c.pixel, board.CornerPoint(c.id).head<2>(), true});
+      corners.push_back({i, c.id, c.pixel, board.CornerPoint(c.id).head<2>(), true});
     std::string why;
     if (auto pose = EstimateBoardPose(camera, board, views[i].corners, &why)) {
       candidates.push_back(*pose);
@@ -241,28 +221,15 @@ std::optional<Eigen::Isometry3d> RegisterWithModel(const Model& model, const cam
   refiner.SetPose(candidates[scored[scored.size() / 2].second]);
   s->initial_rms_px = scored[scored.size() / 2].first;
 
-  bool converged = false;
-  std::string why;
-  if (options.robust_loss != RobustLoss::kNone) {
-    if (!refiner.Solve(true, &converged, &s->iterations, &why)) {
+  if (!refiner.Solve(s)) {
+    if (!refiner.solver().failure().empty()) {
       s->termination = RegistrationTermination::kSolverFailed;
-      s->message = why;
-      return std::nullopt;
+      s->message = refiner.solver().failure();
     }
+    return std::nullopt;
   }
-  if (options.reject_outliers) s->corners_rejected = refiner.RejectOutliers();
   s->corners_used = refiner.ActiveCount();
-  if (s->corners_used < options.min_corners) {
-    s->termination = RegistrationTermination::kTooFewCorners;
-    s->message = fmt::format("{} corners left after outlier rejection, need at least {}",
-                             s->corners_used, options.min_corners);
-    return std::nullopt;
-  }
-  if (!refiner.Solve(false, &converged, &s->iterations, &why)) {
-    s->termination = RegistrationTermination::kSolverFailed;
-    s->message = why;
-    return std::nullopt;
-  }
+  const bool converged = refiner.solver().converged();
   s->termination =
       converged ? RegistrationTermination::kConverged : RegistrationTermination::kNoConvergence;
   s->camera_T_board = refiner.Pose();
@@ -285,15 +252,21 @@ std::optional<Eigen::Isometry3d> RegisterWithModel(const Model& model, const cam
   }
 
   if (options.compute_covariance) {
-    Eigen::Matrix<double, 6, 6> tangent_cov;
-    if (!refiner.PoseCovariance(&tangent_cov)) {
+    const std::unique_ptr<ceres::Covariance> covariance =
+        refiner.solver().Covariance({refiner.pose()}, ceres::DENSE_SVD);
+    if (covariance == nullptr) {
       s->termination = RegistrationTermination::kSolverFailed;
       s->message = "the pose covariance is singular (corners on a line?)";
       return std::nullopt;
     }
-    const int dof = std::max(1, 2 * s->corners_used - 6);
-    s->corner_sigma_px = options.corner_sigma_px > 0.0 ? options.corner_sigma_px
-                                                       : std::sqrt(2.0 * refiner.Cost() / dof);
+    // Tangent covariance of the pose (rotation: left perturbation in the camera frame, then
+    // translation), per unit residual variance.
+    Eigen::Matrix<double, 6, 6, Eigen::RowMajor> tangent_cov;
+    covariance->GetCovarianceBlockInTangentSpace(refiner.pose(), refiner.pose(),
+                                                 tangent_cov.data());
+    s->corner_sigma_px = options.corner_sigma_px > 0.0
+                             ? options.corner_sigma_px
+                             : std::sqrt(refiner.solver().ResidualVariance());
     s->covariance = internal::InversePoseCovariance(base_T_board, s->camera_T_board, tangent_cov) *
                     (s->corner_sigma_px * s->corner_sigma_px);
     for (int i = 0; i < 3; ++i) {
@@ -309,21 +282,12 @@ std::optional<Eigen::Isometry3d> RegisterWithModel(const Model& model, const cam
 }  // namespace
 
 bool RegistrationOptions::IsValid(std::string* why) const {
-  auto fail = [why](const std::string& m) {
-    *why = m;
-    return false;
-  };
-  if (!(robust_loss_scale_px > 0.0))
-    return fail(fmt::format("robust_loss_scale_px must be > 0, got {}", robust_loss_scale_px));
-  if (!(outlier_k_sigma > 0.0))
-    return fail(fmt::format("outlier_k_sigma must be > 0, got {}", outlier_k_sigma));
-  if (min_corners < kMinPnPCorners)
-    return fail(fmt::format("min_corners must be >= {}, got {}", kMinPnPCorners, min_corners));
-  if (!(corner_sigma_px >= 0.0))
-    return fail(fmt::format("corner_sigma_px must be >= 0, got {}", corner_sigma_px));
-  if (max_iterations < 1)
-    return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
-  return true;
+  internal::OptionChecks check(why);
+  return check.Positive("robust_loss_scale_px", robust_loss_scale_px) &&
+         check.Greater("outlier_k_sigma", outlier_k_sigma, 1.0) &&
+         check.AtLeast("min_corners", min_corners, kMinPnPCorners) &&
+         check.NonNegative("corner_sigma_px", corner_sigma_px) &&
+         check.Solve(max_iterations, function_tolerance, parameter_tolerance);
 }
 
 std::string_view RegistrationTerminationName(RegistrationTermination t) {

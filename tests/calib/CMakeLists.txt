@@ -1,3 +1,6 @@
+# the least-squares loop the solvers share (an internal header)
+pickplace_add_test(NAME robust_solve_test SOURCES robust_solve_test.cc DEPS pickplace::calib)
+target_include_directories(robust_solve_test PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
 # fitting one camera model to another
 pickplace_add_test(NAME camera_fit_test SOURCES camera_fit_test.cc DEPS pickplace::calib)
 # corner detection and the calibration solver (two tests reach internal headers for Jacobian

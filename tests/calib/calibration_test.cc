@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
@@ -128,16 +129,12 @@ TYPED_TEST(CalibrationModelTest, ResidualJacobiansMatchCentralDifferences) {
   std::mt19937_64 rng(testing::TestSeed());
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const internal::WarpShape warp{{100.0, 62.5}, {100.0, 62.5}};
-  std::array<double, Model::kNumParams> scale;
-  scale.fill(1.0);
-  scale[0] = 2.0;  // a non-trivial intrinsics scaling
   for (int trial = 0; trial < 20; ++trial) {
     const Eigen::Vector2d board_mm(200.0 * (0.5 + 0.5 * u(rng)), 125.0 * (0.5 + 0.5 * u(rng)));
-    const internal::CornerResidual<Model> residual(Eigen::Vector2d(400, 300), board_mm, &warp,
-                                                   scale.data());
+    const std::unique_ptr<ceres::CostFunction> residual(
+        internal::CornerResidual<Model>::Create(Eigen::Vector2d(400, 300), board_mm, &warp));
     std::vector<double> intrinsics(truth.params().data(),
                                    truth.params().data() + Model::kNumParams);
-    intrinsics[0] /= scale[0];
     const Eigen::Quaterniond q(
         Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d(u(rng), u(rng), 1).normalized()));
     std::array<double, 7> pose = {
@@ -152,7 +149,7 @@ TYPED_TEST(CalibrationModelTest, ResidualJacobiansMatchCentralDifferences) {
       J[b].resize(2 * sizes[b]);
       jac[b] = J[b].data();
     }
-    ASSERT_TRUE(residual.Evaluate(blocks, r, jac));
+    ASSERT_TRUE(residual->Evaluate(blocks, r, jac));
     for (int b = 0; b < 3; ++b) {
       for (int k = 0; k < sizes[b]; ++k) {
         // A step that moves the pixel by about kStepPx: well above the models' solver tolerances,
@@ -163,9 +160,9 @@ TYPED_TEST(CalibrationModelTest, ResidualJacobiansMatchCentralDifferences) {
         const double h = slope > 0.0 ? kStepPx / slope : 1e-7;
         double rp[2], rm[2];
         blocks[b][k] = x + h;
-        residual.Evaluate(blocks, rp, nullptr);
+        residual->Evaluate(blocks, rp, nullptr);
         blocks[b][k] = x - h;
-        residual.Evaluate(blocks, rm, nullptr);
+        residual->Evaluate(blocks, rm, nullptr);
         blocks[b][k] = x;
         for (int i = 0; i < 2; ++i) {
           const double numeric = (rp[i] - rm[i]) / (2.0 * h);

@@ -42,17 +42,24 @@ inline Eigen::Matrix<double, 3, 4> RotatedPointQuaternionJacobian(const Eigen::Q
   return J;
 }
 
+// Analytic rather than automatic derivatives: the models' own Jacobians (camera_models.h) cost a
+// fraction of a Jet evaluation, and the calibration solves spend most of their time here.
 template <typename Model>
 class CornerResidual final : public ceres::CostFunction {
  public:
   static constexpr int kN = Model::kNumParams;
 
-  // `scale` (kN values, outliving the residual) maps the optimised intrinsics block to the model's
-  // parameters, p = scale .* block: the coefficients of high powers (Scaramuzza's a4 ~ 1e-9) get
-  // unit-sized steps and a well-conditioned covariance.
+  // The residual of the corner at `board_mm` seen at `observed`; with `warp`, the board warp is a
+  // third block.
+  static ceres::CostFunction* Create(const Eigen::Vector2d& observed,
+                                     const Eigen::Vector2d& board_mm,
+                                     const WarpShape* warp = nullptr) {
+    return new CornerResidual(observed, board_mm, warp);
+  }
+
   CornerResidual(const Eigen::Vector2d& observed, const Eigen::Vector2d& board_mm,
-                 const WarpShape* warp, const double* scale)
-      : observed_(observed), board_(board_mm.x(), board_mm.y(), 0.0), scale_(scale) {
+                 const WarpShape* warp)
+      : observed_(observed), board_(board_mm.x(), board_mm.y(), 0.0) {
     set_num_residuals(2);
     mutable_parameter_block_sizes()->push_back(kN);
     mutable_parameter_block_sizes()->push_back(7);
@@ -72,9 +79,7 @@ class CornerResidual final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    const Eigen::Map<const typename Model::Params> scaled(parameters[0]);
-    const Eigen::Map<const typename Model::Params> scale(scale_);
-    const Model model(scaled.cwiseProduct(scale));
+    const Model model{Eigen::Map<const typename Model::Params>(parameters[0])};
     const Eigen::Map<const Eigen::Quaterniond> q(parameters[1]);
     const Eigen::Vector3d p_board = BoardPoint(parameters);
     const Eigen::Vector3d p_camera =
@@ -92,7 +97,7 @@ class CornerResidual final : public ceres::CostFunction {
     if (!want_jacobians) return true;
     if (jacobians[0] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, kN, Eigen::RowMajor>> J(jacobians[0]);
-      J = J_params * scale.asDiagonal();
+      J = J_params;
     }
     if (jacobians[1] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(jacobians[1]);
@@ -116,7 +121,6 @@ class CornerResidual final : public ceres::CostFunction {
 
   Eigen::Vector2d observed_;
   Eigen::Vector3d board_;
-  const double* scale_;
   Eigen::Vector2d warp_basis_ = Eigen::Vector2d::Zero();
   bool with_warp_ = false;
 };

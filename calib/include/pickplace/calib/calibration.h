@@ -59,7 +59,8 @@ struct CalibrationOptions {
   RobustLoss robust_loss = RobustLoss::kHuber;
   double robust_loss_scale_px = 1.0;
   // Outlier rejection: corners whose error exceeds k sigma (sigma: robust estimate of the
-  // per-coordinate residual), and images whose mean corner error exceeds the threshold [px].
+  // per-coordinate residual; never below a quarter pixel; k > 1), and images whose mean corner
+  // error exceeds the threshold [px].
   bool reject_outliers = true;
   double outlier_k_sigma = 4.0;
   double max_image_mean_error_px = 1.0;

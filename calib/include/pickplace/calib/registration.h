@@ -34,8 +34,8 @@ struct RegistrationOptions {
   // Robust loss of the first solve and its scale [px]; the final solve uses the squared loss.
   RobustLoss robust_loss = RobustLoss::kHuber;
   double robust_loss_scale_px = 1.0;
-  // Corners whose error exceeds k sigma (robust sigma of the per-coordinate residual) are dropped
-  // before the final solve.
+  // Corners whose error exceeds k sigma (robust sigma of the per-coordinate residual; never below
+  // a quarter pixel) are dropped before the final solve; k > 1.
   bool reject_outliers = true;
   double outlier_k_sigma = 4.0;
   // Fewer corners over all images: kTooFewCorners (a pose needs 4; more make it stable).
@@ -82,6 +82,7 @@ struct RegistrationSummary {
   double rms_px = 0.0;           // over the used corners
   int corners_used = 0;
   int corners_rejected = 0;
+  std::vector<DroppedCorner> dropped_corners;  // with their reasons (image: index into images)
   int iterations = 0;
   double time_s = 0.0;
   std::vector<RegistrationImage> images;
