@@ -1,4 +1,4 @@
-// The accuracy and speed table of issue 4, in one run (markdown on stdout, progress on stderr):
+// The calibration's accuracy and speed table, in one run (markdown on stdout, progress on stderr):
 //   1. corner accuracy against the twin's truth (sharp and default images) per refinement method;
 //   2. calibration accuracy on the twin: 30 views, 0.3 px corner noise, many seeds, every model:
 //      true projection error and the honesty of the reported uncertainty;

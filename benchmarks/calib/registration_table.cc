@@ -1,7 +1,7 @@
-// Issue 6's table: base-frame localization error of held-out balls on every corner intersection
-// (twin, lab camera, lens residual, 0.3 px corners), one row per stage, pooled over seeds, and the
-// error versus image radius (the seed's Fig. 13 as numbers). Ball centroids come from rendered
-// images and vision::BallDetector ("detected"), or from the truth plus Gaussian noise
+// The localization table: base-frame localization error of held-out balls on every corner
+// intersection (twin, lab camera, lens residual, 0.3 px corners), one row per stage, pooled over
+// seeds, and the error versus image radius (the seed's Fig. 13 as numbers). Ball centroids come
+// from rendered images and vision::BallDetector ("detected"), or from the truth plus Gaussian noise
 // ("simulated", for comparison); both tables by default.
 //
 //   registration_table [--seeds N] [--first-seed S] [--model kb4] [--residual-px A]
@@ -178,7 +178,7 @@ nlohmann::json RunTable(const testing::TwinDataOptions& options, const std::stri
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("Issue 6's localization table on the twin");
+  CLI::App app("The localization table on the twin");
   int seeds = 5;
   uint64_t first_seed = 1;
   std::string model = "kb4";

@@ -15,6 +15,7 @@
 #include "internal/grid_growing.h"
 #include "internal/grid_labelling.h"
 #include "internal/homography.h"
+#include "internal/option_checks.h"
 #include "internal/saddle_candidates.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
@@ -153,47 +154,29 @@ std::string_view DetectionStatusName(DetectionStatus status) {
 }
 
 bool CheckerboardDetectorOptions::IsValid(std::string* why) const {
-  auto fail = [why](const std::string& m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (!(blur_sigma_px > 0.3 && blur_sigma_px < 10.0)) {
-    return fail(fmt::format("blur_sigma_px must be in (0.3, 10), got {}", blur_sigma_px));
-  }
-  if (!(min_contrast > 0.0 && min_contrast < 255.0)) {
-    return fail(fmt::format("min_contrast must be in (0, 255), got {}", min_contrast));
-  }
-  if (!(ring_radius_px >= 2.0 && ring_radius_px <= 20.0)) {
-    return fail(fmt::format("ring_radius_px must be in [2, 20], got {}", ring_radius_px));
-  }
-  if (!(max_ring_asymmetry_deg > 0.0 && max_ring_asymmetry_deg < 90.0)) {
-    return fail(
-        fmt::format("max_ring_asymmetry_deg must be in (0, 90), got {}", max_ring_asymmetry_deg));
-  }
-  if (!(min_edge_angle_deg >= 0.0 && min_edge_angle_deg < 90.0)) {
-    return fail(fmt::format("min_edge_angle_deg must be in [0, 90), got {}", min_edge_angle_deg));
-  }
-  if (!(search_fraction > 0.0 && search_fraction < 0.5)) {
-    return fail(fmt::format("search_fraction must be in (0, 0.5), got {}", search_fraction));
-  }
-  if (!(direction_tolerance_deg > 0.0 && direction_tolerance_deg < 45.0)) {
-    return fail(
-        fmt::format("direction_tolerance_deg must be in (0, 45), got {}", direction_tolerance_deg));
-  }
-  if (max_gap < 0 || max_gap > 4)
-    return fail(fmt::format("max_gap must be in [0, 4], got {}", max_gap));
-  if (!(max_consistency_error > 0.0)) {
-    return fail(fmt::format("max_consistency_error must be > 0, got {}", max_consistency_error));
-  }
-  if (min_corners < 4) return fail(fmt::format("min_corners must be >= 4, got {}", min_corners));
-  if (!(ambiguous_grid_fraction > 0.0 && ambiguous_grid_fraction <= 1.0)) {
-    return fail(
-        fmt::format("ambiguous_grid_fraction must be in (0, 1], got {}", ambiguous_grid_fraction));
-  }
-  if (max_seeds < 1) return fail(fmt::format("max_seeds must be >= 1, got {}", max_seeds));
+  internal::OptionChecks check(why);
   std::string sub;
-  if (!refinement.IsValid(&sub)) return fail("refinement: " + sub);
-  return true;
+  return check.Require(blur_sigma_px > 0.3 && blur_sigma_px < 10.0, "blur_sigma_px", blur_sigma_px,
+                       "in (0.3, 10)") &&
+         check.Require(min_contrast > 0.0 && min_contrast < 255.0, "min_contrast", min_contrast,
+                       "in (0, 255)") &&
+         check.Require(ring_radius_px >= 2.0 && ring_radius_px <= 20.0, "ring_radius_px",
+                       ring_radius_px, "in [2, 20]") &&
+         check.Require(max_ring_asymmetry_deg > 0.0 && max_ring_asymmetry_deg < 90.0,
+                       "max_ring_asymmetry_deg", max_ring_asymmetry_deg, "in (0, 90)") &&
+         check.Require(min_edge_angle_deg >= 0.0 && min_edge_angle_deg < 90.0, "min_edge_angle_deg",
+                       min_edge_angle_deg, "in [0, 90)") &&
+         check.Require(search_fraction > 0.0 && search_fraction < 0.5, "search_fraction",
+                       search_fraction, "in (0, 0.5)") &&
+         check.Require(direction_tolerance_deg > 0.0 && direction_tolerance_deg < 45.0,
+                       "direction_tolerance_deg", direction_tolerance_deg, "in (0, 45)") &&
+         check.Require(max_gap >= 0 && max_gap <= 4, "max_gap", max_gap, "in [0, 4]") &&
+         check.Positive("max_consistency_error", max_consistency_error) &&
+         check.AtLeast("min_corners", min_corners, 4) &&
+         check.Require(ambiguous_grid_fraction > 0.0 && ambiguous_grid_fraction <= 1.0,
+                       "ambiguous_grid_fraction", ambiguous_grid_fraction, "in (0, 1]") &&
+         check.AtLeast("max_seeds", max_seeds, 1) &&
+         (refinement.IsValid(&sub) || check.Fail("refinement: " + sub));
 }
 
 CheckerboardDetector::CheckerboardDetector(const cell::Board& board,

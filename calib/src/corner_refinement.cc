@@ -7,6 +7,7 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
+#include "internal/option_checks.h"
 #include "internal/saddle_model.h"
 #include "internal/symmetry_refinement.h"
 #include "pickplace/core/error.h"
@@ -99,35 +100,21 @@ CornerRefinementMethod ParseCornerRefinementMethod(std::string_view name) {
 }
 
 bool CornerRefinementOptions::IsValid(std::string* why) const {
-  auto fail = [why](const std::string& m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (!(window_fraction > 0.0 && window_fraction < 0.5)) {
-    return fail(fmt::format("window_fraction must be in (0, 0.5), got {}", window_fraction));
-  }
-  if (!(min_window_radius_px >= 1.5 && max_window_radius_px >= min_window_radius_px)) {
-    return fail(fmt::format("window radii must satisfy 1.5 <= min <= max, got {} and {}",
-                            min_window_radius_px, max_window_radius_px));
-  }
-  if (max_iterations < 1)
-    return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
-  if (!(convergence_px > 0.0))
-    return fail(fmt::format("convergence_px must be > 0, got {}", convergence_px));
-  if (!(max_shift_fraction > 0.0)) {
-    return fail(fmt::format("max_shift_fraction must be > 0, got {}", max_shift_fraction));
-  }
-  if (!(max_residual_fraction > 0.0)) {
-    return fail(fmt::format("max_residual_fraction must be > 0, got {}", max_residual_fraction));
-  }
-  if (!(pre_blur_px >= 0.0 && pre_blur_px <= 3.0)) {
-    return fail(fmt::format("pre_blur_px must be in [0, 3], got {}", pre_blur_px));
-  }
-  if (!(min_blur_px > 0.0 && max_blur_px > min_blur_px)) {
-    return fail(fmt::format("blur limits must satisfy 0 < min < max, got {} and {}", min_blur_px,
-                            max_blur_px));
-  }
-  return true;
+  internal::OptionChecks check(why);
+  return check.Require(window_fraction > 0.0 && window_fraction < 0.5, "window_fraction",
+                       window_fraction, "in (0, 0.5)") &&
+         ((min_window_radius_px >= 1.5 && max_window_radius_px >= min_window_radius_px) ||
+          check.Fail(fmt::format("window radii must satisfy 1.5 <= min <= max, got {} and {}",
+                                 min_window_radius_px, max_window_radius_px))) &&
+         check.AtLeast("max_iterations", max_iterations, 1) &&
+         check.Positive("convergence_px", convergence_px) &&
+         check.Positive("max_shift_fraction", max_shift_fraction) &&
+         check.Positive("max_residual_fraction", max_residual_fraction) &&
+         check.Require(pre_blur_px >= 0.0 && pre_blur_px <= 3.0, "pre_blur_px", pre_blur_px,
+                       "in [0, 3]") &&
+         ((min_blur_px > 0.0 && max_blur_px > min_blur_px) ||
+          check.Fail(fmt::format("blur limits must satisfy 0 < min < max, got {} and {}",
+                                 min_blur_px, max_blur_px)));
 }
 
 RefinedCorner RefineCorner(const cv::Mat& gray, const CornerSeed& seed,

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "internal/option_checks.h"
 #include "pickplace/core/error.h"
 
 namespace pickplace::calib {
@@ -19,16 +20,9 @@ constexpr double kMinRayPlaneCosine = 1e-6;
 }  // namespace
 
 bool LocalizationOptions::IsValid(std::string* why) const {
-  if (silhouette_iterations < 1) {
-    *why = fmt::format("silhouette_iterations must be >= 1, got {}", silhouette_iterations);
-    return false;
-  }
-  if (silhouette_points < kMinSilhouettePoints) {
-    *why = fmt::format("silhouette_points must be >= {}, got {}", kMinSilhouettePoints,
-                       silhouette_points);
-    return false;
-  }
-  return true;
+  internal::OptionChecks check(why);
+  return check.AtLeast("silhouette_iterations", silhouette_iterations, 1) &&
+         check.AtLeast("silhouette_points", silhouette_points, kMinSilhouettePoints);
 }
 
 std::string_view LocalizationStatusName(LocalizationStatus status) {

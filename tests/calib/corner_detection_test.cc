@@ -24,7 +24,7 @@ namespace {
 
 constexpr int kViews = 6;                  // random calibration views rendered per test
 constexpr double kMatchPx = 0.5;           // a detection within this of a true corner is that one
-constexpr double kNoisyRmsPx = 0.05;       // issue 4's goals for default noise and blur ...
+constexpr double kNoisyRmsPx = 0.05;       // the goals for default noise and blur ...
 constexpr double kSharpRmsPx = 0.02;       // ... and for sharp, noise-free images
 constexpr double kMinFoundFraction = 0.9;  // of the truly visible corners, over all views
 

@@ -1,4 +1,4 @@
-// The joint refinement: exact recovery from noise-free data, the issue's accuracy goals on the
+// The joint refinement: exact recovery from noise-free data, the localization goals on the
 // twin with a lens residual and hold-out balls, and bad input.
 #include "pickplace/calib/joint_refinement.h"
 
@@ -11,7 +11,7 @@
 namespace pickplace::calib {
 namespace {
 
-// Issue 6's goals over the whole board [mm].
+// The localization goals over the whole board [mm].
 constexpr double kGoalMeanMm = 0.3;
 constexpr double kGoalMaxMm = 1.0;
 // Simulated centroids do not suffer from the jaws hiding the held ball, so the tests accept the

@@ -186,7 +186,7 @@ TEST(LocalizationTest, EachTermRemovesItsErrorOnTwinTruth) {
   EXPECT_LT(err_full, 0.01);  // exact camera, exact pose: exact
 }
 
-// Issue 6's goal for the localization itself: the real detector's centroids in a rendered image
+// The goal for the localization itself: the real detector's centroids in a rendered image
 // of a ball on every corner intersection, located through the true cell (exact lens), are within
 // the goal everywhere on the board; what is left is the detector's error against the silhouette
 // model, measured here as its radial bias (positive: outward).

@@ -1,5 +1,8 @@
 // Plane-to-plane homographies fitted by the normalised DLT, for local grid prediction in the
-// corner detector and for the calibration's initial board poses.
+// corner detector and for the calibration's initial board poses. Not cv::findHomography: it
+// refines every fit by Levenberg-Marquardt on the reprojection error, about ten times the cost of
+// the DLT, and the detector's few hundred local fits per image find the same corners without it
+// (benchmarks/README.md, corner detection); nor does it report an undetermined fit.
 #pragma once
 
 #include <Eigen/Core>
