@@ -364,14 +364,8 @@ class Calibrator {
   }
 
   internal::SolveSettings Settings() const {
-    internal::SolveSettings settings;
-    settings.name = "calibration";
-    settings.robust_loss = options_.robust_loss;
-    settings.robust_loss_scale = options_.robust_loss_scale_px;
-    settings.max_iterations = options_.max_iterations;
-    settings.function_tolerance = options_.function_tolerance;
-    settings.parameter_tolerance = options_.parameter_tolerance;
-    settings.gradient_tolerance = kGradientTolerance;
+    internal::SolveSettings settings = internal::SettingsFrom(
+        "calibration", options_, options_.robust_loss_scale_px, kGradientTolerance);
     settings.linear_solver = ceres::DENSE_SCHUR;  // Ceres eliminates the poses first
     settings.num_threads = options_.num_threads;
     return settings;

@@ -170,7 +170,8 @@ class JointRefiner {
         options_(options),
         s_(summary),
         solver_(
-            Settings(options),
+            internal::SettingsFrom("joint refinement", options, options.robust_loss_scale,
+                                   kGradientTolerance),
             [this](ceres::Problem* problem, ceres::LossFunction* loss) {
               AddObservations(problem, loss);
             },
@@ -336,18 +337,6 @@ class JointRefiner {
       ++n;
     }
     return n > 0 ? std::sqrt(sum / n) : 0.0;
-  }
-
-  static internal::SolveSettings Settings(const JointRefinementOptions& options) {
-    internal::SolveSettings settings;
-    settings.name = "joint refinement";
-    settings.robust_loss = options.robust_loss;
-    settings.robust_loss_scale = options.robust_loss_scale;
-    settings.max_iterations = options.max_iterations;
-    settings.function_tolerance = options.function_tolerance;
-    settings.parameter_tolerance = options.parameter_tolerance;
-    settings.gradient_tolerance = kGradientTolerance;
-    return settings;
   }
 
   // The intrinsics held fixed: those without variance in the prior, else by name.

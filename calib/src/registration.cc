@@ -62,9 +62,11 @@ class PoseRefiner {
       : model_(model),
         corners_(std::move(corners)),
         options_(options),
-        solver_(Settings(options), [this](ceres::Problem* problem, ceres::LossFunction* loss) {
-          AddCorners(problem, loss);
-        }) {
+        solver_(internal::SettingsFrom("registration", options, options.robust_loss_scale_px,
+                                       kGradientTolerance),
+                [this](ceres::Problem* problem, ceres::LossFunction* loss) {
+                  AddCorners(problem, loss);
+                }) {
     for (int i = 0; i < kN; ++i) intrinsics_[i] = model.params()[i];
   }
 
@@ -115,18 +117,6 @@ class PoseRefiner {
   double* pose() { return pose_.data(); }
 
  private:
-  static internal::SolveSettings Settings(const RegistrationOptions& options) {
-    internal::SolveSettings settings;
-    settings.name = "registration";
-    settings.robust_loss = options.robust_loss;
-    settings.robust_loss_scale = options.robust_loss_scale_px;
-    settings.max_iterations = options.max_iterations;
-    settings.function_tolerance = options.function_tolerance;
-    settings.parameter_tolerance = options.parameter_tolerance;
-    settings.gradient_tolerance = kGradientTolerance;
-    return settings;
-  }
-
   void AddCorners(ceres::Problem* problem, ceres::LossFunction* loss) {
     for (const Corner& c : corners_) {
       if (!c.active) continue;

@@ -53,6 +53,22 @@ struct SolveSettings {
   int num_threads = 1;
 };
 
+// The settings from a solver's Options, whose fields robust_loss, max_iterations,
+// function_tolerance and parameter_tolerance every calib solver names alike.
+template <typename Options>
+SolveSettings SettingsFrom(std::string_view name, const Options& options, double robust_loss_scale,
+                           double gradient_tolerance) {
+  SolveSettings settings;
+  settings.name = name;
+  settings.robust_loss = options.robust_loss;
+  settings.robust_loss_scale = robust_loss_scale;
+  settings.max_iterations = options.max_iterations;
+  settings.function_tolerance = options.function_tolerance;
+  settings.parameter_tolerance = options.parameter_tolerance;
+  settings.gradient_tolerance = gradient_tolerance;
+  return settings;
+}
+
 // nullptr for RobustLoss::kNone (the squared loss).
 std::unique_ptr<ceres::LossFunction> MakeLoss(RobustLoss loss, double scale);
 
