@@ -43,7 +43,15 @@ driver::MotorFloats ToDeg(const JointVector& q) {
 }  // namespace
 
 const char* ToString(BallEventKind kind) {
-  return kind == BallEventKind::kGrasped ? "grasped" : "released";
+  switch (kind) {
+    case BallEventKind::kGrasped:
+      return "grasped";
+    case BallEventKind::kReleased:
+      return "released";
+    case BallEventKind::kMovedByHand:
+      return "moved by hand";
+  }
+  return "?";
 }
 
 int ArmRecord::LimitViolations() const {
@@ -155,7 +163,7 @@ SimulatedArm::SimulatedArm(motion::RobotModel model, cell::WorkCell cell, std::v
     return span == 0.0 ? 1.0 : std::clamp((command - g.closed_command) / span, 0.0, 1.0);
   };
   opening_ = opening_target_ = opening(options_.initial_gripper_command);
-  double max_radius = cell_.default_ball_radius_mm;
+  double max_radius = std::max(cell_.default_ball_radius_mm, kLargestBallRadiusMm);
   for (const Ball& b : balls_) max_radius = std::max(max_radius, b.radius_mm);
   for (motion::ArmBody body :
        {motion::ArmBody::kUpperArm, motion::ArmBody::kForearm, motion::ArmBody::kGripper}) {
@@ -493,6 +501,31 @@ void SimulatedArm::UpdateGripper() {
       open = -1;
     }
   }
+}
+
+void SimulatedArm::MoveBall(int ball, const Eigen::Vector3d& p_base) {
+  if (ball < 0 || ball >= static_cast<int>(balls_.size())) {
+    throw Error(fmt::format("SimulatedArm::MoveBall: no ball {} (of {})", ball, balls_.size()));
+  }
+  if (ball == held_) throw Error(fmt::format("SimulatedArm::MoveBall: ball {} is held", ball));
+  const BallRest rest = DropBall(cell_, p_base, balls_[ball].radius_mm);
+  balls_[ball].p_base = rest.p_base;
+  record_.balls.push_back(
+      {time_s_, ball, BallEventKind::kMovedByHand, rest.p_base, rest.Describe(cell_)});
+  UpdateContacts(q_);
+}
+
+int SimulatedArm::AddBall(Ball ball) {
+  if (!(ball.radius_mm > 0.0 && ball.radius_mm <= kLargestBallRadiusMm)) {
+    throw Error(fmt::format("SimulatedArm::AddBall: radius {} mm outside (0, {}]", ball.radius_mm,
+                            kLargestBallRadiusMm));
+  }
+  ball.in_gripper = false;
+  balls_.push_back(ball);
+  active_ball_.resize(balls_.size() * kNumBallBodies, -1);
+  const int index = static_cast<int>(balls_.size()) - 1;
+  MoveBall(index, ball.p_base);
+  return index;
 }
 
 void SimulatedArm::PoseScene(Scene* scene) const {

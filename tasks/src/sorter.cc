@@ -315,6 +315,30 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
       known_of_seen[i] = k;
       now_at[k] = seen[i].p_base;
     }
+    // A pending ball not seen near its place, and a sighting of its colour that no known ball
+    // explains: the same ball, knocked further (or, for the one just picked, dropped on the way).
+    // Balls that were not being moved get the first say.
+    const auto find_again = [&](int k) {
+      int best = -1;
+      for (int i = 0; i < static_cast<int>(seen.size()); ++i) {
+        if (known_of_seen[i] >= 0 || seen[i].color != summary.balls[k].color) continue;
+        if (best < 0 || (seen[i].p_base - summary.balls[k].detected_base).norm() <
+                            (seen[best].p_base - summary.balls[k].detected_base).norm()) {
+          best = i;
+        }
+      }
+      if (best < 0) return;
+      known_seen[k] = true;
+      known_of_seen[best] = k;
+      now_at[k] = seen[best].p_base;
+    };
+    for (int k = 0; k < static_cast<int>(summary.balls.size()); ++k) {
+      if (k != last_attempt && !known_seen[k] &&
+          summary.balls[k].outcome == BallOutcome::kPending) {
+        find_again(k);
+      }
+    }
+    if (last_attempt >= 0 && !known_seen[last_attempt]) find_again(last_attempt);
     // The ball picked since the last photo: gone from the board means sorted; still where it
     // was means the grasp missed.
     if (last_attempt >= 0) {
@@ -324,12 +348,19 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
         b.reason = "in its bin";
         say(fmt::format("ball {}: {} sorted ({} attempt{})", b.id, b.color, b.attempts,
                         b.attempts == 1 ? "" : "s"));
-      } else if (b.attempts >= options_.max_attempts) {
-        b.outcome = BallOutcome::kSkipped;
-        b.reason = fmt::format("still on the board after {} attempts (missed grasp)", b.attempts);
-        say(fmt::format("ball {}: {} skipped: {}", b.id, b.color, b.reason));
       } else {
-        say(fmt::format("ball {}: {} still on the board, retrying", b.id, b.color));
+        const double moved = (now_at[last_attempt] - b.detected_base).norm();
+        const std::string what =
+            moved > options_.moved_mm
+                ? fmt::format("dropped on the way, found again {:.0f} mm away", moved)
+                : "still on the board (missed grasp)";
+        if (b.attempts >= options_.max_attempts) {
+          b.outcome = BallOutcome::kSkipped;
+          b.reason = fmt::format("{} after {} attempts", what, b.attempts);
+          say(fmt::format("ball {}: {} skipped: {}", b.id, b.color, b.reason));
+        } else {
+          say(fmt::format("ball {}: {} {}, retrying", b.id, b.color, what));
+        }
       }
       last_attempt = -1;
     }

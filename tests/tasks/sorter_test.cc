@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 
 #include "pickplace/core/error.h"
 #include "pickplace/sim/in_process_transport.h"
@@ -48,7 +49,11 @@ struct SortRun {
   sim::ArmRecord record;
 };
 
-SortRun SortScene(const sim::Scene& scene, const SortOptions& options = {}) {
+// Called with each photo's index and the simulated arm, after the photo: the world may change.
+using AfterPhoto = std::function<void(int photo, sim::SimulatedArm& arm)>;
+
+SortRun SortScene(const sim::Scene& scene, const SortOptions& options = {},
+                  const AfterPhoto& after_photo = {}) {
   const sim::Twin& twin = LabTwin();
   sim::SimulatedArmOptions arm_options;
   arm_options.initial_q = options.pick_place.camera_clear_q;
@@ -67,6 +72,11 @@ SortRun SortScene(const sim::Scene& scene, const SortOptions& options = {}) {
     for (const sim::Ball& b : arm.balls()) t.push_back({b.color, b.p_base});
     return t;
   };
+  if (after_photo) {
+    hooks.photo = [&](const vision::Frame& frame, const vision::BallDetectionResult&) {
+      after_photo(frame.index, arm);
+    };
+  }
   SortRun run;
   run.before = scene.balls;
   run.summary = sorter.Run(camera, driver, hooks);
@@ -108,6 +118,74 @@ TEST(SorterTest, EveryBallOnTheBoardEndsInItsBin) {
     EXPECT_LT((*b.true_base - b.detected_base).norm(), 3.0) << "ball " << b.id;
   }
   EXPECT_GT(run.summary.BallsPerMinute(), 0.0);
+}
+
+// Every ball that was on the board is in its colour's bin.
+void ExpectAllSorted(const SortRun& run) {
+  const cell::WorkCell& cell = LabTwin().cell();
+  for (size_t i = 0; i < run.before.size(); ++i) {
+    const sim::Ball& b = run.before[i];
+    if (!cell.IsOverBoard(b.p_base)) continue;
+    const cell::Bin* bin = BinHolding(cell, run.after[i].p_base);
+    ASSERT_NE(bin, nullptr) << "ball " << i << " (" << b.color << ") is not in a bin";
+    EXPECT_EQ(bin->color, b.color) << "ball " << i;
+  }
+  EXPECT_EQ(run.record.Collisions(), 0);
+  EXPECT_EQ(run.record.LimitViolations(), 0);
+}
+
+// A ball resting on the board under base-frame (x, y) [mm].
+Eigen::Vector3d OnBoardAt(double x_mm, double y_mm) {
+  const cell::WorkCell& cell = LabTwin().cell();
+  const Eigen::Vector3d p_board = cell.base_T_board.inverse() * Eigen::Vector3d(x_mm, y_mm, 0.0);
+  return cell.BallOnBoard(p_board.x(), p_board.y(), 10.0);
+}
+
+// Three balls apart from each other in the arm's easy reach.
+sim::Scene ThreeApart() {
+  sim::Scene scene = LabTwin().EmptyScene();
+  scene.arm.reset();
+  scene.balls = {{"red", 10.0, OnBoardAt(130.0, 0.0)},
+                 {"green", 10.0, OnBoardAt(150.0, 60.0)},
+                 {"blue", 10.0, OnBoardAt(140.0, -60.0)}};
+  return scene;
+}
+
+TEST(SorterTest, AMissedGraspIsRetried) {
+  // After the second photo every ball on the board is pushed 10 mm: the planned pick closes on
+  // nothing, and the next photo finds the ball still there (outside the grasp's reach).
+  const SortRun run = SortScene(ThreeApart(), {}, [](int photo, sim::SimulatedArm& arm) {
+    if (photo != 1) return;
+    for (int i = 0; i < static_cast<int>(arm.balls().size()); ++i) {
+      if (LabTwin().cell().IsOverBoard(arm.balls()[i].p_base)) {
+        arm.MoveBall(i, arm.balls()[i].p_base + Eigen::Vector3d(10.0, 0.0, 1.0));
+      }
+    }
+  });
+  SCOPED_TRACE(run.summary.BriefReport());
+  EXPECT_EQ(run.summary.termination, SortTermination::kBoardEmpty);
+  ExpectAllSorted(run);
+  int retried = 0;
+  for (const SortedBall& b : run.summary.balls) {
+    EXPECT_EQ(b.outcome, BallOutcome::kSorted) << b.reason;
+    retried += b.attempts == 2;
+  }
+  EXPECT_EQ(retried, 1);
+  EXPECT_EQ(run.summary.balls.size(), 3u);
+}
+
+TEST(SorterTest, AKnockedBallIsFoundAgain) {
+  // After the first photo a ball is knocked 80 mm across the board.
+  const SortRun run = SortScene(ThreeApart(), {}, [](int photo, sim::SimulatedArm& arm) {
+    if (photo == 0)
+      arm.MoveBall(2,
+                   LabTwin().cell().BallOnBoard(130.0, 130.0, 10.0) + Eigen::Vector3d(0, 0, 1.0));
+  });
+  SCOPED_TRACE(run.summary.BriefReport());
+  EXPECT_EQ(run.summary.termination, SortTermination::kBoardEmpty);
+  ExpectAllSorted(run);
+  EXPECT_EQ(run.summary.balls.size(), 3u);  // the same three balls, none counted twice
+  EXPECT_EQ(run.summary.sorted, 3);
 }
 
 TEST(SorterTest, ABinOutOfReachOrAColourWithoutABinIsRefusedBeforeAnythingMoves) {

@@ -57,6 +57,9 @@ namespace pickplace::sim {
 
 using motion::JointVector;
 
+// The largest ball the arm is made to hold (the sweep bounds of its contact checks cover it) [mm].
+inline constexpr double kLargestBallRadiusMm = 16.0;
+
 struct SimulatedArmOptions {
   double tick_s = 0.001;               // the firmware's control period [s]
   double natural_frequency_hz = 10.0;  // servo bandwidth [Hz]
@@ -109,7 +112,7 @@ struct ContactEvent {
   JointVector q = JointVector::Zero();  // where it started [rad]
 };
 
-enum class BallEventKind { kGrasped, kReleased };
+enum class BallEventKind { kGrasped, kReleased, kMovedByHand };
 const char* ToString(BallEventKind kind);
 
 struct BallEvent {
@@ -164,6 +167,14 @@ class SimulatedArm {
 
   // Poses the arm and puts the balls where they are now, for rendering the scene.
   void PoseScene(Scene* scene) const;
+
+  // The world changed by a hand (a person's move, a knock): ball `ball`, not held, comes to rest
+  // where it lands from p_base (ball_drop.h); recorded as a ball event. Throws pickplace::Error
+  // for a ball index out of range or the held ball.
+  void MoveBall(int ball, const Eigen::Vector3d& p_base);
+  // A new ball put into the cell, at rest where it lands from ball.p_base; returns its index.
+  // Throws pickplace::Error for a radius outside (0, kLargestBallRadiusMm].
+  int AddBall(Ball ball);
 
  private:
   struct Interpolation {
