@@ -5,6 +5,7 @@ pickplace_add_library(NAME tasks
   SOURCES
     src/ball_filter.cc
     src/intercept.cc
+    src/run_program.cc
     src/sorter.cc
     src/time_optimal.cc
     src/tictactoe_game.cc

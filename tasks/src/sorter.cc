@@ -15,7 +15,7 @@
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/inverse_kinematics.h"
 #include "pickplace/motion/smooth_planner.h"
-#include "pickplace/tasks/time_optimal.h"
+#include "pickplace/tasks/run_program.h"
 #include "pickplace/vision/board_region.h"
 
 namespace pickplace::tasks {
@@ -39,42 +39,15 @@ Vector3d Tool(const motion::RobotModel& model, const JointVector& q) {
   return motion::ToolPosition(model, q);
 }
 
-// Runs a motion program step by step through the driver, each kMove certified under the grasp
-// state it was planned with. Returns false with *why on a refusal or fault.
-class ProgramRunner {
- public:
-  ProgramRunner(driver::ArmDriver* arm, motion::CollisionChecker* checker,
-                const motion::RobotModel* model, SortSummary* summary)
-      : arm_(arm), checker_(checker), model_(model), summary_(summary) {}
-
-  bool Run(const motion::MotionProgram& program, std::string* why) {
-    for (const motion::MotionStep& step : program.steps) {
-      driver::ExecutionSummary s;
-      if (step.kind == motion::StepKind::kGripper) {
-        s = arm_->SetGripper(step.gripper_command, step.trajectory.duration());
-        summary_->bound_time_s += step.trajectory.duration();
-      } else {
-        const motion::GraspState saved = checker_->grasp();
-        checker_->set_grasp(step.grasp);
-        s = arm_->Execute(step.trajectory, *checker_);
-        checker_->set_grasp(saved);
-        summary_->bound_time_s += TimeOptimalDuration(step.trajectory, *model_);
-      }
-      summary_->motion_time_s += s.elapsed_s;
-      if (!s.ok()) {
-        *why = fmt::format("{}: {}", step.label, s.BriefReport());
-        return false;
-      }
-    }
-    return true;
-  }
-
- private:
-  driver::ArmDriver* arm_;
-  motion::CollisionChecker* checker_;
-  const motion::RobotModel* model_;
-  SortSummary* summary_;
-};
+// Runs a program through the driver and books its times into the summary.
+bool RunAndBook(const motion::MotionProgram& program, driver::ArmDriver& arm,
+                motion::CollisionChecker& checker, SortSummary* summary, std::string* why) {
+  const ProgramRun run = RunProgram(program, arm, checker);
+  summary->motion_time_s += run.motion_s;
+  summary->bound_time_s += run.bound_s;
+  if (!run.ok) *why = run.message;
+  return run.ok;
+}
 
 }  // namespace
 
@@ -247,8 +220,7 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
       *why = "cannot move to the camera-clear pose: " + move.message;
       return false;
     }
-    ProgramRunner runner(&arm, checker.get(), &model_, &summary);
-    if (!runner.Run(move.program, why)) return false;
+    if (!RunAndBook(move.program, arm, *checker, &summary, why)) return false;
     q = move.program.final_q;
     return true;
   };
@@ -467,9 +439,8 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     }
     SortedBall& ball = *chosen;
     ++ball.attempts;
-    ProgramRunner runner(&arm, checker.get(), &model_, &summary);
     ball.pick_start_s = clock.NowS() - t_start;
-    if (!runner.Run(pick.program, &why)) {
+    if (!RunAndBook(pick.program, arm, *checker, &summary, &why)) {
       summary.arm_time_s = clock.NowS() - t_start;
       return finish(SortTermination::kDriverFault, why);
     }
@@ -487,7 +458,7 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
       return finish(SortTermination::kDriverFault, ball.reason);
     }
     say(fmt::format("ball {}: {} to the {} bin", ball.id, ball.color, bin.color));
-    if (!runner.Run(place.program, &why)) {
+    if (!RunAndBook(place.program, arm, *checker, &summary, &why)) {
       summary.arm_time_s = clock.NowS() - t_start;
       return finish(SortTermination::kDriverFault, why);
     }
