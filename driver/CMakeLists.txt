@@ -9,5 +9,6 @@ pickplace_add_library(NAME driver
     src/udp_transport.cc
     src/hid_transport.cc
     src/arm_driver.cc
+    src/stream_session.cc
   DEPS pickplace::motion pickplace::core Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt PkgConfig::HIDAPI)

@@ -18,6 +18,7 @@ pickplace_add_library(NAME sim
     src/twin_camera.cc
     src/twin_link.cc
     src/sort_scene.cc
+    src/moving_ball.cc
   DEPS pickplace::vision pickplace::datasets pickplace::driver pickplace::motion pickplace::cell pickplace::camera
     pickplace::core nlohmann_json::nlohmann_json ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)

@@ -8,7 +8,8 @@ pickplace_add_library(NAME tasks
     src/run_program.cc
     src/sorter.cc
     src/time_optimal.cc
+    src/tracker.cc
     src/tictactoe_game.cc
   DEPS pickplace::vision pickplace::calib pickplace::driver pickplace::motion pickplace::cell
     pickplace::core Eigen3::Eigen
-  PRIVATE_DEPS fmt::fmt)
+  PRIVATE_DEPS fmt::fmt Threads::Threads)

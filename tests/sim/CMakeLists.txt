@@ -10,3 +10,5 @@ pickplace_add_test(NAME arm_execution_test SOURCES arm_execution_test.cc allocat
                    DEPS pickplace::sim)
 pickplace_add_test(NAME simulated_arm_test SOURCES simulated_arm_test.cc DEPS pickplace::sim)
 pickplace_add_test(NAME ball_drop_test SOURCES ball_drop_test.cc DEPS pickplace::sim)
+# The tracking scenario's moving ball and the driver's streaming session against the arm.
+pickplace_add_test(NAME moving_ball_test SOURCES moving_ball_test.cc DEPS pickplace::sim fmt::fmt)

@@ -267,12 +267,16 @@ class ArmDriver {
   const ArmState& last_state() const { return last_state_; }
 
  private:
-  class Monitor;
+  friend class StreamSession;  // stream_session.h: the same checks, monitoring and hold
   enum class ReferenceKind { kTrajectory, kFirmwareMove, kHold };
   struct Reference;
 
   ExecutionSummary Run(const Reference& reference, ExecutionLog* log);
   ExecutionSummary Refuse(Refusal refusal, std::string message, double nominal_s) const;
+  // The checks before a trajectory is sent (finite, limits, peaks, certified): a refusal, or a
+  // succeeded summary with the nominal duration.
+  ExecutionSummary CheckTrajectory(const motion::JointTrajectory& trajectory,
+                                   const motion::CollisionChecker& checker) const;
   // Sends the hold setpoint; fills the summary's hold fields.
   void Hold(ExecutionSummary* summary);
   LinkOutcome Query(std::span<Exchange> exchanges, double give_up_s);
