@@ -97,3 +97,21 @@ obstacles:
     shape: box
     base_T_obstacle: [[1, 0, 0, 200], [0, 1, 0, 0], [0, 0, 1, 268], [0, 0, 0, 1]]
     size_mm: [36, 40, 30]
+
+# Tic-tac-toe (pickplace tictactoe), in board squares: a 3 x 3 grid of one-square cells on
+# squares [4, 4]..[6, 6] (base x 75..150, y -25..50: cell centres 87.5..137.5 mm out) and five
+# squares for the robot's pieces on the sheet at +y, toward the camera-clear pose. What bounds the
+# layout: near its column the arm cannot reach the board (no valid vertical approach within
+# base x < 75 mm for |y| < 50 mm), so the band deep enough for three rows of cells is 75 mm and a
+# cell is one square; the gripper housing's underside is 11 mm above the tool point and 58 mm
+# wide, so a piece picked from the supply needs its neighbours about two squares away (a ball one
+# square away is under the housing), while a piece placed on a cell is released 12 mm above the
+# board, clear of the pieces on the neighbouring cells. Checked in tests/tasks/
+# tictactoe_player_test.cc: every cell has a place and every supply square a pick with every other
+# cell and square occupied.
+tictactoe:
+  origin_square: [4, 4]
+  cell_squares: 1
+  person_color: blue
+  robot_color: red
+  supply_squares: [[8, 5], [8, 3], [9, 4], [7, 2], [9, 1]]

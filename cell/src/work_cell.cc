@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <cmath>
+#include <functional>
 #include <set>
 
 #include "pickplace/camera/camera_io.h"
@@ -20,6 +21,8 @@ constexpr int kOldestReadableVersion = 1;
 constexpr std::string_view kBuiltinCell = "lab_cell.yaml";
 // Largest plausible length in a cell file [mm]; larger values are unit mistakes (m vs mm).
 constexpr double kMaxLengthMm = 1e5;
+// Largest plausible square index in a cell file.
+constexpr double kMaxSquares = 1e4;
 
 // Rejects keys of `node` not in `known`, naming the key and the valid ones.
 void CheckKeys(const YamlNode& node, std::initializer_list<std::string_view> known) {
@@ -56,6 +59,84 @@ Eigen::Vector3d ReadPositive3(const YamlNode& node) {
     }
   }
   return v;
+}
+
+// A board square [column, row]: two whole numbers.
+Eigen::Vector2i ReadSquare(const YamlNode& node) {
+  const Eigen::Vector2d v = node.AsVector<2>();
+  Eigen::Vector2i square;
+  for (int i = 0; i < 2; ++i) {
+    if (v[i] != std::round(v[i]) || std::abs(v[i]) > kMaxSquares) {
+      node.Fail(fmt::format("a square is [column, row] in whole squares, got {}", v[i]));
+    }
+    square[i] = static_cast<int>(v[i]);
+  }
+  return square;
+}
+
+void EmitSquare(YAML::Emitter& out, const Eigen::Vector2i& square) {
+  out << YAML::Flow << YAML::BeginSeq << square.x() << square.y() << YAML::EndSeq;
+}
+
+// The centre of board square [c, r] in the board frame (board.h's square numbering) [mm].
+Eigen::Vector2d SquareCenter(const Board& board, const Eigen::Vector2d& square) {
+  return (square.array() - 0.5).matrix() * board.square_mm;
+}
+
+TicTacToeLayout ReadTicTacToe(const YamlNode& node) {
+  CheckKeys(node,
+            {"origin_square", "cell_squares", "person_color", "robot_color", "supply_squares"});
+  TicTacToeLayout t;
+  t.origin_square = ReadSquare(node["origin_square"]);
+  t.cell_squares = node["cell_squares"].AsInt();
+  t.person_color = node["person_color"].AsString();
+  t.robot_color = node["robot_color"].AsString();
+  const YamlNode supply = node["supply_squares"];
+  for (size_t i = 0; i < supply.SequenceSize(); ++i) {
+    t.supply_squares.push_back(ReadSquare(supply.At(i)));
+  }
+  return t;
+}
+
+void ValidateTicTacToe(const TicTacToeLayout& t, const Board& board,
+                       const std::function<void(const std::string&)>& fail) {
+  const auto sq = [](const Eigen::Vector2i& s) { return fmt::format("[{}, {}]", s.x(), s.y()); };
+  if (t.cell_squares < 1) {
+    fail(fmt::format("tictactoe.cell_squares must be >= 1, got {}", t.cell_squares));
+  }
+  const Eigen::Vector2i far = t.origin_square + Eigen::Vector2i::Constant(3 * t.cell_squares - 1);
+  if ((t.origin_square.array() < 0).any() || far.x() >= board.squares_cols ||
+      far.y() >= board.squares_rows) {
+    fail(fmt::format(
+        "tictactoe.origin_square {}: the grid's squares {}..{} must lie on the board's {} x {} "
+        "squares (columns 0..{}, rows 0..{})",
+        sq(t.origin_square), sq(t.origin_square), sq(far), board.squares_rows, board.squares_cols,
+        board.squares_cols - 1, board.squares_rows - 1));
+  }
+  if (t.person_color.empty()) fail("tictactoe.person_color must name a colour class");
+  if (t.robot_color.empty()) fail("tictactoe.robot_color must name a colour class");
+  if (t.person_color == t.robot_color) {
+    fail(fmt::format("tictactoe: person_color and robot_color are both '{}'", t.robot_color));
+  }
+  if (static_cast<int>(t.supply_squares.size()) < TicTacToeLayout::kMaxRobotPieces) {
+    fail(fmt::format("tictactoe.supply_squares: {} squares, the robot places up to {} pieces",
+                     t.supply_squares.size(), TicTacToeLayout::kMaxRobotPieces));
+  }
+  for (size_t i = 0; i < t.supply_squares.size(); ++i) {
+    const Eigen::Vector2i& s = t.supply_squares[i];
+    if ((s.array() < 0).any() || s.x() >= board.squares_cols || s.y() >= board.squares_rows) {
+      fail(fmt::format("tictactoe.supply_squares[{}]: square {} is not on the board", i, sq(s)));
+    }
+    if (t.InGrid(s)) {
+      fail(fmt::format("tictactoe.supply_squares[{}]: square {} lies in the grid ({}..{})", i,
+                       sq(s), sq(t.origin_square), sq(far)));
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (t.supply_squares[j] == s) {
+        fail(fmt::format("tictactoe.supply_squares[{}]: square {} is listed twice", i, sq(s)));
+      }
+    }
+  }
 }
 
 ObstacleShape ParseShape(const YamlNode& node) {
@@ -120,6 +201,30 @@ Eigen::Vector3d WorkCell::BallOnBoard(double x_mm, double y_mm, double radius_mm
   return base_T_board * Eigen::Vector3d(x_mm, y_mm, -radius_mm);
 }
 
+Eigen::Vector2d TicTacToeLayout::CellCenter(const Board& board, int cell) const {
+  const Eigen::Vector2d offset((cell % 3 + 0.5) * cell_squares, (cell / 3 + 0.5) * cell_squares);
+  return SquareCenter(board,
+                      origin_square.cast<double>() + offset - Eigen::Vector2d::Constant(0.5));
+}
+
+int TicTacToeLayout::CellAt(const Board& board, const Eigen::Vector2d& p_board) const {
+  // The grid's outer corner: the low corner of origin_square.
+  const Eigen::Vector2d corner = SquareCenter(board, origin_square.cast<double>()) -
+                                 Eigen::Vector2d::Constant(0.5 * board.square_mm);
+  const Eigen::Vector2d u = (p_board - corner) / (cell_squares * board.square_mm);
+  if (!(u.x() >= 0.0 && u.x() < 3.0 && u.y() >= 0.0 && u.y() < 3.0)) return -1;
+  return static_cast<int>(u.y()) * 3 + static_cast<int>(u.x());
+}
+
+Eigen::Vector2d TicTacToeLayout::SupplyCenter(const Board& board, int slot) const {
+  return SquareCenter(board, supply_squares.at(slot).cast<double>());
+}
+
+bool TicTacToeLayout::InGrid(const Eigen::Vector2i& square) const {
+  const Eigen::Vector2i d = square - origin_square;
+  return d.x() >= 0 && d.y() >= 0 && d.x() < 3 * cell_squares && d.y() < 3 * cell_squares;
+}
+
 void WorkCell::Validate(std::string_view source) const {
   board.Validate(source);
   auto fail = [source](const std::string& what) {
@@ -172,6 +277,7 @@ void WorkCell::Validate(std::string_view source) const {
     if (!names.insert(o.name).second)
       fail(fmt::format("obstacles: two obstacles named '{}'", o.name));
   }
+  if (tictactoe) ValidateTicTacToe(*tictactoe, board, fail);
 }
 
 Board ReadBoard(const YamlNode& node) {
@@ -195,8 +301,9 @@ void EmitBoard(YAML::Emitter& out, const Board& board) {
 }
 
 WorkCell ReadWorkCell(const YamlNode& node, const std::filesystem::path& base_dir) {
-  CheckKeys(node, {"version", "board", "base_T_board", "plate", "camera", "base_T_camera",
-                   "table_z_mm", "ball_radius_mm", "bins", "obstacles", "radial_correction"});
+  CheckKeys(node,
+            {"version", "board", "base_T_board", "plate", "camera", "base_T_camera", "table_z_mm",
+             "ball_radius_mm", "bins", "obstacles", "radial_correction", "tictactoe"});
   int version = kFormatVersion;
   if (const auto v = node.Find("version")) {
     version = v->AsInt();
@@ -279,6 +386,7 @@ WorkCell ReadWorkCell(const YamlNode& node, const std::filesystem::path& base_di
         Eigen::Map<const Eigen::VectorXd>(c.data(), static_cast<Eigen::Index>(c.size())),
         fmt::format("{}: field '{}'", rc->source(), rc->path()));
   }
+  if (const auto t = node.Find("tictactoe")) cell.tictactoe = ReadTicTacToe(*t);
   cell.Validate(node.source());
   return cell;
 }
@@ -360,6 +468,19 @@ void EmitWorkCell(YAML::Emitter& out, const WorkCell& cell) {
     out << YAML::Key << "max_radius_px" << YAML::Value << rc.max_radius_px();
     out << YAML::Key << "coefficients_px" << YAML::Value;
     EmitDoubles(out, rc.coefficients_px().data(), rc.num_coefficients());
+    out << YAML::EndMap;
+  }
+  if (cell.tictactoe) {
+    const TicTacToeLayout& t = *cell.tictactoe;
+    out << YAML::Key << "tictactoe" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "origin_square" << YAML::Value;
+    EmitSquare(out, t.origin_square);
+    out << YAML::Key << "cell_squares" << YAML::Value << t.cell_squares;
+    out << YAML::Key << "person_color" << YAML::Value << t.person_color;
+    out << YAML::Key << "robot_color" << YAML::Value << t.robot_color;
+    out << YAML::Key << "supply_squares" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (const Eigen::Vector2i& s : t.supply_squares) EmitSquare(out, s);
+    out << YAML::EndSeq;
     out << YAML::EndMap;
   }
   out << YAML::EndMap;

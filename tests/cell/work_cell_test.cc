@@ -66,6 +66,47 @@ TEST(WorkCellTest, WriteThenReadGivesTheSameCell) {
   }
   EXPECT_EQ(back.bins.size(), cell.bins.size());
   EXPECT_EQ(back.plate.max_mm, cell.plate.max_mm);
+  ASSERT_TRUE(cell.tictactoe.has_value());
+  ASSERT_TRUE(back.tictactoe.has_value());
+  EXPECT_EQ(back.tictactoe->origin_square, cell.tictactoe->origin_square);
+  EXPECT_EQ(back.tictactoe->cell_squares, cell.tictactoe->cell_squares);
+  EXPECT_EQ(back.tictactoe->person_color, cell.tictactoe->person_color);
+  EXPECT_EQ(back.tictactoe->robot_color, cell.tictactoe->robot_color);
+  EXPECT_EQ(back.tictactoe->supply_squares, cell.tictactoe->supply_squares);
+}
+
+TEST(WorkCellTest, TheTicTacToeGridMapsCellsToSquares) {
+  const WorkCell cell = LoadWorkCell("");
+  ASSERT_TRUE(cell.tictactoe.has_value());
+  const TicTacToeLayout& t = *cell.tictactoe;
+  const double s = cell.board.square_mm;
+  // Cell 0 is square [4, 4] (board x and y 75..100), cell 8 square [6, 6].
+  EXPECT_TRUE(t.CellCenter(cell.board, 0).isApprox(Eigen::Vector2d(87.5, 87.5)));
+  EXPECT_TRUE(t.CellCenter(cell.board, 5).isApprox(Eigen::Vector2d(137.5, 112.5)));
+  EXPECT_TRUE(t.CellCenter(cell.board, 8).isApprox(Eigen::Vector2d(137.5, 137.5)));
+  for (int c = 0; c < 9; ++c) {
+    const Eigen::Vector2d centre = t.CellCenter(cell.board, c);
+    EXPECT_EQ(t.CellAt(cell.board, centre), c);
+    // Anywhere inside the cell's square is that cell.
+    EXPECT_EQ(t.CellAt(cell.board, centre + Eigen::Vector2d(0.49 * s, -0.49 * s)), c);
+  }
+  EXPECT_EQ(t.CellAt(cell.board, Eigen::Vector2d(74.9, 90.0)), -1);
+  EXPECT_EQ(t.CellAt(cell.board, Eigen::Vector2d(150.0, 90.0)), -1);
+  EXPECT_EQ(t.CellAt(cell.board, Eigen::Vector2d(100.0, 150.1)), -1);
+  EXPECT_TRUE(t.InGrid({6, 6}));
+  EXPECT_FALSE(t.InGrid({7, 6}));
+  // Two squares per cell: cell 4 spans squares [6, 6]..[7, 7].
+  TicTacToeLayout big = t;
+  big.cell_squares = 2;
+  EXPECT_TRUE(big.CellCenter(cell.board, 4).isApprox(Eigen::Vector2d(150.0, 150.0)));
+  EXPECT_EQ(big.CellAt(cell.board, Eigen::Vector2d(126.0, 174.0)), 4);
+  // Supply squares lie off the grid, on the board.
+  ASSERT_GE(t.supply_squares.size(), 5u);
+  for (int i = 0; i < static_cast<int>(t.supply_squares.size()); ++i) {
+    const Eigen::Vector2d p = t.SupplyCenter(cell.board, i);
+    EXPECT_EQ(t.CellAt(cell.board, p), -1) << i;
+    EXPECT_TRUE(cell.IsOverBoard(cell.BallOnBoard(p.x(), p.y(), 10.0))) << i;
+  }
 }
 
 TEST(WorkCellTest, BadFilesNameTheFieldAndValue) {
@@ -99,6 +140,19 @@ TEST(WorkCellTest, BadFilesNameTheFieldAndValue) {
                "coefficients_px: [0.1, 0.2, 0.1, 0.0]}",
                "radial_correction");
   expect_error("red: 10,", "red: 0,", "ball_radius_mm.red");
+  expect_error("origin_square: [4, 4]", "origin_square: [8, 4]", "tictactoe.origin_square [8, 4]");
+  expect_error("origin_square: [4, 4]", "origin_square: [4.5, 4]", "tictactoe.origin_square");
+  expect_error("cell_squares: 1", "cell_squares: 0", "tictactoe.cell_squares");
+  expect_error("cell_squares: 1", "cell_squares: 2", "must lie on the board");
+  expect_error("cell_squares: 1", "cell_square: 1", "unknown key 'cell_square'");
+  expect_error("person_color: blue", "person_color: red", "both 'red'");
+  expect_error("[[8, 5], [8, 3]", "[[5, 5], [8, 3]",
+               "tictactoe.supply_squares[0]: square [5, 5] lies in the grid");
+  expect_error("[[8, 5], [8, 3]", "[[8, 5], [8, 5]",
+               "tictactoe.supply_squares[1]: square [8, 5] is listed twice");
+  expect_error("[[8, 5], [8, 3]", "[[10, 5], [8, 3]",
+               "tictactoe.supply_squares[0]: square [10, 5] is not on the board");
+  expect_error("[[8, 5], [8, 3], ", "[[8, 5], ", "tictactoe.supply_squares: 4 squares");
 }
 
 TEST(WorkCellTest, CameraCanBeInlineOrNextToTheFile) {

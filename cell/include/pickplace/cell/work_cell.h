@@ -20,6 +20,8 @@
 //               {name: wall, shape: box, base_T_obstacle: ..., size_mm: [x, y, z]},
 //               {name: post, shape: sphere, base_T_obstacle: ..., radius_mm: 20}]
 //   radial_correction: {center_px: [u, v], max_radius_px: R, coefficients_px: [...]}  # optional
+//   tictactoe: {origin_square: [4, 4], cell_squares: 1, person_color: blue, robot_color: red,
+//               supply_squares: [[8, 5], ...]}                                    # optional
 // Unknown keys are rejected (a typo must not silently fall back to a default).
 #pragma once
 
@@ -29,6 +31,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -70,6 +73,30 @@ struct Obstacle {
   double length_mm = 10.0;                    // cylinder length along its z [mm]
 };
 
+// A 3 x 3 tic-tac-toe grid on the board and the squares where the robot's pieces wait, in board
+// squares (board.h: square (c, r) spans board x in [(c - 1) s, c s] and y in [(r - 1) s, r s]).
+// Cells are numbered row by row: cell 0 at origin_square, columns along board x, rows along y.
+struct TicTacToeLayout {
+  // The most pieces the robot places in one game (when it starts): the supply holds at least this.
+  static constexpr int kMaxRobotPieces = 5;
+
+  Eigen::Vector2i origin_square{4, 4};  // [column, row] of the square in cell 0's outer corner
+  int cell_squares = 1;                 // a cell's side [squares]
+  std::string person_color = "blue";    // colour class of the person's pieces
+  std::string robot_color = "red";      // colour class of the robot's pieces
+  // [column, row] of each square off the grid where one robot piece waits, taken in this order.
+  std::vector<Eigen::Vector2i> supply_squares;
+
+  // Centre of grid cell `cell` (0..8) in the board frame [mm].
+  Eigen::Vector2d CellCenter(const Board& board, int cell) const;
+  // The cell whose area holds board-frame point p (its x and y), or -1 when p is off the grid.
+  int CellAt(const Board& board, const Eigen::Vector2d& p_board) const;
+  // Centre of supply slot `slot` in the board frame [mm].
+  Eigen::Vector2d SupplyCenter(const Board& board, int slot) const;
+  // True when the square lies in the grid.
+  bool InGrid(const Eigen::Vector2i& square) const;
+};
+
 struct WorkCell {
   // Every other field starts at its default; the camera has none.
   explicit WorkCell(camera::Camera cell_camera) : camera(std::move(cell_camera)) {}
@@ -88,6 +115,8 @@ struct WorkCell {
   // identity unless the file has `radial_correction: {center_px: [x, y], max_radius_px: R,
   // coefficients_px: [...]}` (radial_correction.h).
   camera::RadialCorrection radial_correction;
+  // The tic-tac-toe layout (`tictactoe:`), when the file has one.
+  std::optional<TicTacToeLayout> tictactoe;
 
   // The radius of balls of `color` [mm].
   double BallRadius(std::string_view color) const;
