@@ -9,6 +9,8 @@ pickplace_add_library(NAME tasks
     src/sorter.cc
     src/time_optimal.cc
     src/tictactoe_game.cc
+    src/tictactoe_opponent.cc
+    src/tictactoe_player.cc
   DEPS pickplace::vision pickplace::calib pickplace::driver pickplace::motion pickplace::cell
     pickplace::core Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt)

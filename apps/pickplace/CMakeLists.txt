@@ -16,6 +16,7 @@ add_executable(pickplace
   commands/arm_connection.cc
   commands/sort_command.cc
   commands/report_command.cc
+  commands/tictactoe_command.cc
   # one line per subcommand file
 )
 target_link_libraries(pickplace PRIVATE

@@ -19,6 +19,7 @@ void RegisterArmCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterArmsimCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterSortCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterReportCommand(CLI::App& app, const CommandContext& ctx);
+void RegisterTicTacToeCommand(CLI::App& app, const CommandContext& ctx);
 // Subcommands added by later work register here.
 
 }  // namespace pickplace::app

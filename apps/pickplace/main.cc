@@ -45,6 +45,7 @@ int Run(int argc, char** argv) {
   RegisterArmsimCommand(app, ctx);
   RegisterSortCommand(app, ctx);
   RegisterReportCommand(app, ctx);
+  RegisterTicTacToeCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
 
   try {

@@ -23,3 +23,12 @@ if(TARGET pickplace)
                    ${CMAKE_CURRENT_BINARY_DIR}/sort_udp_work)
   set_tests_properties(CommandLine.SortOverUdp PROPERTIES LABELS cli TIMEOUT 300)
 endif()
+
+# The tic-tac-toe game on the twin through the command line: a perfect opponent, a scripted one
+# with every mistake, bad input.
+if(TARGET pickplace)
+  add_test(NAME CommandLine.TicTacToe
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tictactoe_test.sh $<TARGET_FILE:pickplace>
+                   ${CMAKE_CURRENT_BINARY_DIR}/tictactoe_work)
+  set_tests_properties(CommandLine.TicTacToe PROPERTIES LABELS cli TIMEOUT 120)
+endif()
