@@ -96,11 +96,13 @@ struct GameMove {
 // A problem the robot noticed and waited out.
 struct GameNotice {
   Verdict verdict = Verdict::kUnchanged;
-  int cell = -1;            // the cell concerned, -1 none
-  std::string message;      // JudgeObservation's: "2 pieces placed at once (cells 0 and 8)"
-  int photo = -1;           // the photo it was first seen in
-  double t_s = 0.0;         // arm time then [s]
-  int resolved_photo = -1;  // the first photo with a legal position again; -1 never
+  int cell = -1;        // the cell concerned, -1 none
+  std::string message;  // JudgeObservation's: "2 pieces placed at once (cells 0 and 8)"
+  int photo = -1;       // the photo it was first seen in
+  double t_s = 0.0;     // arm time then [s]
+  // The first photo that no longer showed it (a legal position again, or another problem); -1
+  // never.
+  int resolved_photo = -1;
 };
 
 enum class TicTacToeTermination {
