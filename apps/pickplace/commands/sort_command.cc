@@ -5,6 +5,8 @@
 // (--seed, --balls); --camera and --arm name real devices or a simulated arm over UDP.
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
@@ -18,6 +20,7 @@
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/version.h"
+#include "pickplace/report/html_report.h"
 #include "pickplace/sim/sort_scene.h"
 #include "pickplace/sim/twin.h"
 #include "pickplace/sim/twin_camera.h"
@@ -43,6 +46,7 @@ struct SortArgs {
   int balls = 12;
   std::string summary;
   std::string frames;
+  std::string html;
   int max_attempts = 3;
 };
 
@@ -152,6 +156,8 @@ void Run(const SortArgs& a, const CommandContext& ctx) {
 
   OutputTransaction out;
   std::vector<nlohmann::json> frames;
+  // The photos as the report will find them (it reads files): name -> PNG bytes.
+  std::vector<std::pair<std::string, std::vector<unsigned char>>> photos;
   tasks::SortHooks hooks;
   hooks.progress = [](const std::string& line) { fmt::print(stderr, "sort: {}\n", line); };
   if (!a.frames.empty()) {
@@ -161,7 +167,12 @@ void Run(const SortArgs& a, const CommandContext& ctx) {
       cv::imencode(".png", overlay, png);
       const fs::path file = fs::path(a.frames) / fmt::format("photo_{:03d}.png", frame.index);
       out.Stage(file, png);
-      frames.push_back({{"file", file.string()},
+      // Named relative to the summary's folder, as the report looks them up.
+      const fs::path summary_dir =
+          fs::absolute(a.summary.empty() ? fs::path(".") : fs::path(a.summary).parent_path());
+      const std::string relative = fs::absolute(file).lexically_relative(summary_dir).string();
+      if (!a.html.empty()) photos.push_back({relative, png});
+      frames.push_back({{"file", relative},
                         {"t_s", frame.capture_time_s},
                         {"caption", fmt::format("photo {}", frame.index)}});
     };
@@ -180,6 +191,27 @@ void Run(const SortArgs& a, const CommandContext& ctx) {
 
   const nlohmann::json json = SummaryJson(summary, a, frames);
   if (!a.summary.empty()) out.Stage(a.summary, json.dump(2) + "\n");
+  if (!a.html.empty()) {
+    // The page reads the photos from files: a scratch copy where the summary says they are, so
+    // every output is still committed together.
+    const fs::path scratch = fs::temp_directory_path() / fmt::format("pickplace_sort_{}", getpid());
+    for (const auto& [name, png] : photos) {
+      if (name.rfind("..", 0) == 0) continue;  // outside the summary's folder: not embedded
+      const fs::path file = (scratch / name).lexically_normal();
+      fs::create_directories(file.parent_path());
+      WriteFileAtomically(file, png);
+    }
+    std::string html;
+    try {
+      html = report::BuildHtmlReport(
+          {{a.summary.empty() ? "pickplace sort" : a.summary, scratch, json}});
+    } catch (...) {
+      fs::remove_all(scratch);
+      throw;
+    }
+    fs::remove_all(scratch);
+    out.Stage(a.html, html);
+  }
   out.Commit();
   if (ctx.global->json) {
     PrintJson(json);
@@ -214,6 +246,7 @@ void RegisterSortCommand(CLI::App& app, const CommandContext& ctx) {
       ->capture_default_str();
   cmd->add_option("--summary", args->summary, "Write the run's summary (JSON) here");
   cmd->add_option("--frames", args->frames, "Save every photo with its overlay in this folder");
+  cmd->add_option("--html", args->html, "Write the run's report (one HTML page) here");
   cmd->add_option("--max-attempts", args->max_attempts, "Picks of one ball before it is skipped")
       ->capture_default_str();
   cmd->callback([args, ctx]() { Run(*args, ctx); });
