@@ -6,5 +6,6 @@ pickplace_add_library(NAME vision
     src/internal/outline_refinement.cc
     src/board_region.cc
     src/color_classes.cc
+    src/color_learning.cc
   DEPS pickplace::calib pickplace::core ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)

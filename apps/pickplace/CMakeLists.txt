@@ -11,6 +11,7 @@ add_executable(pickplace
   commands/plan_command.cc
   commands/register_command.cc
   commands/locate_command.cc
+  commands/colors_command.cc
   # one line per subcommand file
 )
 target_link_libraries(pickplace PRIVATE

@@ -15,6 +15,7 @@ void RegisterDetectCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterPlanCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterRegisterCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterLocateCommand(CLI::App& app, const CommandContext& ctx);
+void RegisterColorsCommand(CLI::App& app, const CommandContext& ctx);
 // Subcommands added by later work register here.
 
 }  // namespace pickplace::app

@@ -41,6 +41,7 @@ int Run(int argc, char** argv) {
   RegisterPlanCommand(app, ctx);
   RegisterRegisterCommand(app, ctx);
   RegisterLocateCommand(app, ctx);
+  RegisterColorsCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
 
   try {

@@ -26,6 +26,7 @@ inline BallFinder DetectorBallFinder(const calib::WorkCell& cell,
                                      const vision::BallDetectorOptions& options = {}) {
   vision::BallDetectorOptions held_options = options;
   held_options.max_radius_ratio = kHeldBallMaxRadiusRatio;
+  held_options.max_radius_mm *= kHeldBallMaxRadiusRatio;
   auto on_board = std::make_shared<vision::BallDetector>(vision::LoadColorClasses(""), options);
   auto held = std::make_shared<vision::BallDetector>(vision::LoadColorClasses(""), held_options);
   auto region = std::make_shared<vision::BoardRegion>(vision::BoardRegion::FromWorkCell(cell));
@@ -34,7 +35,7 @@ inline BallFinder DetectorBallFinder(const calib::WorkCell& cell,
     const vision::BallDetectionResult r = detector.Detect(image, region.get());
     std::vector<FoundBall> found;
     for (const vision::DetectedBall& b : r.balls)
-      found.push_back({detector.classes()[b.color].name, b.center_px, b.radius_px});
+      found.push_back({detector.classes().Name(b.color), b.center_px, b.radius_px});
     return found;
   };
 }

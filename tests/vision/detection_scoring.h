@@ -123,11 +123,11 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
     if (!required) continue;
     ++score.found;
     const DetectedBall& det = result.balls[best];
-    if (classes[det.color].name != ball.color) {
+    if (classes.Name(det.color) != ball.color) {
       ++score.wrong_color;
       score.problems.push_back(fmt::format("{}: {} ball at ({:.1f}, {:.1f}) called {}", label,
                                            ball.color, ball.silhouette_px.x(),
-                                           ball.silhouette_px.y(), classes[det.color].name));
+                                           ball.silhouette_px.y(), classes.Name(det.color)));
     }
     if (det.region != BallRegion::kUnknown &&
         (det.region == BallRegion::kOnBoard) != ball.on_board) {
@@ -169,7 +169,7 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
     ++score.false_detections;
     const DetectedBall& det = result.balls[d];
     score.problems.push_back(fmt::format("{}: false {} ball at ({:.1f}, {:.1f}) r {:.1f}", label,
-                                         classes[det.color].name, det.center_px.x(),
+                                         classes.Name(det.color), det.center_px.x(),
                                          det.center_px.y(), det.radius_px));
   }
   return score;

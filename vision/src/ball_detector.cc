@@ -17,6 +17,8 @@ namespace pickplace::vision {
 namespace {
 
 constexpr uint8_t kNoClass = 0;
+// The pixel class of a strong colour of no class (ColorClasses::PixelClass's kUnknownColor).
+constexpr uint8_t kUnknownLabel = 255;
 constexpr uint8_t kMaskOn = 255;
 // Coarse blobs with fewer samples than this are noise (a ball covers tens of samples), ...
 constexpr int kMinCoarseSamples = 2;
@@ -54,14 +56,22 @@ constexpr double kRemainderClearPx = 1.0;
 constexpr double kMinRemainderFraction = 0.3;
 // Two detections of one class closer than this fraction of their radius are the same ball.
 constexpr double kDuplicateFraction = 0.5;
-// A ball's chroma is judged at this percentile of its pixels. The median separated the twin
-// balls from the real images' false candidates best (the 25th and 90th percentiles measured
-// worse: wood grain is textured, twin balls are evenly lit).
-constexpr double kChromaPercentile = 0.5;
-// Histogram bins for selecting that percentile (a few pixels of a ball per bin).
-constexpr int kChromaBins = 256;
+// The radius used for the on-board test when no radius is known [mm].
+constexpr double kNominalRadiusMm = 10.0;
 // White-square samples darker than this fraction of the median are covered by something dark.
 constexpr double kMinWhiteFraction = 0.6;
+// The bright-neutral white balance samples one pixel in this many per row and column.
+constexpr int kFallbackStride = 4;
+// Fewest bright near-neutral pixels for that white balance.
+constexpr int kMinFallbackPixels = 50;
+// The Hough retry over unknown sizes tries radii this factor apart.
+constexpr double kRadiusStepFactor = 1.08;
+
+int LabelOf(int pixel_class) {
+  return pixel_class == kUnknownColor ? kUnknownLabel
+         : pixel_class == kNoColor    ? kNoClass
+                                      : pixel_class + 1;
+}
 
 }  // namespace
 
@@ -88,6 +98,22 @@ bool BallDetectorOptions::IsValid(std::string* why) const {
     return fail(fmt::format("radius range must satisfy 0 < min < max, got {} and {}", min_radius_px,
                             max_radius_px));
   }
+  if (!(min_radius_mm > 0.0 && max_radius_mm > min_radius_mm)) {
+    return fail(fmt::format("min_radius_mm and max_radius_mm must satisfy 0 < min < max, got {} "
+                            "and {}",
+                            min_radius_mm, max_radius_mm));
+  }
+  if (!(min_radius_fraction > 0.0 && max_radius_fraction > min_radius_fraction)) {
+    return fail(fmt::format("radius fractions must satisfy 0 < min < max, got {} and {}",
+                            min_radius_fraction, max_radius_fraction));
+  }
+  if (fixed_radius_mm && !(*fixed_radius_mm > 0.0)) {
+    return fail(fmt::format("fixed_radius_mm must be > 0, got {}", *fixed_radius_mm));
+  }
+  if (!(fallback_percentile >= 0.0 && fallback_percentile < 1.0) || fallback_clip_level < 1 ||
+      fallback_clip_level > 256) {
+    return fail("fallback_percentile must be in [0, 1) and fallback_clip_level in [1, 256]");
+  }
   if (!(min_radius_ratio > 0.0 && max_radius_ratio > min_radius_ratio)) {
     return fail(fmt::format("radius ratios must satisfy 0 < min < max, got {} and {}",
                             min_radius_ratio, max_radius_ratio));
@@ -98,9 +124,6 @@ bool BallDetectorOptions::IsValid(std::string* why) const {
   if (!(outline_inlier_px > 0.0) || !(min_outline_fraction > 0.0 && min_outline_fraction <= 1.0) ||
       !(max_fit_rms_px > 0.0)) {
     return fail("outline_inlier_px and max_fit_rms_px must be > 0, min_outline_fraction in (0, 1]");
-  }
-  if (!(min_chroma >= 0.0 && min_chroma < 1.0)) {
-    return fail(fmt::format("min_chroma must be in [0, 1), got {}", min_chroma));
   }
   if (!std::isfinite(board_margin_mm)) return fail("board_margin_mm must be finite");
   if (static_cast<double>(coarse_step_px) > min_radius_px) {
@@ -122,12 +145,27 @@ std::string_view BallRegionName(BallRegion region) {
   return "unknown";
 }
 
+std::string_view WhiteSourceName(WhiteSource source) {
+  switch (source) {
+    case WhiteSource::kNone:
+      return "none";
+    case WhiteSource::kBoard:
+      return "board";
+    case WhiteSource::kBrightNeutral:
+      return "bright_neutral";
+  }
+  return "none";
+}
+
 std::string BallDetectionSummary::BriefReport() const {
   return fmt::format(
-      "white gains (b, g, r) = ({:.3f}, {:.3f}, {:.3f}) from {} squares, {} coarse blobs, {} "
+      "white gains (b, g, r) = ({:.3f}, {:.3f}, {:.3f}) from {} {}, {} coarse blobs, {} "
       "rejected, {} split, {:.3f} ms",
-      white_gains_bgr[0], white_gains_bgr[1], white_gains_bgr[2], white_samples, coarse_blobs,
-      rejected_blobs, split_blobs, 1e3 * time_s);
+      white_gains_bgr[0], white_gains_bgr[1], white_gains_bgr[2], white_samples,
+      white_source == WhiteSource::kBoard ? "white squares"
+      : white_source == WhiteSource::kBrightNeutral ? "bright neutral pixels"
+                                                    : "(none)",
+      coarse_blobs, rejected_blobs, split_blobs, 1e3 * time_s);
 }
 
 struct BallDetector::Impl {
@@ -137,7 +175,6 @@ struct BallDetector::Impl {
   // Per-channel parts of the lookup index under the current white balance.
   std::array<uint32_t, 256> index_b{}, index_g{}, index_r{};
   std::array<double, 3> gains{1.0, 1.0, 1.0};
-  std::vector<double> min_chroma;  // per class: its own, else options.min_chroma
 
   // Reusable buffers.
   cv::Mat coarse;                   // class + 1 per coarse sample
@@ -152,18 +189,15 @@ struct BallDetector::Impl {
   std::vector<internal::OutlinePoint> refined;
   std::vector<cv::Point2f> ellipse_points;
   std::vector<char> use;
-  std::vector<float> chroma_values, chroma_bin_values;
-  std::array<int, kChromaBins> chroma_histogram{};
-  // min(255, gain x value) per channel (b, g, r) and 8-bit value: the white-balanced colour.
-  std::array<std::array<double, 256>, 3> balanced{};
+  std::array<std::array<int, 256>, 3> channel_histogram{};
+  // The white-balanced 8-bit value, min(255, round(gain x value)), per channel (b, g, r).
+  std::array<std::array<uint8_t, 256>, 3> balanced{};
+  std::vector<std::array<int, 4>> fallback_samples;  // b, g, r, brightness
   internal::OutlineRefinementOptions refinement;
 
   Impl(ColorClasses c, const BallDetectorOptions& o) : classes(std::move(c)), options(o) {
     std::string why;
     if (!options.IsValid(&why)) throw Error("ball detector options: " + why);
-    for (const ColorClass& c : classes.classes()) {
-      min_chroma.push_back(c.min_chroma.value_or(options.min_chroma));
-    }
     BuildLookupTable();
     SetGains({1.0, 1.0, 1.0});
   }
@@ -173,15 +207,16 @@ struct BallDetector::Impl {
     const int levels = 1 << bits;
     const double bin = 256.0 / levels;
     lut.assign(static_cast<size_t>(levels) * levels * levels, kNoClass);
+    // The centre of the quantisation bin stands for all values in it; colours are relative to
+    // the white level.
+    std::vector<double> linear(levels);
+    for (int i = 0; i < levels; ++i) linear[i] = SrgbToLinear((i + 0.5) * bin / options.white_level);
     for (int r = 0; r < levels; ++r) {
       for (int g = 0; g < levels; ++g) {
         for (int b = 0; b < levels; ++b) {
-          // The centre of the quantisation bin stands for all values in it.
-          const auto [h, s, v] =
-              RgbToHsv((r + 0.5) * bin / 255.0, (g + 0.5) * bin / 255.0, (b + 0.5) * bin / 255.0);
-          const int k = classes.Classify(h, s, v);
+          const Lch lch = LchFromLinearRgb(linear[r], linear[g], linear[b]);
           lut[(static_cast<size_t>(r) << (2 * bits)) | (g << bits) | b] =
-              k < 0 ? kNoClass : static_cast<uint8_t>(k + 1);
+              static_cast<uint8_t>(LabelOf(classes.PixelClass(lch)));
         }
       }
     }
@@ -198,7 +233,9 @@ struct BallDetector::Impl {
       index_b[v] = q(gains[0]);
       index_g[v] = q(gains[1]) << bits;
       index_r[v] = q(gains[2]) << (2 * bits);
-      for (int c = 0; c < 3; ++c) balanced[c][v] = std::min(255.0, gains[c] * v);
+      for (int c = 0; c < 3; ++c) {
+        balanced[c][v] = static_cast<uint8_t>(std::clamp(std::lround(v * gains[c]), 0L, 255L));
+      }
     }
   }
 
@@ -206,11 +243,47 @@ struct BallDetector::Impl {
     return lut[index_b[bgr[0]] | index_g[bgr[1]] | index_r[bgr[2]]];
   }
 
-  // Gains that map the board's white squares to white_level; leaves gains at 1 when there are
-  // too few clean samples.
-  int WhiteBalance(const cv::Mat& image, const BoardRegion* region) {
+  // Gains that map the image's brightest near-neutral pixels to white_level; false when there
+  // are too few.
+  bool BrightNeutralGains(const cv::Mat& image, std::array<double, 3>* g, int* used) {
+    fallback_samples.clear();
+    const int clip = options.fallback_clip_level;
+    for (int y = kFallbackStride / 2; y < image.rows; y += kFallbackStride) {
+      const uint8_t* row = image.ptr<uint8_t>(y);
+      for (int x = kFallbackStride / 2; x < image.cols; x += kFallbackStride) {
+        const uint8_t* p = row + 3 * x;
+        const int hi = std::max({p[0], p[1], p[2]}), lo = std::min({p[0], p[1], p[2]});
+        if (hi >= clip || hi == 0) continue;
+        if (hi - lo > options.white_max_saturation * hi) continue;
+        fallback_samples.push_back({p[0], p[1], p[2], p[0] + p[1] + p[2]});
+      }
+    }
+    if (static_cast<int>(fallback_samples.size()) < kMinFallbackPixels) return false;
+    const auto nth = fallback_samples.begin() +
+                     static_cast<std::ptrdiff_t>(options.fallback_percentile *
+                                                 static_cast<double>(fallback_samples.size() - 1));
+    std::nth_element(fallback_samples.begin(), nth, fallback_samples.end(),
+                     [](const auto& a, const auto& b) { return a[3] < b[3]; });
+    const int bright = static_cast<int>(fallback_samples.end() - nth);
+    if (bright < 1) return false;
+    for (int c = 0; c < 3; ++c) {
+      std::vector<int> values;
+      values.reserve(bright);
+      for (auto it = nth; it != fallback_samples.end(); ++it) values.push_back((*it)[c]);
+      std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+      (*g)[c] = std::clamp(options.white_level / std::max(values[values.size() / 2], 1),
+                           1.0 / options.max_gain, options.max_gain);
+    }
+    *used = bright;
+    return true;
+  }
+
+  // Gains that map the board's white squares to white_level, else (white_balance_fallback) the
+  // brightest near-neutral pixels; leaves gains at 1 when neither is usable.
+  int WhiteBalance(const cv::Mat& image, const BoardRegion* region, WhiteSource* source) {
     std::array<double, 3> g{1.0, 1.0, 1.0};
     int used = 0;
+    *source = WhiteSource::kNone;
     if (options.white_balance && region != nullptr) {
       const int pr = options.white_patch_radius_px;
       std::vector<std::array<double, 3>> samples;
@@ -225,10 +298,10 @@ struct BallDetector::Impl {
             for (int c = 0; c < 3; ++c) sum[c] += row[3 * x + c];
           }
         }
-        const auto [h, s, v] = RgbToHsv(sum[2], sum[1], sum[0]);
-        (void)h;
-        (void)v;
-        if (s <= options.white_max_saturation) samples.push_back(sum);
+        // HSV saturation: (max - min) / max.
+        const double hi = std::max({sum[0], sum[1], sum[2]});
+        const double lo = std::min({sum[0], sum[1], sum[2]});
+        if (hi > 0.0 && hi - lo <= options.white_max_saturation * hi) samples.push_back(sum);
       }
       // Dark samples are covered by the arm or a shadow.
       auto brightness = [](const std::array<double, 3>& s) { return s[0] + s[1] + s[2]; };
@@ -251,7 +324,12 @@ struct BallDetector::Impl {
                             options.max_gain);
         }
         used = static_cast<int>(samples.size());
+        *source = WhiteSource::kBoard;
       }
+    }
+    if (options.white_balance && options.white_balance_fallback && used == 0 &&
+        BrightNeutralGains(image, &g, &used)) {
+      *source = WhiteSource::kBrightNeutral;
     }
     if (g != gains) SetGains(g);
     return used;
@@ -315,47 +393,41 @@ struct BallDetector::Impl {
     }
   }
 
-  // kChromaPercentile over the mask's pixels (mask at `offset` in the image) of the
-  // white-balanced chroma, max - min of the channels, as a fraction of white_level.
-  double MedianChroma(const cv::Mat& image, const cv::Mat& mask, const cv::Point& offset) {
-    chroma_values.clear();
-    std::fill(chroma_histogram.begin(), chroma_histogram.end(), 0);
-    // Chroma lies in [0, 255 / white_level]; the bin is a non-decreasing function of it.
-    const float bin_scale = static_cast<float>(kChromaBins * options.white_level / 255.0);
-    auto bin_of = [&](float c) {
-      return std::min(kChromaBins - 1, static_cast<int>(c * bin_scale));
-    };
+  // The per-channel median of the white-balanced colour over the mask's pixels (mask at
+  // `offset` in the image), as LCh relative to white_level. A median per channel ignores the
+  // highlight and the shaded rim, which a mean would mix in.
+  Lch MedianColour(const cv::Mat& image, const cv::Mat& mask, const cv::Point& offset) {
+    for (auto& h : channel_histogram) std::fill(h.begin(), h.end(), 0);
+    int n = 0;
     // Locals, so the histogram's stores do not force reloads in the loop.
-    const int rows = mask.rows, cols = mask.cols;
-    const double white_level = options.white_level;
-    // The mask's one-pixel border (empty) may lie outside the image.
-    for (int y = 0; y < rows; ++y) {
+    int* hb = channel_histogram[0].data();
+    int* hg = channel_histogram[1].data();
+    int* hr = channel_histogram[2].data();
+    const uint8_t* bb = balanced[0].data();
+    const uint8_t* bg = balanced[1].data();
+    const uint8_t* br = balanced[2].data();
+    for (int y = 0; y < mask.rows; ++y) {
       if (offset.y + y < 0 || offset.y + y >= image.rows) continue;  // the empty border
       const uint8_t* m = mask.ptr<uint8_t>(y);
       const uint8_t* row = image.ptr<uint8_t>(offset.y + y);
-      for (int x = 0; x < cols; ++x) {
+      for (int x = 0; x < mask.cols; ++x) {
         if (!m[x]) continue;
         const uint8_t* bgr = row + 3 * (offset.x + x);
-        const double b = balanced[0][bgr[0]], g = balanced[1][bgr[1]], r = balanced[2][bgr[2]];
-        const double lo = std::min({b, g, r}), hi = std::max({b, g, r});
-        const float c = static_cast<float>((hi - lo) / white_level);
-        chroma_values.push_back(c);
-        ++chroma_histogram[bin_of(c)];
+        ++hb[bb[bgr[0]]];
+        ++hg[bg[bgr[1]]];
+        ++hr[br[bgr[2]]];
+        ++n;
       }
     }
-    if (chroma_values.empty()) return 0.0;
-    // The percentile by a histogram: only the values in the bin holding it need ordering, which
-    // gives exactly the element a selection over all of them would.
-    size_t rank = static_cast<size_t>(kChromaPercentile * (chroma_values.size() - 1));
-    int bin = 0;
-    while (rank >= static_cast<size_t>(chroma_histogram[bin])) rank -= chroma_histogram[bin++];
-    chroma_bin_values.clear();
-    for (const float c : chroma_values) {
-      if (bin_of(c) == bin) chroma_bin_values.push_back(c);
+    if (n == 0) return {};
+    std::array<double, 3> median{};
+    for (int c = 0; c < 3; ++c) {
+      int rank = (n - 1) / 2, v = 0;
+      while (rank >= channel_histogram[c][v]) rank -= channel_histogram[c][v++];
+      median[c] = v;
     }
-    const auto mid = chroma_bin_values.begin() + static_cast<std::ptrdiff_t>(rank);
-    std::nth_element(chroma_bin_values.begin(), mid, chroma_bin_values.end());
-    return *mid;
+    const double w = options.white_level;
+    return LchFromRgb(median[2] / w, median[1] / w, median[0] / w);
   }
 
   // Robust circle fit: drops points further than outline_inlier_px inside the circle (cut by an
@@ -375,17 +447,24 @@ struct BallDetector::Impl {
     return fit;
   }
 
+  // The radii a blob's fitted circle may have at its place.
+  struct SizeRange {
+    double lo_px = 0.0, hi_px = 0.0;  // accepted radius (free size) [px]
+    double expected_px = 0.0;         // the fixed radius's image radius; 0: free size
+    bool from_board = false;          // the range comes from the board's scale
+  };
+
   struct OutlineFit {
     internal::CircleFit circle;     // through the contour points (boundary pixel centres)
     double radius = 0.0;            // of the silhouette edge [px]
     double outline_fraction = 0.0;  // angular share of the circle with inliers
     double rms = 0.0;               // of the inliers from the circle [px]
-    double size_score = 0.0;        // min(ratio, 1 / ratio) against the expected radius
+    double size_score = 0.0;        // min(ratio, 1 / ratio) against a fixed radius, else 1
     bool accepted = false;          // passes the outline, roundness and size filters
   };
 
   // Robust circle through contour_points (leaves the inliers in `use`) and the filters on it.
-  OutlineFit FitOutline(const internal::CircleFit* seed, double expected_radius_px) {
+  OutlineFit FitOutline(const internal::CircleFit* seed, const SizeRange& size) {
     OutlineFit f;
     f.circle = RobustCircle(contour_points, seed);
     if (!f.circle.ok) return f;
@@ -408,19 +487,19 @@ struct BallDetector::Impl {
     f.rms = std::sqrt(sum_sq / std::max(inliers, 1));
     f.radius = f.circle.radius + kContourInsetPx;
     spdlog::debug(
-        "ball candidate at ({:.1f}, {:.1f}){}: r {:.2f} px (expected {:.2f}), outline {:.2f}, "
-        "rms {:.2f} px",
-        f.circle.center.x(), f.circle.center.y(), seed != nullptr ? " (inscribed seed)" : "",
-        f.radius, expected_radius_px, f.outline_fraction, f.rms);
+        "ball candidate at ({:.1f}, {:.1f}){}: r {:.2f} px (accepted {:.2f}-{:.2f}, fixed "
+        "{:.2f}), outline {:.2f}, rms {:.2f} px",
+        f.circle.center.x(), f.circle.center.y(), seed != nullptr ? " (seeded)" : "", f.radius,
+        size.lo_px, size.hi_px, size.expected_px, f.outline_fraction, f.rms);
     if (f.outline_fraction < options.min_outline_fraction || f.rms > options.max_fit_rms_px) {
       return f;
     }
     f.size_score = 1.0;
-    if (expected_radius_px > 0.0) {
-      const double ratio = f.radius / expected_radius_px;
+    if (size.expected_px > 0.0) {
+      const double ratio = f.radius / size.expected_px;
       if (ratio < options.min_radius_ratio || ratio > options.max_radius_ratio) return f;
       f.size_score = std::min(ratio, 1.0 / ratio);
-    } else if (f.radius < options.min_radius_px || f.radius > options.max_radius_px) {
+    } else if (f.radius < size.lo_px || f.radius > size.hi_px) {
       return f;
     }
     f.accepted = true;
@@ -430,8 +509,9 @@ struct BallDetector::Impl {
   // The centre of the circle of radius `radius` that most of contour_points (one closed outline,
   // in order) lie on: each point votes for the point `radius` inside along its outline normal
   // (a circle Hough transform with known radius), and the best 3x3 cell of votes wins.
-  internal::CircleFit KnownRadiusCentre(double radius) {
+  internal::CircleFit KnownRadiusCentre(double radius, int* votes_out = nullptr) {
     internal::CircleFit seed;
+    if (votes_out != nullptr) *votes_out = 0;
     const int n = static_cast<int>(contour_points.size());
     if (n < 2 * kNormalSpan + 1 || !(radius > 0.0)) return seed;
     // The shoelace sign tells on which side of the walking direction the inside lies.
@@ -475,6 +555,7 @@ struct BallDetector::Impl {
     }
     const cv::Point peak(best_cell % cols, best_cell / cols);
     if (best < kMinCentreVotes) return seed;
+    if (votes_out != nullptr) *votes_out = best;
     seed.center = origin + Eigen::Vector2d(peak.x, peak.y);
     seed.radius = radius;
     seed.ok = true;
@@ -484,7 +565,7 @@ struct BallDetector::Impl {
   // Measures a blob (mask at `offset` in the image): circle fit to its outline, filters, then the
   // subpixel outline and the centre. Returns false when it is no ball.
   bool MeasureBlob(const cv::Mat& image, const cv::Mat& mask, const cv::Point& offset,
-                   double expected_radius_px, bool split, DetectedBall* ball) {
+                   const SizeRange& size, bool split, DetectedBall* ball) {
     contours.clear();
     cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, offset);
     if (contours.empty()) return false;
@@ -494,7 +575,7 @@ struct BallDetector::Impl {
     const std::vector<cv::Point>& outline = *largest;
     contour_points.clear();
     for (const cv::Point& p : outline) contour_points.emplace_back(p.x, p.y);
-    OutlineFit fit = FitOutline(nullptr, expected_radius_px);
+    OutlineFit fit = FitOutline(nullptr, size);
     if (!fit.accepted) {
       // A ball merged with a sliver of a hidden neighbour of its colour (too thin for a split
       // core) drags a fit to all outline points off the ball; the blob's inscribed circle is on
@@ -507,19 +588,37 @@ struct BallDetector::Impl {
       seed.center = Eigen::Vector2d(offset.x + deepest.x, offset.y + deepest.y);
       seed.radius = inscribed - kInscribedToContourPx;
       seed.ok = seed.radius > 0.0;
-      if (seed.ok) fit = FitOutline(&seed, expected_radius_px);
+      if (seed.ok) fit = FitOutline(&seed, size);
     }
-    // An outline too short to hold the fewest inliers a ball needs cannot pass (8-connected
-    // contour points lie 1 to sqrt(2) px apart).
-    const double needed_points = options.min_outline_fraction * 2.0 * std::numbers::pi *
-                                 (expected_radius_px - kContourInsetPx) / std::numbers::sqrt2;
-    if (!fit.accepted && expected_radius_px > 0.0 &&
-        static_cast<double>(contour_points.size()) >= needed_points) {
+    // An outline too short to hold the fewest inliers a ball of radius r needs cannot pass
+    // (8-connected contour points lie 1 to sqrt(2) px apart).
+    auto long_enough = [&](double r) {
+      return static_cast<double>(contour_points.size()) >=
+             options.min_outline_fraction * 2.0 * std::numbers::pi * (r - kContourInsetPx) /
+                 std::numbers::sqrt2;
+    };
+    if (!fit.accepted && (size.expected_px > 0.0 || size.from_board)) {
       // The inscribed circle is smaller than the ball when an occluder cuts deep into it (a ball
-      // half behind the arm, merged with a neighbour of its colour); with the radius known, the
-      // centre the outline's visible arc agrees on is found by voting.
-      internal::CircleFit seed = KnownRadiusCentre(expected_radius_px - kContourInsetPx);
-      if (seed.ok) fit = FitOutline(&seed, expected_radius_px);
+      // half behind the arm, merged with a neighbour of its colour); for each radius it may have,
+      // the centre the outline's visible arc agrees on is found by voting, and the radius with
+      // the most votes seeds the fit.
+      internal::CircleFit best_seed;
+      int best_votes = 0;
+      auto vote = [&](double r) {
+        if (!long_enough(r)) return;
+        int votes = 0;
+        const internal::CircleFit seed = KnownRadiusCentre(r - kContourInsetPx, &votes);
+        if (seed.ok && votes > best_votes) {
+          best_votes = votes;
+          best_seed = seed;
+        }
+      };
+      if (size.expected_px > 0.0) {
+        vote(size.expected_px);
+      } else {
+        for (double r = size.lo_px; r <= size.hi_px; r *= kRadiusStepFactor) vote(r);
+      }
+      if (best_seed.ok) fit = FitOutline(&best_seed, size);
     }
     if (!fit.accepted) return false;
     const double radius = fit.radius;
@@ -574,7 +673,7 @@ struct BallDetector::Impl {
   void Detect(const cv::Mat& image, const BoardRegion* region, BallDetectionResult* result) {
     Stopwatch watch;
     BallDetectionSummary& summary = result->summary;
-    summary.white_samples = WhiteBalance(image, region);
+    summary.white_samples = WhiteBalance(image, region, &summary.white_source);
     summary.white_gains_bgr = gains;
     std::vector<CoarseBlob> blobs;
     CoarsePass(image, &blobs);
@@ -582,8 +681,8 @@ struct BallDetector::Impl {
     const int step = options.coarse_step_px;
     const cv::Rect image_rect(0, 0, image.cols, image.rows);
     for (const CoarseBlob& cb : blobs) {
-      const int k = cb.label - 1;
-      spdlog::debug("coarse blob {}: {} samples, cells x {}..{}, y {}..{}", classes[k].name,
+      const int k = cb.label == kUnknownLabel ? kUnknownColor : cb.label - 1;
+      spdlog::debug("coarse blob {}: {} samples, cells x {}..{}, y {}..{}", classes.Name(k),
                     cb.count, cb.min_x, cb.max_x, cb.min_y, cb.max_y);
       const cv::Rect rect =
           cv::Rect(cb.min_x * step - step, cb.min_y * step - step, (cb.max_x - cb.min_x + 3) * step,
@@ -634,15 +733,11 @@ struct BallDetector::Impl {
         const cv::Moments m = cv::moments(filled, true);
         if (m.m00 <= 0.0) continue;
         const Eigen::Vector2d rough(offset.x + m.m10 / m.m00, offset.y + m.m01 / m.m00);
-        const ColorClass& cls = classes[k];
-        double expected = 0.0;
-        if (region != nullptr) {
-          if (const std::optional<double> e = region->ExpectedRadiusPx(rough, cls.radius_mm)) {
-            expected = *e;
-          }
-        }
-        // Reference radius for splitting: the expected one, else the blob's own inscribed radius
-        // (the distance transform is computed only when a split is possible).
+        const std::optional<double> fixed_mm = FixedRadius(k);
+        const SizeRange size = SizeAt(rough, fixed_mm, region, image);
+        const double expected = size.expected_px;
+        // Reference radius for splitting: the fixed radius's, else the blob's own inscribed
+        // radius.
         double reference = expected;
         bool have_distance = false;
         if (reference <= 0.0) {
@@ -724,27 +819,43 @@ struct BallDetector::Impl {
           if (pm.m00 <= 0.0) continue;
           ball.area_px = pm.m00;
           const Eigen::Vector2d part_rough(offset.x + pm.m10 / pm.m00, offset.y + pm.m01 / pm.m00);
-          ball.expected_radius_px = expected;
-          if (region != nullptr && ball.split) {
-            if (const std::optional<double> e =
-                    region->ExpectedRadiusPx(part_rough, cls.radius_mm)) {
-              ball.expected_radius_px = *e;
-            }
-          }
-          if (!MeasureBlob(image, p, offset, ball.expected_radius_px, ball.split, &ball)) {
+          const SizeRange part_size =
+              ball.split ? SizeAt(part_rough, fixed_mm, region, image) : size;
+          ball.expected_radius_px = part_size.expected_px;
+          if (!MeasureBlob(image, p, offset, part_size, ball.split, &ball)) {
             ++summary.rejected_blobs;
             continue;
           }
-          ball.chroma = MedianChroma(image, p, offset);
-          if (ball.chroma < min_chroma[k]) {
-            spdlog::debug("{} candidate at ({:.1f}, {:.1f}): median chroma {:.3f} below {:.3f}",
-                          cls.name, ball.center_px.x(), ball.center_px.y(), ball.chroma,
-                          min_chroma[k]);
+          ball.lch = MedianColour(image, p, offset);
+          ball.chroma = ball.lch.chroma;
+          const ColorMatch match = classes.Match(ball.lch);
+          ball.color = match.color;
+          ball.shade = match.color == kUnknownColor ? -1 : match.shade;
+          ball.color_distance = match.distance;
+          if (match.color == kUnknownColor &&
+              ball.lch.chroma < classes.thresholds().unknown_min_chroma) {
+            spdlog::debug(
+                "candidate at ({:.1f}, {:.1f}): LCh ({:.1f}, {:.1f}, {:.1f}) is no class "
+                "(nearest at {:.2f} sigmas) and greyer than unknown_min_chroma {:.1f}",
+                ball.center_px.x(), ball.center_px.y(), ball.lch.lightness, ball.lch.chroma,
+                ball.lch.hue_deg, match.distance, classes.thresholds().unknown_min_chroma);
             ++summary.rejected_blobs;
             continue;
+          }
+          spdlog::debug("ball at ({:.1f}, {:.1f}) r {:.2f} px: LCh ({:.1f}, {:.1f}, {:.1f}) -> {} "
+                        "({:.2f} sigmas)",
+                        ball.center_px.x(), ball.center_px.y(), ball.radius_px, ball.lch.lightness,
+                        ball.lch.chroma, ball.lch.hue_deg, classes.Name(ball.color),
+                        match.distance);
+          if (fixed_mm) {
+            ball.radius_mm = *fixed_mm;
+            ball.radius_fixed = true;
+          } else if (region != nullptr) {
+            ball.radius_mm = region->RadiusMm(ball.center_px, ball.radius_px).value_or(0.0);
           }
           if (region != nullptr) {
-            ball.region = region->IsOnBoard(ball.center_px, cls.radius_mm, options.board_margin_mm)
+            const double r_mm = ball.radius_mm > 0.0 ? ball.radius_mm : kNominalRadiusMm;
+            ball.region = region->IsOnBoard(ball.center_px, r_mm, options.board_margin_mm)
                               ? BallRegion::kOnBoard
                               : BallRegion::kOffBoard;
           }
@@ -772,6 +883,39 @@ struct BallDetector::Impl {
     summary.time_s = watch.ElapsedSeconds();
   }
 
+  // The fixed radius of a blob of pixel class k (the class's own, else the options'), or nullopt.
+  std::optional<double> FixedRadius(int k) const {
+    if (k >= 0 && classes[k].radius_mm) return classes[k].radius_mm;
+    return options.fixed_radius_mm;
+  }
+
+  // The accepted radii of a blob around `pixel`.
+  SizeRange SizeAt(const Eigen::Vector2d& pixel, const std::optional<double>& fixed_mm,
+                   const BoardRegion* region, const cv::Mat& image) const {
+    SizeRange size;
+    if (region != nullptr) {
+      if (fixed_mm) {
+        if (const std::optional<double> e = region->ExpectedRadiusPx(pixel, *fixed_mm)) {
+          size.expected_px = *e;
+          return size;
+        }
+      } else {
+        const std::optional<double> lo = region->ExpectedRadiusPx(pixel, options.min_radius_mm);
+        const std::optional<double> hi = region->ExpectedRadiusPx(pixel, options.max_radius_mm);
+        if (lo && hi && *lo > 0.0 && *hi > *lo) {
+          size.lo_px = std::max(*lo, options.min_radius_px);
+          size.hi_px = std::min(*hi, options.max_radius_px);
+          size.from_board = size.hi_px > size.lo_px;
+          if (size.from_board) return size;
+        }
+      }
+    }
+    const double diagonal = std::hypot(image.cols, image.rows);
+    size.lo_px = std::max(options.min_radius_px, options.min_radius_fraction * diagonal);
+    size.hi_px = std::min(options.max_radius_px, options.max_radius_fraction * diagonal);
+    return size;
+  }
+
   // Coarse blobs that meet only at full resolution yield the same ball twice; keep the more
   // confident one.
   static void RemoveDuplicates(std::vector<DetectedBall>* balls) {
@@ -780,7 +924,7 @@ struct BallDetector::Impl {
       for (size_t j = i + 1; j < balls->size(); ++j) {
         const DetectedBall& a = (*balls)[i];
         const DetectedBall& b = (*balls)[j];
-        if (a.color != b.color || drop[i] || drop[j]) continue;
+        if (drop[i] || drop[j]) continue;
         if ((a.center_px - b.center_px).norm() <
             kDuplicateFraction * std::min(a.radius_px, b.radius_px)) {
           drop[a.confidence >= b.confidence ? j : i] = 1;
@@ -826,6 +970,15 @@ BallDetectionResult BallDetector::Detect(const cv::Mat& image_bgr, const BoardRe
   return result;
 }
 
+BallDetectionSummary BallDetector::BalanceWhite(const cv::Mat& image_bgr,
+                                               const BoardRegion* region) {
+  CheckImage(image_bgr);
+  BallDetectionSummary summary;
+  summary.white_samples = impl_->WhiteBalance(image_bgr, region, &summary.white_source);
+  summary.white_gains_bgr = impl_->gains;
+  return summary;
+}
+
 cv::Mat BallDetector::ClassifyPixels(const cv::Mat& image_bgr) const {
   CheckImage(image_bgr);
   cv::Mat labels(image_bgr.size(), CV_8U);
@@ -845,8 +998,8 @@ cv::Mat DrawBallOverlay(const cv::Mat& image_bgr, const BallDetectionResult& res
   const cv::Scalar kOffBoardColour(160, 160, 160);
   cv::Mat canvas = image_bgr.clone();
   for (const DetectedBall& b : result.balls) {
-    const ColorClass& c = classes[b.color];
-    const cv::Scalar colour(c.display_rgb[2], c.display_rgb[1], c.display_rgb[0]);
+    const std::array<uint8_t, 3> rgb = classes.DisplayRgb(b.color);
+    const cv::Scalar colour(rgb[2], rgb[1], rgb[0]);
     std::vector<std::vector<cv::Point>> outline{b.outline};
     // A dark under-stroke keeps the outline visible on a ball of its own display colour.
     cv::polylines(canvas, outline, true, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
@@ -855,7 +1008,7 @@ cv::Mat DrawBallOverlay(const cv::Mat& image_bgr, const BallDetectionResult& res
                       static_cast<int>(std::lround(b.center_px.y())));
     cv::drawMarker(canvas, p, cv::Scalar(255, 255, 255), cv::MARKER_CROSS, 2 * kCrossPx, 1,
                    cv::LINE_AA);
-    const std::string label = fmt::format("{} {:.2f}{}", c.name, b.confidence,
+    const std::string label = fmt::format("{} {:.2f}{}", classes.Name(b.color), b.confidence,
                                           b.region == BallRegion::kOffBoard ? " off" : "");
     const cv::Point at(p.x + static_cast<int>(b.radius_px) + 2, p.y);
     cv::putText(canvas, label, at, cv::FONT_HERSHEY_SIMPLEX, kFontScale, cv::Scalar(0, 0, 0), 3,

@@ -13,6 +13,10 @@ namespace {
 constexpr int kMinHomographyCorners = 4;
 // Directions around a ball's centre ray sampled for its image radius.
 constexpr int kRadiusDirections = 4;
+// RadiusMm's fixed-point iterations (the image radius is nearly proportional to the ball's: the
+// height of its centre changes the scale by a few percent, so three steps converge to 1e-4).
+constexpr int kRadiusIterations = 3;
+constexpr double kRadiusStartMm = 10.0;
 
 Eigen::Vector2d ApplyHomography(const Eigen::Matrix3d& h, const Eigen::Vector2d& p) {
   const Eigen::Vector3d q = h * p.homogeneous();
@@ -143,6 +147,17 @@ std::optional<double> BoardRegion::ExpectedRadiusPx(const Eigen::Vector2d& pixel
     sum += (edge_px - c_px).norm();
   }
   return sum / kRadiusDirections;
+}
+
+std::optional<double> BoardRegion::RadiusMm(const Eigen::Vector2d& pixel, double radius_px) const {
+  if (!(radius_px > 0.0)) return std::nullopt;
+  double r = kRadiusStartMm;
+  for (int i = 0; i < kRadiusIterations; ++i) {
+    const std::optional<double> e = ExpectedRadiusPx(pixel, r);
+    if (!e || !(*e > 0.0)) return std::nullopt;
+    r *= radius_px / *e;
+  }
+  return r;
 }
 
 }  // namespace pickplace::vision

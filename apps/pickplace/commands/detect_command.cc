@@ -1,6 +1,8 @@
 // `pickplace detect IMAGE [--colors colors.yaml] [--cell cell.yaml | --board 7x10@25mm]
 //  [--overlay out.png] [--mask out.png] [--json]`: coloured balls in one camera image, each with
-// its colour, pixel centre, radius, confidence and whether it lies on the board.
+// its colour (`unknown` when no class is close), pixel centre, radius (in mm too when the board
+// or the cell gives the scale), confidence and whether it lies on the board (`unknown` when the
+// board is not found: the reason goes to stderr).
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -75,7 +77,11 @@ std::optional<vision::BoardRegion> FindRegion(const DetectArgs& a, const cv::Mat
       return region;
     }
   }
-  spdlog::warn("detect: no board region ({}); on/off board unknown, no white balance", why);
+  spdlog::warn(
+      "detect: board {} not found ({}): region unknown for every ball, no size in mm; white "
+      "balance from the brightest neutral pixels (--board names another board, --cell a work "
+      "cell)",
+      a.board, why);
   return std::nullopt;
 }
 
@@ -98,22 +104,31 @@ void Run(const DetectArgs& a, const CommandContext& ctx) {
   if (ctx.global->json) {
     nlohmann::json out = nlohmann::json::array();
     for (const vision::DetectedBall& b : result.balls) {
-      out.push_back({{"color", classes[b.color].name},
-                     {"center_px", {b.center_px.x(), b.center_px.y()}},
-                     {"radius_px", b.radius_px},
-                     {"confidence", b.confidence},
-                     {"region", std::string(vision::BallRegionName(b.region))},
-                     {"expected_radius_px", b.expected_radius_px},
-                     {"outline_fraction", b.outline_fraction},
-                     {"chroma", b.chroma},
-                     {"split", b.split}});
+      nlohmann::json j = {{"color", classes.Name(b.color)},
+                          {"center_px", {b.center_px.x(), b.center_px.y()}},
+                          {"radius_px", b.radius_px},
+                          {"confidence", b.confidence},
+                          {"region", std::string(vision::BallRegionName(b.region))},
+                          {"lch", {b.lch.lightness, b.lch.chroma, b.lch.hue_deg}},
+                          {"color_distance", b.color_distance},
+                          {"outline_fraction", b.outline_fraction},
+                          {"split", b.split}};
+      if (b.radius_mm > 0.0) {
+        j["radius_mm"] = b.radius_mm;
+        j["radius_fixed"] = b.radius_fixed;
+      }
+      if (b.color >= 0 && b.shade >= 0 && !classes[b.color].shades[b.shade].name.empty()) {
+        j["shade"] = classes[b.color].shades[b.shade].name;
+      }
+      out.push_back(j);
     }
     PrintJson(out);
   } else {
     for (const vision::DetectedBall& b : result.balls) {
-      fmt::print("{:<8} ({:8.2f}, {:8.2f})  r {:5.1f} px  confidence {:.2f}  {}\n",
-                 classes[b.color].name, b.center_px.x(), b.center_px.y(), b.radius_px, b.confidence,
-                 vision::BallRegionName(b.region));
+      const std::string mm = b.radius_mm > 0.0 ? fmt::format(" ({:4.1f} mm)", b.radius_mm) : "";
+      fmt::print("{:<8} ({:8.2f}, {:8.2f})  r {:5.1f} px{}  confidence {:.2f}  {}\n",
+                 classes.Name(b.color), b.center_px.x(), b.center_px.y(), b.radius_px, mm,
+                 b.confidence, vision::BallRegionName(b.region));
     }
   }
   if (result.balls.empty()) *ctx.exit_code = kExitNoResult;

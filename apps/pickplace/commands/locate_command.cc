@@ -1,6 +1,7 @@
 // `pickplace locate IMAGE --cell cell.yaml [--colors colors.yaml] [--json]`: each ball's colour
 // and base-frame position, from the ball detector's silhouette centroids through the cell's
-// camera, registration and radial correction (calib/localization.h).
+// camera, registration and radial correction (calib/localization.h). The ball's height is its
+// radius: fixed by the colours file or the cell's ball_radius_mm for its colour, else measured.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -46,12 +47,24 @@ void Run(const LocateArgs& a, const CommandContext& ctx) {
   int located = 0;
   for (const vision::DetectedBall& b : detected.balls) {
     if (!a.all && b.region == vision::BallRegion::kOffBoard) continue;
-    const std::string& color = detector.classes()[b.color].name;
-    const calib::BallLocation at = localizer.Locate(b.center_px, cell.BallRadius(color));
+    const std::string color = detector.classes().Name(b.color);
+    // The radius for the height compensation: the colours file's fixed one (the detector
+    // reports it), else the cell's for this colour, else the measured one, else the cell's
+    // default.
+    double radius_mm = cell.default_ball_radius_mm;
+    if (b.radius_fixed) {
+      radius_mm = b.radius_mm;
+    } else if (cell.ball_radius_mm.count(color) != 0) {
+      radius_mm = cell.ball_radius_mm.at(color);
+    } else if (b.radius_mm > 0.0) {
+      radius_mm = b.radius_mm;
+    }
+    const calib::BallLocation at = localizer.Locate(b.center_px, radius_mm);
     nlohmann::json j = {{"color", color},
                         {"pixel", {b.center_px.x(), b.center_px.y()}},
                         {"confidence", b.confidence},
                         {"region", std::string(vision::BallRegionName(b.region))},
+                        {"radius_mm", radius_mm},
                         {"located", at.ok()}};
     if (at.ok()) {
       ++located;

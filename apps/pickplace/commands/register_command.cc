@@ -174,7 +174,7 @@ std::vector<calib::BallObservation> DetectKnownBalls(const std::string& dir,
       double best = std::numeric_limits<double>::infinity();
       for (size_t d = 0; d < detected.balls.size(); ++d) {
         const vision::DetectedBall& det = detected.balls[d];
-        if (detector.classes()[det.color].name != b.color) continue;
+        if (detector.classes().Name(det.color) != b.color) continue;
         const double dist = (det.center_px - predicted).norm();
         if (dist <= kMatchGateRadii * det.radius_px && dist < best) {
           best = dist;
@@ -343,6 +343,7 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
     vision::BallDetector detector(vision::LoadColorClasses(a.colors));
     vision::BallDetectorOptions held_options;
     held_options.max_radius_ratio = kHeldBallMaxRadiusRatio;
+    held_options.max_radius_mm *= kHeldBallMaxRadiusRatio;
     vision::BallDetector held_detector(vision::LoadColorClasses(a.colors), held_options);
     nlohmann::json ball_report = nlohmann::json::array();
     for (const std::string& dir : a.balls) {

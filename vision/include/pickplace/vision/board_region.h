@@ -40,6 +40,9 @@ class BoardRegion {
   // Expected image radius of a ball resting on the board with its centre seen at `pixel` [px];
   // nullopt when unknown there.
   std::optional<double> ExpectedRadiusPx(const Eigen::Vector2d& pixel, double radius_mm) const;
+  // Radius of a ball resting on the board, seen at `pixel` with image radius `radius_px` [mm]
+  // (the radius whose ExpectedRadiusPx is radius_px); nullopt when unknown there.
+  std::optional<double> RadiusMm(const Eigen::Vector2d& pixel, double radius_px) const;
   // Image positions of the centres of the board's white squares that are in the image (some may
   // be covered by balls or the arm; the white balance rejects those) [px].
   const std::vector<Eigen::Vector2d>& white_square_centers_px() const { return white_px_; }
