@@ -26,6 +26,8 @@
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
 #include "pickplace/vision/ball_detector.h"
+#include "pickplace/vision/color_learning.h"
+#include "pickplace/core/atomic_file.h"
 
 namespace pickplace::vision {
 namespace {
@@ -46,103 +48,27 @@ struct BiasRing {
   double sum_radial = 0.0;  // along the direction away from the principal point
 };
 
-// Pixels within this fraction of a ball's image radius sample its colour; pixels beyond
-// kBackgroundFraction radii of every ball sample the background.
-constexpr double kInsideFraction = 0.9;
-constexpr double kBackgroundFraction = 1.5;
-constexpr int kBackgroundStride = 3;
-
-void CollectHsv(const sim::SyntheticImage& shot, const std::array<double, 3>& gains,
-                const BoardRegion& region,
-                std::map<std::string, std::vector<std::array<double, 3>>>* samples) {
-  auto hsv = [&](int x, int y) {
-    const cv::Vec3b bgr = shot.image.at<cv::Vec3b>(y, x);
-    return RgbToHsv(std::min(255.0, std::round(bgr[2] * gains[2])) / 255.0,
-                    std::min(255.0, std::round(bgr[1] * gains[1])) / 255.0,
-                    std::min(255.0, std::round(bgr[0] * gains[0])) / 255.0);
-  };
-  std::vector<double> radii;
-  for (const datasets::BallTruth& b : shot.truth.balls) {
-    radii.push_back(region.ExpectedRadiusPx(b.center_px, b.radius_mm).value_or(30.0));
-  }
-  for (int y = 0; y < shot.image.rows; ++y) {
-    for (int x = 0; x < shot.image.cols; ++x) {
-      int inside = -1;
-      bool near = false;
-      for (size_t i = 0; i < shot.truth.balls.size(); ++i) {
-        const double d = (shot.truth.balls[i].silhouette_px - Eigen::Vector2d(x, y)).norm();
-        if (d < kInsideFraction * radii[i] && shot.truth.balls[i].visible_fraction > 0.999) {
-          inside = static_cast<int>(i);
-        }
-        near = near || d < kBackgroundFraction * radii[i];
-      }
-      if (inside >= 0) {
-        (*samples)[shot.truth.balls[inside].color].push_back(hsv(x, y));
-      } else if (!near && x % kBackgroundStride == 0 && y % kBackgroundStride == 0) {
-        (*samples)["(background)"].push_back(hsv(x, y));
-      }
-    }
-  }
-}
-
-void PrintHsvStats(const std::map<std::string, std::vector<std::array<double, 3>>>& samples) {
-  fmt::print("white-balanced HSV of ball pixels (hue deg, saturation, value):\n");
-  for (const auto& [name, v] : samples) {
-    std::array<std::vector<double>, 3> c;
-    for (const auto& s : v) {
-      for (int i = 0; i < 3; ++i) c[i].push_back(s[i]);
-    }
-    // Hue percentiles of red wrap; shift hues above 180 down so they run continuously.
-    if (name == "red") {
-      for (double& h : c[0]) h = h > 180.0 ? h - 360.0 : h;
-    }
-    fmt::print(
-        "  {:<13} n {:7d}  hue p0.5 {:6.1f} p50 {:6.1f} p99.5 {:6.1f}  sat p0.5 {:.2f} p50 {:.2f}  "
-        "val p0.5 {:.2f} p50 {:.2f}\n",
-        name, v.size(), testing::Percentile(c[0], 0.005), testing::Percentile(c[0], 0.5),
-        testing::Percentile(c[0], 0.995), testing::Percentile(c[1], 0.005),
-        testing::Percentile(c[1], 0.5), testing::Percentile(c[2], 0.005),
-        testing::Percentile(c[2], 0.5));
-  }
-  // Background pixels saturated enough to matter, by hue sextant.
-  const auto it = samples.find("(background)");
-  if (it == samples.end()) return;
-  constexpr double kSaturationSteps[] = {0.2, 0.3, 0.4, 0.5};
-  for (double smin : kSaturationSteps) {
-    std::array<int, 12> bins{};
-    for (const auto& s : it->second) {
-      if (s[1] >= smin && s[2] >= 0.12) ++bins[static_cast<int>(s[0] / 30.0) % 12];
-    }
-    fmt::print("  background sat >= {:.1f}, per 30 deg of hue: {}\n", smin, fmt::join(bins, " "));
-  }
-}
-
-// The colour classes with the chroma check off (for measuring what it should be).
-ColorClasses WithoutChroma(const ColorClasses& classes) {
-  std::vector<ColorClass> c = classes.classes();
-  for (ColorClass& k : c) k.min_chroma = 0.0;
-  return ColorClasses(std::move(c), "(no chroma check)");
-}
-
-// Per class: the lowest median chroma of found twin balls.
-void PrintTwinChroma(const testing::SceneScore& total, const ColorClasses& classes) {
-  fmt::print("median chroma of found balls per class (min, p0.5) vs the class's min_chroma:\n");
+// Per class: the found twin balls' chroma and colour distance (ColorClasses::Match).
+void PrintTwinColours(const testing::SceneScore& total, const ColorClasses& classes) {
+  fmt::print("found balls per class: median-colour chroma (min) and distance to the shade (max):\n");
   for (int k = 0; k < classes.size(); ++k) {
-    std::vector<double> v;
+    std::vector<double> c, d;
     for (size_t i = 0; i < total.chromas.size(); ++i) {
-      if (total.chroma_classes[i] == k) v.push_back(total.chromas[i]);
+      if (total.chroma_classes[i] != k) continue;
+      c.push_back(total.chromas[i]);
+      d.push_back(total.color_distances[i]);
     }
-    fmt::print("  {:<8} n {:5d}  min {:.3f}  p0.5 {:.3f}  min_chroma {:.3f}\n", classes[k].name,
-               v.size(), testing::Percentile(v, 0.0), testing::Percentile(v, 0.005),
-               classes[k].min_chroma.value_or(BallDetectorOptions{}.min_chroma));
+    fmt::print("  {:<8} n {:5d}  chroma min {:.1f}  distance p50 {:.2f}  max {:.2f} (max_distance "
+               "{:.2f})\n",
+               classes[k].name, c.size(), testing::Percentile(c, 0.0), testing::Percentile(d, 0.5),
+               testing::Percentile(d, 1.0), classes.thresholds().max_distance);
   }
 }
 
 // The real calibration images (no balls) as RealImagesTest.CalibrationImagesHaveNoBalls sees
 // them (board region from the corners, else the lab cell), all of them: every ball detected is
-// false. Prints per class how many there are and their highest median chroma, on and off the
-// board, with the chroma check off when `no_chroma`.
-int RunRealImages(const std::filesystem::path& dir, bool no_chroma) {
+// false. Prints each with its colour and size, and the count on and off the board.
+int RunRealImages(const std::filesystem::path& dir, const ColorClasses& classes) {
   std::vector<std::filesystem::path> paths;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     if (entry.path().extension() == ".png") paths.push_back(entry.path());
@@ -151,14 +77,8 @@ int RunRealImages(const std::filesystem::path& dir, bool no_chroma) {
   const calib::WorkCell cell = calib::LoadWorkCell("");
   const BoardRegion cell_region = BoardRegion::FromWorkCell(cell);
   const calib::CheckerboardDetector corners(cell.board);
-  const ColorClasses builtin = LoadColorClasses("");
-  const ColorClasses classes = no_chroma ? WithoutChroma(builtin) : builtin;
   BallDetector detector(classes);
-  struct Worst {
-    int n = 0;
-    double max_chroma = 0.0;
-  };
-  std::vector<std::array<Worst, 2>> worst(classes.size());  // [class][on board]
+  int on = 0, off = 0;
   for (const std::filesystem::path& path : paths) {
     const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
     if (image.empty()) throw Error(fmt::format("{}: not a readable image", path.string()));
@@ -169,19 +89,49 @@ int RunRealImages(const std::filesystem::path& dir, bool no_chroma) {
     }
     const BallDetectionResult r = detector.Detect(image, region ? &*region : &cell_region);
     for (const DetectedBall& b : r.balls) {
-      Worst& w = worst[b.color][b.region == BallRegion::kOnBoard];
-      ++w.n;
-      w.max_chroma = std::max(w.max_chroma, b.chroma);
+      const bool on_board = b.region == BallRegion::kOnBoard;
+      on += on_board;
+      off += !on_board;
+      fmt::print("  {}: {} {} at ({:.0f}, {:.0f}) r {:.1f} px {:.1f} mm, LCh ({:.1f}, {:.1f}, "
+                 "{:.1f}) distance {:.2f}, outline {:.2f}, edges {:.2f}, fill {:.2f}, confidence {:.2f}\n",
+                 path.filename().string(), classes.Name(b.color), BallRegionName(b.region),
+                 b.center_px.x(), b.center_px.y(), b.radius_px, b.radius_mm, b.lch.lightness,
+                 b.lch.chroma, b.lch.hue_deg, b.color_distance, b.outline_fraction, b.edge_fraction, testing::FillRatio(b), b.confidence);
     }
   }
-  fmt::print("{} real images in {}, chroma check {}: false balls per class (highest chroma)\n",
-             paths.size(), dir.string(), no_chroma ? "off" : "on");
-  for (int k = 0; k < classes.size(); ++k) {
-    fmt::print("  {:<8} on the board {:3d} ({:.3f})  off it {:3d} ({:.3f})  min_chroma {:.3f}\n",
-               classes[k].name, worst[k][1].n, worst[k][1].max_chroma, worst[k][0].n,
-               worst[k][0].max_chroma,
-               builtin[k].min_chroma.value_or(BallDetectorOptions{}.min_chroma));
+  fmt::print("{} real images in {}: {} false balls on the board, {} off it\n", paths.size(),
+             dir.string(), on, off);
+  return 0;
+}
+
+// Learns colour classes from the twin's fully visible balls of `scenes` scenes (labels from the
+// truth, white balance as Detect does it) and writes them to `out`.
+int RunLearnColors(int scenes, uint64_t seed, const std::string& out) {
+  const sim::Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
+  const BoardRegion region = BoardRegion::FromWorkCell(twin.cell());
+  BallDetector balancer(LoadColorClasses(""));
+  std::vector<ColorExample> examples;
+  for (int i = 0; i < scenes; ++i) {
+    sim::BallSceneOptions options;
+    options.balls = kMinBalls + static_cast<int>((seed + i) % (kMaxBalls - kMinBalls + 1));
+    const sim::Scene scene = sim::SampleBallScene(twin, options, seed + i);
+    const sim::SyntheticImage shot = twin.Render(scene, sim::RenderOptions{}, seed + i);
+    ColorExample ex;
+    ex.image_bgr = shot.image;
+    ex.gains_bgr = balancer.BalanceWhite(shot.image, &region).white_gains_bgr;
+    ex.name = fmt::format("scene {}", i);
+    for (size_t b = 0; b < shot.truth.balls.size(); ++b) {
+      const datasets::BallTruth& t = shot.truth.balls[b];
+      if (t.visible_fraction < testing::kCompleteVisibleFraction) continue;
+      ex.balls.push_back({t.color, "twin", t.silhouette_px, "", fmt::format("balls[{}]", b)});
+    }
+    examples.push_back(std::move(ex));
   }
+  ColorLearningSummary summary;
+  const ColorClasses classes = LearnColorClasses(examples, {}, {}, &summary);
+  WriteFileAtomically(out, ColorClassesYaml(classes, fmt::format("# twin scenes {}..{}\n", seed,
+                                                                   seed + scenes - 1)));
+  fmt::print("{}\nwrote {}\n", summary.BriefReport(), out);
   return 0;
 }
 
@@ -191,9 +141,9 @@ int Run(int argc, char** argv) {
   bool no_region = false;
   bool verbose = false;
   std::string write_dir;
-  bool hsv_stats = false;
-  bool no_chroma = false;
+  std::string colors;
   std::string real_images;
+  std::string learn_colors;
   CLI::App app{"Ball detection accuracy on the digital twin"};
   app.add_option("--scenes", scenes, "Number of scenes")->capture_default_str();
   app.add_option("--seed", seed, "First scene seed")->capture_default_str();
@@ -202,21 +152,20 @@ int Run(int argc, char** argv) {
   app.add_option("--write", write_dir,
                  "Folder for the image and overlay of every scene with a problem or a centre "
                  "error above 1 px");
-  app.add_flag("--hsv-stats", hsv_stats,
-               "Print white-balanced HSV percentiles of ball pixels per colour and of the "
-               "background (for tuning colors.yaml)");
-  app.add_flag("--no-chroma", no_chroma,
-               "Turn the chroma check off (every class's min_chroma 0), to measure it");
+  app.add_option("--colors", colors, "Colour classes (default: the built-in colors.yaml)");
   app.add_option("--real-images", real_images,
                  "Instead of twin scenes: count the false balls in a folder of real images "
                  "without balls (e.g. ../shared/datasets/rbe3001-2021-a/images)");
+  app.add_option("--learn-colors", learn_colors,
+                 "Instead of scoring: learn colour classes from the scenes' fully visible balls "
+                 "and write them to this file");
   CLI11_PARSE(app, argc, argv);
   ConfigureLogging(verbose);
-  if (!real_images.empty()) return RunRealImages(real_images, no_chroma);
+  if (!learn_colors.empty()) return RunLearnColors(scenes, seed, learn_colors);
+  const ColorClasses classes = LoadColorClasses(colors);
+  if (!real_images.empty()) return RunRealImages(real_images, classes);
 
   const sim::Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
-  const ColorClasses classes =
-      no_chroma ? WithoutChroma(LoadColorClasses("")) : LoadColorClasses("");
   BallDetector detector(classes);
   const BoardRegion region = BoardRegion::FromWorkCell(twin.cell());
   // The image point of the optical axis.
@@ -234,7 +183,6 @@ int Run(int argc, char** argv) {
   const Eigen::Vector2d sheet_hi(board.InnerCols() * board.square_mm + board.margin_mm,
                                  board.InnerRows() * board.square_mm + board.margin_mm);
   std::vector<double> truth_check_px;
-  std::map<std::string, std::vector<std::array<double, 3>>> hsv_samples;
   Stopwatch watch;
   for (int i = 0; i < scenes; ++i) {
     sim::BallSceneOptions options;
@@ -250,26 +198,7 @@ int Run(int argc, char** argv) {
       cv::imwrite(fmt::format("{}/scene_{}_overlay.png", write_dir, i),
                   DrawBallOverlay(shot.image, result, classes));
     }
-    if (hsv_stats) {
-      CollectHsv(shot, result.summary.white_gains_bgr, region, &hsv_samples);
-    }
     if (verbose) {
-      // The colour seen at each missed or wrongly named ball's centre, after white balance.
-      for (const datasets::BallTruth& b : shot.truth.balls) {
-        const cv::Point p(static_cast<int>(b.silhouette_px.x()),
-                          static_cast<int>(b.silhouette_px.y()));
-        if (!cv::Rect(0, 0, shot.image.cols, shot.image.rows).contains(p)) continue;
-        const cv::Vec3b bgr = shot.image.at<cv::Vec3b>(p);
-        const auto& g = result.summary.white_gains_bgr;
-        const auto [h, sat, v] =
-            RgbToHsv(std::min(255.0, bgr[2] * g[2]) / 255.0, std::min(255.0, bgr[1] * g[1]) / 255.0,
-                     std::min(255.0, bgr[0] * g[0]) / 255.0);
-        fmt::print(
-            "  scene {} {} ball ({:.0f}, {:.0f}): bgr ({}, {}, {}) -> hsv ({:.0f}, {:.2f}, "
-            "{:.2f})\n",
-            i, b.color, b.silhouette_px.x(), b.silhouette_px.y(), bgr[0], bgr[1], bgr[2], h, sat,
-            v);
-      }
       fmt::print("  scene {}: {}\n", i, result.summary.BriefReport());
     }
     total.Add(score);
@@ -296,7 +225,6 @@ int Run(int argc, char** argv) {
     }
   }
   const double wall_s = watch.ElapsedSeconds();
-  if (hsv_stats) PrintHsvStats(hsv_samples);
   if (verbose) {
     for (const std::string& p : total.problems) fmt::print("  {}\n", p);
     for (const std::string& p : total.large_errors) fmt::print("  {}\n", p);
@@ -333,14 +261,32 @@ int Run(int argc, char** argv) {
       "blob area / fitted circle's area of found balls: min {:.3f}  p99.5 {:.3f}  max {:.3f}\n",
       testing::Percentile(total.fill_ratios, 0.0), testing::Percentile(total.fill_ratios, 0.995),
       testing::Percentile(total.fill_ratios, 1.0));
+  fmt::print("edge fraction of found balls: min {:.3f}  p0.5 {:.3f}  p1 {:.3f}\n",
+             testing::Percentile(total.edge_fractions, 0.0),
+             testing::Percentile(total.edge_fractions, 0.005),
+             testing::Percentile(total.edge_fractions, 0.01));
+  std::vector<double> evidence;
+  for (size_t i = 0; i < total.edge_fractions.size(); ++i) {
+    evidence.push_back(total.edge_fractions[i] * total.outline_fractions[i]);
+  }
+  fmt::print("outline x edge fraction of found balls: min {:.3f}  p0.5 {:.3f}  p1 {:.3f}\n",
+             testing::Percentile(evidence, 0.0), testing::Percentile(evidence, 0.005),
+             testing::Percentile(evidence, 0.01));
   fmt::print("outline fraction of found balls: min {:.3f}  p0.5 {:.3f}  p1 {:.3f}\n",
              testing::Percentile(total.outline_fractions, 0.0),
              testing::Percentile(total.outline_fractions, 0.005),
              testing::Percentile(total.outline_fractions, 0.01));
-  fmt::print("median chroma of found balls: min {:.3f}  p0.5 {:.3f}  p1 {:.3f}\n",
-             testing::Percentile(total.chromas, 0.0), testing::Percentile(total.chromas, 0.005),
-             testing::Percentile(total.chromas, 0.01));
-  PrintTwinChroma(total, LoadColorClasses(""));
+  PrintTwinColours(total, classes);
+  if (!total.radius_mm_ratios.empty()) {
+    fmt::print(
+        "measured / true radius [mm] of found balls: min {:.3f}  p0.5 {:.3f}  p50 {:.3f}  p99.5 "
+        "{:.3f}  max {:.3f}\n",
+        testing::Percentile(total.radius_mm_ratios, 0.0),
+        testing::Percentile(total.radius_mm_ratios, 0.005),
+        testing::Percentile(total.radius_mm_ratios, 0.5),
+        testing::Percentile(total.radius_mm_ratios, 0.995),
+        testing::Percentile(total.radius_mm_ratios, 1.0));
+  }
   if (!total.radius_ratios.empty()) {
     fmt::print(
         "radius / expected radius of found balls: min {:.3f}  p0.5 {:.3f}  p99.5 {:.3f}  max "

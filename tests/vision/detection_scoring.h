@@ -45,7 +45,11 @@ struct SceneScore {
   std::vector<double> radius_ratios;      // fitted / expected radius of matched required balls
   std::vector<double> fill_ratios;        // blob area / fitted circle's area, matched required
   std::vector<double> outline_fractions;  // outline fraction of matched required balls
-  std::vector<double> chromas;            // median chroma of matched required balls
+  std::vector<double> edge_fractions;     // edge fraction of matched required balls
+  std::vector<double> chromas;            // median-colour chroma of matched required balls
+  std::vector<double> color_distances;    // ... their distance to the nearest shade [sigmas]
+  // Measured / true radius of matched required balls (measured sizes only).
+  std::vector<double> radius_mm_ratios;
   std::vector<int> chroma_classes;        // ... and their true class (index into the classes)
   std::vector<std::string> problems;      // one line per miss, false detection, wrong call
   std::vector<std::string> large_errors;  // one line per centre error above kLargeErrorPx
@@ -71,7 +75,10 @@ struct SceneScore {
     append(radius_ratios, other.radius_ratios);
     append(fill_ratios, other.fill_ratios);
     append(outline_fractions, other.outline_fractions);
+    append(edge_fractions, other.edge_fractions);
     append(chromas, other.chromas);
+    append(color_distances, other.color_distances);
+    append(radius_mm_ratios, other.radius_mm_ratios);
     chroma_classes.insert(chroma_classes.end(), other.chroma_classes.begin(),
                           other.chroma_classes.end());
     problems.insert(problems.end(), other.problems.begin(), other.problems.end());
@@ -149,7 +156,12 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
     }
     score.fill_ratios.push_back(FillRatio(det));
     score.outline_fractions.push_back(det.outline_fraction);
+    score.edge_fractions.push_back(det.edge_fraction);
     score.chromas.push_back(det.chroma);
+    score.color_distances.push_back(det.color_distance);
+    if (det.radius_mm > 0.0 && !det.radius_fixed) {
+      score.radius_mm_ratios.push_back(det.radius_mm / ball.radius_mm);
+    }
     score.chroma_classes.push_back(classes.Find(ball.color));
     if (det.expected_radius_px > 0.0) {
       score.radius_ratios.push_back(det.radius_px / det.expected_radius_px);
@@ -168,9 +180,12 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
     if (used[d]) continue;
     ++score.false_detections;
     const DetectedBall& det = result.balls[d];
-    score.problems.push_back(fmt::format("{}: false {} ball at ({:.1f}, {:.1f}) r {:.1f}", label,
-                                         classes.Name(det.color), det.center_px.x(),
-                                         det.center_px.y(), det.radius_px));
+    score.problems.push_back(fmt::format(
+        "{}: false {} ball at ({:.1f}, {:.1f}) r {:.1f} px, LCh ({:.1f}, {:.1f}, {:.1f}), "
+        "distance {:.2f}, outline {:.2f}, edges {:.2f}",
+        label, classes.Name(det.color), det.center_px.x(), det.center_px.y(), det.radius_px,
+        det.lch.lightness, det.lch.chroma, det.lch.hue_deg, det.color_distance,
+        det.outline_fraction, det.edge_fraction));
   }
   return score;
 }

@@ -56,6 +56,8 @@ constexpr double kRemainderClearPx = 1.0;
 constexpr double kMinRemainderFraction = 0.3;
 // Two detections of one class closer than this fraction of their radius are the same ball.
 constexpr double kDuplicateFraction = 0.5;
+// Ellipses flatter than this are no ball seen through the lens.
+constexpr double kMaxEllipseAxisRatio = 1.6;
 // The radius used for the on-board test when no radius is known [mm].
 constexpr double kNominalRadiusMm = 10.0;
 // White-square samples darker than this fraction of the median are covered by something dark.
@@ -121,6 +123,16 @@ bool BallDetectorOptions::IsValid(std::string* why) const {
   if (!(split_area_ratio > 1.0) || !(split_core_fraction > 0.0 && split_core_fraction < 1.0)) {
     return fail("split_area_ratio must be > 1 and split_core_fraction in (0, 1)");
   }
+  for (const double f : {unknown_min_outline_fraction, unknown_min_edge_fraction,
+                         off_board_min_outline_fraction}) {
+    if (!(f >= 0.0 && f <= 1.0)) {
+      return fail(fmt::format(
+          "unknown_min_outline_fraction, unknown_min_edge_fraction and "
+          "off_board_min_outline_fraction must be in [0, 1], got {}",
+          f));
+    }
+  }
+
   if (!(outline_inlier_px > 0.0) || !(min_outline_fraction > 0.0 && min_outline_fraction <= 1.0) ||
       !(max_fit_rms_px > 0.0)) {
     return fail("outline_inlier_px and max_fit_rms_px must be > 0, min_outline_fraction in (0, 1]");
@@ -562,6 +574,35 @@ struct BallDetector::Impl {
     return seed;
   }
 
+  // Share of an ellipse fitted to the outline that the outline follows (angular bins around its
+  // centre holding a point within outline_inlier_px of it); 0 for an ellipse flatter than
+  // kMaxEllipseAxisRatio. Near the image's edge the lens squashes a ball into an ellipse, whose
+  // outline a circle follows only in part.
+  double EllipseOutlineFraction(const std::vector<cv::Point>& outline) {
+    if (outline.size() < 5) return 0.0;
+    const cv::RotatedRect e = cv::fitEllipseDirect(outline);
+    const double a = 0.5 * std::max(e.size.width, e.size.height);
+    const double b = 0.5 * std::min(e.size.width, e.size.height);
+    if (!(b > 0.0) || a / b > kMaxEllipseAxisRatio) return 0.0;
+    const double angle = e.angle * std::numbers::pi / 180.0;
+    const double c = std::cos(angle), s = std::sin(angle);
+    // cv::RotatedRect's width lies along its angle.
+    const double along = 0.5 * e.size.width, across = 0.5 * e.size.height;
+    std::array<bool, kOutlineBins> seen{};
+    for (const cv::Point& p : outline) {
+      const double dx = p.x - e.center.x, dy = p.y - e.center.y;
+      const double u = (c * dx + s * dy) / along, v = (-s * dx + c * dy) / across;
+      const double rho = std::hypot(u, v);
+      // Radial distance to the ellipse, in pixels along the ray from the centre.
+      const double d = std::abs(rho - 1.0) * std::hypot(dx, dy) / std::max(rho, 1e-9);
+      if (d > options.outline_inlier_px) continue;
+      const double phi = std::atan2(v, u) + std::numbers::pi;
+      seen[std::min(kOutlineBins - 1,
+                    static_cast<int>(phi / (2.0 * std::numbers::pi) * kOutlineBins))] = true;
+    }
+    return static_cast<double>(std::count(seen.begin(), seen.end(), true)) / kOutlineBins;
+  }
+
   // Measures a blob (mask at `offset` in the image): circle fit to its outline, filters, then the
   // subpixel outline and the centre. Returns false when it is no ball.
   bool MeasureBlob(const cv::Mat& image, const cv::Mat& mask, const cv::Point& offset,
@@ -640,6 +681,11 @@ struct BallDetector::Impl {
     }
     Eigen::Vector2d center = fit.circle.center;
     double fitted_radius = radius;
+    ball->edge_fraction = 0.0;
+    if (fine.ok) {
+      ball->edge_fraction =
+          static_cast<double>(std::count(use.begin(), use.end(), 1)) / refinement.rays;
+    }
     if (fine.ok && (fine.center - fit.circle.center).norm() < options.outline_inlier_px) {
       const int good = static_cast<int>(std::count(use.begin(), use.end(), 1));
       center = fine.center;
@@ -833,12 +879,16 @@ struct BallDetector::Impl {
           ball.shade = match.color == kUnknownColor ? -1 : match.shade;
           ball.color_distance = match.distance;
           if (match.color == kUnknownColor &&
-              ball.lch.chroma < classes.thresholds().unknown_min_chroma) {
+              (ball.lch.chroma < classes.thresholds().unknown_min_chroma ||
+               ball.lch.lightness < classes.thresholds().unknown_min_lightness ||
+               ball.outline_fraction < options.unknown_min_outline_fraction ||
+               ball.edge_fraction < options.unknown_min_edge_fraction)) {
             spdlog::debug(
                 "candidate at ({:.1f}, {:.1f}): LCh ({:.1f}, {:.1f}, {:.1f}) is no class "
-                "(nearest at {:.2f} sigmas) and greyer than unknown_min_chroma {:.1f}",
+                "(nearest at {:.2f} sigmas), and too grey, dark or partial (outline {:.2f}) for "
+                "an unknown ball",
                 ball.center_px.x(), ball.center_px.y(), ball.lch.lightness, ball.lch.chroma,
-                ball.lch.hue_deg, match.distance, classes.thresholds().unknown_min_chroma);
+                ball.lch.hue_deg, match.distance, ball.outline_fraction);
             ++summary.rejected_blobs;
             continue;
           }
@@ -858,6 +908,18 @@ struct BallDetector::Impl {
             ball.region = region->IsOnBoard(ball.center_px, r_mm, options.board_margin_mm)
                               ? BallRegion::kOnBoard
                               : BallRegion::kOffBoard;
+          }
+          if (ball.region != BallRegion::kOnBoard &&
+              std::max(ball.outline_fraction, ball.edge_fraction) <
+                  options.off_board_min_outline_fraction &&
+              EllipseOutlineFraction(ball.outline) < options.off_board_min_outline_fraction) {
+            spdlog::debug(
+                "candidate at ({:.1f}, {:.1f}) off the board: outline {:.2f} and edges {:.2f} "
+                "below {:.2f}",
+                ball.center_px.x(), ball.center_px.y(), ball.outline_fraction, ball.edge_fraction,
+                options.off_board_min_outline_fraction);
+            ++summary.rejected_blobs;
+            continue;
           }
           if (oversized && part_index == 0) {
             cv::Mat rest = p.clone();

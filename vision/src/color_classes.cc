@@ -127,7 +127,18 @@ bool ColorThresholds::IsValid(std::string* why) const {
   if (!(pixel_max_hue_distance > 0.0)) {
     return fail(fmt::format("pixel_max_hue_distance must be > 0, got {}", pixel_max_hue_distance));
   }
+  if (!(pixel_min_chroma_fraction >= 0.0 && pixel_min_chroma_fraction < 1.0)) {
+    return fail(fmt::format("pixel_min_chroma_fraction must be in [0, 1), got {}",
+                            pixel_min_chroma_fraction));
+  }
+  if (!(pixel_lc_weight >= 0.0)) {
+    return fail(fmt::format("pixel_lc_weight must be >= 0, got {}", pixel_lc_weight));
+  }
   if (!(min_chroma >= 0.0)) return fail(fmt::format("min_chroma must be >= 0, got {}", min_chroma));
+  if (!(min_lightness >= 0.0 && unknown_min_lightness >= min_lightness)) {
+    return fail(fmt::format("min_lightness ({}) must be >= 0 and unknown_min_lightness ({}) >= it",
+                            min_lightness, unknown_min_lightness));
+  }
   if (!(unknown_min_chroma >= min_chroma)) {
     return fail(fmt::format("unknown_min_chroma ({}) must be >= min_chroma ({})",
                             unknown_min_chroma, min_chroma));
@@ -209,32 +220,47 @@ ColorMatch ColorClasses::Match(const Lch& lch) const {
       if (d < best.distance) best = {k, static_cast<int>(s), d};
     }
   }
-  if (best.distance > thresholds_.max_distance || lch.chroma < thresholds_.min_chroma) {
+  if (best.distance > thresholds_.max_distance || lch.chroma < thresholds_.min_chroma ||
+      lch.lightness < thresholds_.min_lightness) {
     best.color = kUnknownColor;
   }
   return best;
 }
 
 int ColorClasses::PixelClass(const Lch& lch) const {
-  if (lch.chroma < thresholds_.min_chroma) return kNoColor;
+  if (lch.chroma < thresholds_.min_chroma || lch.lightness < thresholds_.min_lightness) {
+    return kNoColor;
+  }
   int best = kNoColor;
-  double best_d = thresholds_.pixel_max_hue_distance;
+  double best_d = std::numeric_limits<double>::infinity();
+  const double w2 = thresholds_.pixel_lc_weight * thresholds_.pixel_lc_weight;
   for (int k = 0; k < size(); ++k) {
     for (const ColorShade& s : classes_[k].shades) {
-      const double d = HueDifferenceDeg(lch.hue_deg, s.center.hue_deg) / s.sigma.hue_deg;
-      if (d <= best_d) {
+      const double dh = HueDifferenceDeg(lch.hue_deg, s.center.hue_deg) / s.sigma.hue_deg;
+      if (dh > thresholds_.pixel_max_hue_distance ||
+          lch.chroma < thresholds_.pixel_min_chroma_fraction * s.center.chroma) {
+        continue;
+      }
+      const double dl = (lch.lightness - s.center.lightness) / s.sigma.lightness;
+      const double dc = (lch.chroma - s.center.chroma) / s.sigma.chroma;
+      const double d = dh * dh + w2 * (dl * dl + dc * dc);
+      if (d < best_d) {
         best_d = d;
         best = k;
       }
     }
   }
   if (best != kNoColor) return best;
-  return lch.chroma >= thresholds_.unknown_min_chroma ? kUnknownColor : kNoColor;
+  return lch.chroma >= thresholds_.unknown_min_chroma &&
+                 lch.lightness >= thresholds_.unknown_min_lightness
+             ? kUnknownColor
+             : kNoColor;
 }
 
 ColorClasses ReadColorClasses(const YamlNode& node) {
-  CheckKeys(node, {"version", "max_distance", "pixel_max_hue_distance", "min_chroma",
-                   "unknown_min_chroma", "classes"});
+  CheckKeys(node, {"version", "max_distance", "pixel_max_hue_distance", "pixel_lc_weight",
+                   "pixel_min_chroma_fraction", "min_chroma",
+                   "min_lightness", "unknown_min_chroma", "unknown_min_lightness", "classes"});
   const YamlNode version = node["version"];
   if (version.AsInt() != kFormatVersion) {
     version.Fail(fmt::format(
@@ -245,8 +271,16 @@ ColorClasses ReadColorClasses(const YamlNode& node) {
   ColorThresholds t;
   if (const auto v = node.Find("max_distance")) t.max_distance = v->AsDouble();
   if (const auto v = node.Find("pixel_max_hue_distance")) t.pixel_max_hue_distance = v->AsDouble();
+  if (const auto v = node.Find("pixel_lc_weight")) t.pixel_lc_weight = v->AsDouble();
+  if (const auto v = node.Find("pixel_min_chroma_fraction")) {
+    t.pixel_min_chroma_fraction = v->AsDouble();
+  }
   if (const auto v = node.Find("min_chroma")) t.min_chroma = v->AsDouble();
+  if (const auto v = node.Find("min_lightness")) t.min_lightness = v->AsDouble();
   if (const auto v = node.Find("unknown_min_chroma")) t.unknown_min_chroma = v->AsDouble();
+  if (const auto v = node.Find("unknown_min_lightness")) {
+    t.unknown_min_lightness = v->AsDouble();
+  }
   const YamlNode list = node["classes"];
   std::vector<ColorClass> classes;
   for (size_t i = 0; i < list.SequenceSize(); ++i) classes.push_back(ReadClass(list.At(i)));
@@ -269,8 +303,11 @@ std::string ColorClassesYaml(const ColorClasses& classes, const std::string& hea
   out += fmt::format("version: {}\n", kFormatVersion);
   out += fmt::format("max_distance: {:.3g}\npixel_max_hue_distance: {:.3g}\n", t.max_distance,
                      t.pixel_max_hue_distance);
-  out += fmt::format("min_chroma: {:.3g}\nunknown_min_chroma: {:.3g}\n", t.min_chroma,
-                     t.unknown_min_chroma);
+  out += fmt::format("pixel_lc_weight: {:.3g}\npixel_min_chroma_fraction: {:.3g}\n",
+                     t.pixel_lc_weight, t.pixel_min_chroma_fraction);
+  out += fmt::format("min_chroma: {:.3g}\nmin_lightness: {:.3g}\n", t.min_chroma, t.min_lightness);
+  out += fmt::format("unknown_min_chroma: {:.3g}\nunknown_min_lightness: {:.3g}\n",
+                     t.unknown_min_chroma, t.unknown_min_lightness);
   out += "classes:\n";
   for (const ColorClass& c : classes.classes()) {
     out += fmt::format("  - name: {}\n", c.name);

@@ -112,6 +112,7 @@ void Run(const DetectArgs& a, const CommandContext& ctx) {
                           {"lch", {b.lch.lightness, b.lch.chroma, b.lch.hue_deg}},
                           {"color_distance", b.color_distance},
                           {"outline_fraction", b.outline_fraction},
+                          {"edge_fraction", b.edge_fraction},
                           {"split", b.split}};
       if (b.radius_mm > 0.0) {
         j["radius_mm"] = b.radius_mm;

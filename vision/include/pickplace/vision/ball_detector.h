@@ -95,6 +95,19 @@ struct BallDetectorOptions {
   double outline_inlier_px = 1.5;
   // Fewest outline inliers, as a fraction of the circle's circumference, for a ball.
   double min_outline_fraction = 0.4;
+  // ... for a ball of unknown colour: with no class to vouch for it, only a nearly complete
+  // round outline makes it a ball (partial outlines of dark squares and the arm's parts measured
+  // 0.40-0.67 on the lab's frames).
+  double unknown_min_outline_fraction = 0.8;
+  // ... and this share of the subpixel outline's rays on sharp edges (DetectedBall::
+  // edge_fraction): lighter patches of wood have none.
+  double unknown_min_edge_fraction = 0.5;
+  // ... for a ball off the board (or with the region unknown), of the circle's outline, of the
+  // subpixel edges or of an ellipse fitted to the outline (near the image's edge the lens
+  // squashes balls into ellipses): there the background is clutter (wood, cables, labels, the
+  // arm) whose fragments fit partial circles, while the balls set aside there lie in the open.
+  // Partly hidden balls on the board (behind the gripper) keep min_outline_fraction.
+  double off_board_min_outline_fraction = 0.6;
   // RMS distance of the outline inliers from the fitted circle above which the blob is not round
   // enough for a ball [px].
   double max_fit_rms_px = 2.0;
@@ -122,6 +135,8 @@ struct DetectedBall {
   // For a fixed radius: the image radius the board region expects at this position; else 0.
   double expected_radius_px = 0.0;
   double outline_fraction = 0.0;    // share of the fitted circle's outline seen (1: complete)
+  // Share of the subpixel outline's rays that found a sharp edge on the fitted circle.
+  double edge_fraction = 0.0;
   Lch lch;                        // of its pixels' white-balanced per-channel median colour
   double chroma = 0.0;            // lch.chroma [CIELAB C]
   int shade = -1;                 // nearest shade of the class (-1 for unknown)

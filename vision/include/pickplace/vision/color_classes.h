@@ -12,8 +12,12 @@
 //   version: 2
 //   max_distance: 3.5        # shade distance (robust sigmas) beyond which a colour is unknown
 //   pixel_max_hue_distance: 4   # a pixel belongs to a shade within this many hue sigmas
+//   pixel_lc_weight: 0.35    # weight of L and C in choosing a pixel's shade
+//   pixel_min_chroma_fraction: 0.55  # a pixel has at least this share of its shade's chroma
 //   min_chroma: 12           # pixels and balls less colourful than this are grey [CIELAB C]
-//   unknown_min_chroma: 30   # an unknown-coloured ball must be at least this colourful
+//   min_lightness: 20        # pixels and balls darker than this are not judged [CIELAB L]
+//   unknown_min_chroma: 30   # an unknown-coloured ball must be at least this colourful ...
+//   unknown_min_lightness: 35  # ... and this light
 //   classes:
 //     - name: green
 //       display_rgb: [0, 220, 60]
@@ -87,10 +91,23 @@ struct ColorThresholds {
   // A pixel belongs to the shade with the nearest hue when it lies within this many of the
   // shade's hue sigmas (shading changes L and C across a ball, not its hue) [-].
   double pixel_max_hue_distance = 4.0;
+  // Among the shades within that hue distance, a pixel goes to the nearest by hue plus this
+  // weight times its L and C differences (in sigmas): light and chroma still tell a dark red
+  // pixel from a magenta one of similar hue, without the ball's shading splitting it [-].
+  double pixel_lc_weight = 0.35;
+  // A pixel belongs to a shade only with at least this fraction of the shade's chroma: shading
+  // lowers a ball's chroma towards its rim, but the table's wood and the cables are much greyer
+  // versions of orange and red [-].
+  double pixel_min_chroma_fraction = 0.55;
   // Pixels and balls with less chroma than this are grey: paper, ink, the arm [CIELAB C].
   double min_chroma = 12.0;
-  // A ball of no class must be at least this colourful to be reported as unknown [CIELAB C].
+  // Pixels and balls darker than this are too dark to judge: black squares read as strongly
+  // blue-violet in CIELAB after white balance (L 8-26, C 35-49 on the lab's frames) [L*].
+  double min_lightness = 20.0;
+  // A ball of no class must be at least this colourful and this light to be reported as unknown
+  // [CIELAB C, L*].
   double unknown_min_chroma = 30.0;
+  double unknown_min_lightness = 35.0;
 
   bool IsValid(std::string* why) const;
 };
@@ -116,11 +133,11 @@ class ColorClasses {
   // Distance from `lch` to a shade [sigmas].
   static double Distance(const Lch& lch, const ColorShade& shade);
   // The nearest shade; color is kUnknownColor when it is further than max_distance (or the
-  // colour is greyer than min_chroma).
+  // colour is greyer than min_chroma or darker than min_lightness).
   ColorMatch Match(const Lch& lch) const;
-  // Per-pixel class for segmentation: the class of the shade with the nearest hue within
-  // pixel_max_hue_distance, kUnknownColor for another colour at least unknown_min_chroma, else
-  // kNoColor.
+  // Per-pixel class for segmentation: the class of the nearest shade (pixel_lc_weight) among
+  // those within pixel_max_hue_distance of its hue, kUnknownColor for another colour at least unknown_min_chroma, else
+  // kNoColor (also for colours greyer than min_chroma or darker than min_lightness).
   int PixelClass(const Lch& lch) const;
 
  private:
