@@ -265,12 +265,19 @@ TEST(BoardRegionTest, FromCornersAgreesWithTheWorkCell) {
   ExpectPerfect(ScoreDetections(shot.truth, result, Classes(), "corners"));
 }
 
-// The expected radius from the work cell matches the truth's silhouettes.
+// The expected radius from the work cell matches the truth's silhouettes: the radius measured
+// through it is the ball's, and its inverse (RadiusMm) round-trips.
 TEST(BoardRegionTest, ExpectedRadiusMatchesDetectedBalls) {
   const Shot shot = DetectIn(SixColours(), 10);
   ASSERT_EQ(shot.result.balls.size(), 6u);
   for (const DetectedBall& b : shot.result.balls) {
-    EXPECT_NEAR(b.radius_px / b.expected_radius_px, 1.0, 0.05);
+    const std::optional<double> expected = CellRegion().ExpectedRadiusPx(b.center_px, 10.0);
+    ASSERT_TRUE(expected);
+    EXPECT_NEAR(b.radius_px / *expected, 1.0, 0.05);
+    EXPECT_NEAR(b.radius_mm, 10.0, 0.5);
+    const std::optional<double> back = CellRegion().RadiusMm(b.center_px, *expected);
+    ASSERT_TRUE(back);
+    EXPECT_NEAR(*back, 10.0, 1e-3);
   }
 }
 
@@ -328,9 +335,8 @@ TEST(BallDetectorTest, RandomScenes) {
 
 // The real calibration images (board, arm, clamp, no balls): no ball anywhere, with the board
 // region from the corners detected in each image (the board moved between shots) or, when too
-// few are found, from the lab cell. Before min_chroma the 60 images gave 80 false balls on the
-// board (black squares read as dark blue, brownish wood and cables as red or orange) and 106 off
-// it. Every kImageStride-th image (sorted by name) keeps the test fast; the detector sees each
+// few are found, from the lab cell. The black squares read as dark blue-violet after white
+// balance, brownish wood and cables as dull red or orange. Every kImageStride-th image (sorted by name) keeps the test fast; the detector sees each
 // image independently, so a subset checks the same thing on fewer views.
 TEST(RealImagesTest, CalibrationImagesHaveNoBalls) {
   constexpr size_t kImageStride = 3;
@@ -362,35 +368,46 @@ TEST(RealImagesTest, CalibrationImagesHaveNoBalls) {
     const BallDetectionResult r = detector.Detect(image, region ? &*region : &cell_region);
     for (const DetectedBall& b : r.balls) {
       ADD_FAILURE() << fmt::format(
-          "{}: {} ball {} at ({:.1f}, {:.1f}) r {:.1f} px, fill {:.2f}, outline {:.2f}, expected r "
-          "{:.1f}, chroma {:.3f}, confidence {:.2f}",
-          paths[i].filename().string(), Classes()[b.color].name, BallRegionName(b.region),
-          b.center_px.x(), b.center_px.y(), b.radius_px, testing::FillRatio(b), b.outline_fraction,
-          b.expected_radius_px, b.chroma, b.confidence);
+          "{}: {} ball {} at ({:.1f}, {:.1f}) r {:.1f} px ({:.1f} mm), fill {:.2f}, outline {:.2f}, "
+          "edges {:.2f}, LCh ({:.1f}, {:.1f}, {:.1f}), distance {:.2f}, confidence {:.2f}",
+          paths[i].filename().string(), Classes().Name(b.color), BallRegionName(b.region),
+          b.center_px.x(), b.center_px.y(), b.radius_px, b.radius_mm, testing::FillRatio(b),
+          b.outline_fraction, b.edge_fraction, b.lch.lightness, b.lch.chroma, b.lch.hue_deg,
+          b.color_distance, b.confidence);
     }
   }
   EXPECT_GE(from_corners, images / 2);
 }
 
-// Without a board region (no white balance, no expected size) every ball is still found. Each
-// class's min_chroma applies to its own balls only.
-TEST(BallDetectorTest, NoRegionStillFindsBallsAndMinChromaIsPerClass) {
+// Without a board region (white balance from the brightest neutral pixels, sizes from the
+// image's size) every ball is still found. A ball whose colour no class has is reported as
+// unknown, never forced into the nearest class.
+TEST(BallDetectorTest, NoRegionStillFindsBallsAndUnknownColoursAreUnknown) {
   const Shot shot = DetectIn(SixColours(), 12, nullptr);
   ExpectPerfect(shot.score);
-  for (const DetectedBall& b : shot.result.balls) EXPECT_EQ(b.region, BallRegion::kUnknown);
+  EXPECT_EQ(shot.result.summary.white_source, WhiteSource::kBrightNeutral);
+  for (const DetectedBall& b : shot.result.balls) {
+    EXPECT_EQ(b.region, BallRegion::kUnknown);
+    EXPECT_EQ(b.radius_mm, 0.0);
+  }
 
   std::vector<ColorClass> c = Classes().classes();
   const int red = Classes().Find("red");
-  c[red].min_chroma = 0.99;  // above any ball's chroma
-  const ColorClasses classes(std::move(c), "test");
+  c.erase(c.begin() + red);
+  const ColorClasses classes(std::move(c), Classes().thresholds(), "test");
   BallDetector detector(classes);
   const BallDetectionResult result = detector.Detect(shot.image.image, &CellRegion());
-  ASSERT_EQ(result.balls.size(), 5u);
+  ASSERT_EQ(result.balls.size(), 6u);
+  int unknown = 0;
   for (const DetectedBall& b : result.balls) {
-    EXPECT_NE(b.color, red);
-    EXPECT_GE(b.chroma, *classes[b.color].min_chroma);
+    if (b.color != kUnknownColor) continue;
+    ++unknown;
+    const datasets::BallTruth& red_ball = shot.image.truth.balls[0];
+    ASSERT_EQ(red_ball.color, "red");
+    EXPECT_LT((b.center_px - red_ball.silhouette_px).norm(), 1.0);
+    EXPECT_GT(b.color_distance, classes.thresholds().max_distance);
   }
-  EXPECT_GE(result.summary.rejected_blobs, 1);
+  EXPECT_EQ(unknown, 1);
 }
 
 TEST(BallDetectorTest, EmptyBoardHasNoBalls) {
@@ -427,23 +444,64 @@ TEST(BallDetectorTest, RejectsBadOptions) {
   EXPECT_THAT(why, ::testing::HasSubstr("lut_bits"));
 }
 
-// The full-resolution class image agrees with the colour classes' HSV rule on every pixel,
-// evaluated at the centre of the pixel's quantisation bin (the default 6 bits per channel).
-TEST(BallDetectorTest, LookupTableMatchesTheHsvRule) {
+// The full-resolution class image agrees with the colour classes' pixel rule on every pixel,
+// evaluated at the centre of the pixel's quantisation bin (the default 6 bits per channel), with
+// no white balance yet (unit gains).
+TEST(BallDetectorTest, LookupTableMatchesThePixelRule) {
   BallDetector detector(Classes());
   const int shift = 8 - detector.options().lut_bits;
   const double bin = 1 << shift;
+  const double white = detector.options().white_level;
   cv::Mat image(64, 64, CV_8UC3);
   cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(256));
   const cv::Mat labels = detector.ClassifyPixels(image);
-  auto centre = [&](uint8_t v) { return ((v >> shift) + 0.5) * bin / 255.0; };
+  auto centre = [&](uint8_t v) { return ((v >> shift) + 0.5) * bin / white; };
+  constexpr int kUnknownLabel = 255;
+  int coloured = 0;
   for (int y = 0; y < image.rows; ++y) {
     for (int x = 0; x < image.cols; ++x) {
       const cv::Vec3b p = image.at<cv::Vec3b>(y, x);
-      const auto [h, s, v] = RgbToHsv(centre(p[2]), centre(p[1]), centre(p[0]));
-      EXPECT_EQ(labels.at<uint8_t>(y, x), Classes().Classify(h, s, v) + 1);
+      const int k = Classes().PixelClass(LchFromRgb(centre(p[2]), centre(p[1]), centre(p[0])));
+      const int expected = k == kUnknownColor ? kUnknownLabel : k == kNoColor ? 0 : k + 1;
+      EXPECT_EQ(labels.at<uint8_t>(y, x), expected);
+      coloured += expected != 0;
     }
   }
+  EXPECT_GT(coloured, 100);
+}
+
+// Balls of the lab's three sizes (10, 11.5 and 12.5 mm): each found, its radius measured from the
+// board's scale; a colours file that fixes the radius makes it the reported one.
+TEST(BallDetectorTest, MeasuresBallSizes) {
+  sim::Scene scene = LabTwin().EmptyScene();
+  const calib::WorkCell& cell = LabTwin().cell();
+  const std::vector<std::pair<std::string, double>> balls{
+      {"red", 10.0}, {"yellow", 11.5}, {"green", 12.5}, {"blue", 12.5}, {"orange", 11.5}};
+  for (size_t i = 0; i < balls.size(); ++i) {
+    const auto& [colour, r] = balls[i];
+    scene.balls.push_back(
+        {colour, r, cell.BallOnBoard(30.0 + 45.0 * i, 110.0 - 20.0 * (i % 2), r), false});
+  }
+  const Shot shot = DetectIn(scene, 14);
+  ExpectPerfect(shot.score);
+  ASSERT_EQ(shot.score.radius_mm_ratios.size(), balls.size());
+  for (double ratio : shot.score.radius_mm_ratios) EXPECT_NEAR(ratio, 1.0, 0.06);
+
+  std::vector<ColorClass> c = Classes().classes();
+  for (ColorClass& k : c) k.radius_mm = 11.5;
+  BallDetector fixed(ColorClasses(std::move(c), Classes().thresholds(), "test"));
+  const BallDetectionResult r = fixed.Detect(shot.image.image, &CellRegion());
+  for (const DetectedBall& b : r.balls) {
+    EXPECT_TRUE(b.radius_fixed);
+    EXPECT_DOUBLE_EQ(b.radius_mm, 11.5);
+    EXPECT_GT(b.expected_radius_px, 0.0);
+  }
+  // A range that excludes the 12.5 mm balls drops them.
+  BallDetectorOptions options;
+  options.max_radius_mm = 11.0;
+  BallDetector small(Classes(), options);
+  const BallDetectionResult s = small.Detect(shot.image.image, &CellRegion());
+  EXPECT_EQ(s.balls.size(), 1u);
 }
 
 }  // namespace

@@ -735,11 +735,16 @@ struct BallDetector::Impl {
                    (cb.max_y - cb.min_y + 3) * step) &
           image_rect;
       crop_mask.create(rect.height, rect.width, CV_8U);
+      // A ball of no class has no shade to segment it by: its blob is every coloured pixel (its
+      // shaded side or highlight may fall within another class's hue range).
+      const bool any_colour = cb.label == kUnknownLabel;
       for (int y = 0; y < rect.height; ++y) {
         const uint8_t* row = image.ptr<uint8_t>(rect.y + y) + 3 * rect.x;
         uint8_t* out = crop_mask.ptr<uint8_t>(y);
-        for (int x = 0; x < rect.width; ++x)
-          out[x] = ClassAt(row + 3 * x) == cb.label ? kMaskOn : 0;
+        for (int x = 0; x < rect.width; ++x) {
+          const uint8_t label = ClassAt(row + 3 * x);
+          out[x] = label == cb.label || (any_colour && label != kNoClass) ? kMaskOn : 0;
+        }
       }
       const int n = cv::connectedComponentsWithStats(crop_mask, crop_labels, crop_stats,
                                                      crop_centroids, 8, CV_32S);

@@ -98,7 +98,7 @@ struct BallDetectorOptions {
   // ... for a ball of unknown colour: with no class to vouch for it, only a nearly complete
   // round outline makes it a ball (partial outlines of dark squares and the arm's parts measured
   // 0.40-0.67 on the lab's frames).
-  double unknown_min_outline_fraction = 0.8;
+  double unknown_min_outline_fraction = 0.7;
   // ... and this share of the subpixel outline's rays on sharp edges (DetectedBall::
   // edge_fraction): lighter patches of wood have none.
   double unknown_min_edge_fraction = 0.5;
