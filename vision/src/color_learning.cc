@@ -64,6 +64,50 @@ struct Balanced {
   }
 };
 
+// Pixels of one shade: its colour and shade label, and the first ball's robust centre.
+struct Pool {
+  std::string color, shade;
+  std::vector<double> l, c, h;
+  int balls = 0;
+  std::array<double, 3> rgb_sum{0.0, 0.0, 0.0};  // balanced, for the display colour
+  Lch first;                                     // the first ball's centre
+  std::string shade_name;                        // when not `shade` (a second shade of a label)
+};
+
+// Medians (the hue's circular median) and 1.4826 x the median absolute deviations, floored.
+ColorShade Stats(const Pool& p, const ColorLearningOptions& options) {
+  ColorShade s;
+  s.name = p.shade_name.empty() ? p.shade : p.shade_name;
+  s.samples = static_cast<int>(p.l.size());
+  double sx = 0.0, sy = 0.0;
+  for (double hv : p.h) {
+    sx += std::cos(hv * std::numbers::pi / kHalfTurnDeg);
+    sy += std::sin(hv * std::numbers::pi / kHalfTurnDeg);
+  }
+  const double mean_h = std::atan2(sy, sx) * kHalfTurnDeg / std::numbers::pi;
+  std::vector<double> dh;
+  dh.reserve(p.h.size());
+  for (double hv : p.h) dh.push_back(SignedHueDeg(hv, mean_h));
+  const double med_dh = Median(dh);
+  const double hue = std::fmod(mean_h + med_dh + 2.0 * kFullTurnDeg, kFullTurnDeg);
+  s.center = {Median(p.l), Median(p.c), hue};
+  s.sigma.lightness = std::max(options.min_lightness_sigma,
+                               kMadToSigma * MedianAbsoluteDeviation(p.l, s.center.lightness));
+  s.sigma.chroma = std::max(options.min_chroma_sigma,
+                            kMadToSigma * MedianAbsoluteDeviation(p.c, s.center.chroma));
+  s.sigma.hue_deg =
+      std::max(options.min_hue_sigma_deg, kMadToSigma * MedianAbsoluteDeviation(dh, med_dh));
+  return s;
+}
+
+// A shade at `center` with the floor spreads.
+ColorShade FloorShade(const Lch& center, const ColorLearningOptions& options) {
+  ColorShade s;
+  s.center = center;
+  s.sigma = {options.min_lightness_sigma, options.min_chroma_sigma, options.min_hue_sigma_deg};
+  return s;
+}
+
 }  // namespace
 
 const FrameLabels* BallLabels::FindFrame(const std::filesystem::path& image) const {
@@ -186,14 +230,7 @@ ColorClasses LearnColorClasses(const std::vector<ColorExample>& examples,
   ColorLearningSummary local;
   ColorLearningSummary& sum = summary != nullptr ? *summary : local;
   sum = {};
-  // Pixels per (colour, shade), in first-seen order.
-  struct Pool {
-    std::string color, shade;
-    std::vector<double> l, c, h;
-    int balls = 0;
-    std::array<double, 3> rgb_sum{0.0, 0.0, 0.0};  // balanced, for the display colour
-  };
-  std::vector<Pool> pools;
+  std::vector<Pool> pools;  // in first-seen order
   for (const ColorExample& ex : examples) {
     if (ex.image_bgr.empty() || ex.image_bgr.type() != CV_8UC3) {
       throw Error(fmt::format("{}: not an 8-bit colour image", ex.name));
@@ -255,14 +292,7 @@ ColorClasses LearnColorClasses(const std::vector<ColorExample>& examples,
             ex.name, ball.entry, ball.color, ball.center_px.x(), ball.center_px.y(), radius,
             options.min_radius_px));
       }
-      auto it = std::find_if(pools.begin(), pools.end(), [&](const Pool& p) {
-        return p.color == ball.color && p.shade == ball.shade;
-      });
-      if (it == pools.end()) {
-        pools.push_back({ball.color, ball.shade, {}, {}, {}, 0, {}});
-        it = pools.end() - 1;
-      }
-      ++it->balls;
+      Pool ball_pixels{ball.color, ball.shade, {}, {}, {}, 1, {}, {}, {}};
       const double rs = options.sample_fraction * radius;
       for (int y = static_cast<int>(std::floor(ball.center_px.y() - rs));
            y <= static_cast<int>(std::ceil(ball.center_px.y() + rs)); ++y) {
@@ -271,13 +301,40 @@ ColorClasses LearnColorClasses(const std::vector<ColorExample>& examples,
           if (x < 0 || y < 0 || x >= w || y >= h) continue;
           if ((Eigen::Vector2d(x, y) - ball.center_px).squaredNorm() > rs * rs) continue;
           const Lch p = img.At(x, y);
-          it->l.push_back(p.lightness);
-          it->c.push_back(p.chroma);
-          it->h.push_back(p.hue_deg);
+          ball_pixels.l.push_back(p.lightness);
+          ball_pixels.c.push_back(p.chroma);
+          ball_pixels.h.push_back(p.hue_deg);
           const cv::Vec3b v = ex.image_bgr.at<cv::Vec3b>(y, x);
-          for (int c = 0; c < 3; ++c) it->rgb_sum[c] += std::min(255.0, v[2 - c] * ex.gains_bgr[2 - c]);
+          for (int c = 0; c < 3; ++c) {
+            ball_pixels.rgb_sum[c] += std::min(255.0, v[2 - c] * ex.gains_bgr[2 - c]);
+          }
         }
       }
+      // The ball joins the first shade of its colour and shade label whose first ball it is
+      // close to (within max_distance at the spread floors); else it starts a shade of its own
+      // (the same colour under another light or another lab's ball).
+      ball_pixels.first = Stats(ball_pixels, options).center;
+      auto it = std::find_if(pools.begin(), pools.end(), [&](const Pool& p) {
+        return p.color == ball.color && p.shade == ball.shade &&
+               ColorClasses::Distance(ball_pixels.first, FloorShade(p.first, options)) <=
+                   options.thresholds.max_distance;
+      });
+      if (it == pools.end()) {
+        const int same = static_cast<int>(std::count_if(pools.begin(), pools.end(), [&](const Pool& p) {
+          return p.color == ball.color && p.shade == ball.shade;
+        }));
+        if (same > 0) {
+          ball_pixels.shade_name = fmt::format("{}{}{}", ball.shade, ball.shade.empty() ? "shade" : "-",
+                                               same + 1);
+        }
+        pools.push_back(std::move(ball_pixels));
+        continue;
+      }
+      ++it->balls;
+      it->l.insert(it->l.end(), ball_pixels.l.begin(), ball_pixels.l.end());
+      it->c.insert(it->c.end(), ball_pixels.c.begin(), ball_pixels.c.end());
+      it->h.insert(it->h.end(), ball_pixels.h.begin(), ball_pixels.h.end());
+      for (int c = 0; c < 3; ++c) it->rgb_sum[c] += ball_pixels.rgb_sum[c];
     }
   }
   if (pools.empty()) {
@@ -298,30 +355,9 @@ ColorClasses LearnColorClasses(const std::vector<ColorExample>& examples,
     std::array<double, 3> rgb{0.0, 0.0, 0.0};
     for (const Pool& p : pools) {
       if (p.color != name) continue;
-      ColorShade s;
-      s.name = p.shade;
-      s.samples = static_cast<int>(p.l.size());
-      // Circular median of the hue: differences from the circular mean, their median.
-      double sx = 0.0, sy = 0.0;
-      for (double hv : p.h) {
-        sx += std::cos(hv * std::numbers::pi / kHalfTurnDeg);
-        sy += std::sin(hv * std::numbers::pi / kHalfTurnDeg);
-      }
-      const double mean_h = std::atan2(sy, sx) * kHalfTurnDeg / std::numbers::pi;
-      std::vector<double> dh;
-      dh.reserve(p.h.size());
-      for (double hv : p.h) dh.push_back(SignedHueDeg(hv, mean_h));
-      const double med_dh = Median(dh);
-      double hue = std::fmod(mean_h + med_dh + kFullTurnDeg, kFullTurnDeg);
-      s.center = {Median(p.l), Median(p.c), hue};
-      s.sigma.lightness =
-          std::max(options.min_lightness_sigma, kMadToSigma * MedianAbsoluteDeviation(p.l, s.center.lightness));
-      s.sigma.chroma =
-          std::max(options.min_chroma_sigma, kMadToSigma * MedianAbsoluteDeviation(p.c, s.center.chroma));
-      s.sigma.hue_deg =
-          std::max(options.min_hue_sigma_deg, kMadToSigma * MedianAbsoluteDeviation(dh, med_dh));
+      const ColorShade s = Stats(p, options);
       k.shades.push_back(s);
-      sum.shades.push_back({p.color, p.shade, p.balls, static_cast<int>(p.l.size())});
+      sum.shades.push_back({p.color, s.name, p.balls, static_cast<int>(p.l.size())});
       if (k.shades.size() == 1) {
         for (int c = 0; c < 3; ++c) rgb[c] = p.rgb_sum[c] / std::max<size_t>(1, p.l.size());
       }
