@@ -56,6 +56,43 @@ found=$(grep -c '"color"' detect.json)
 [ -s overlay.png ] || fail "detect --overlay wrote nothing"
 expect 0 "base \[" "$pp" locate sceneA/scene_0.png --cell sceneA/cell.yaml
 
+# Colour classes learned from labelled balls: bad labels are named (exit 1, no file written).
+cat >labels.yaml <<'YAML'
+format: pickplace-real-balls
+version: 1
+frames:
+  - file: scene_0.png
+    balls:
+      - {color: red, center_px: [900, 300]}
+YAML
+expect 1 "labels.yaml.*frames\[0\]\.balls\[0\].*outside" "$pp" colors learn sceneA/scene_0.png --labels labels.yaml --out learned.yaml
+cat >labels_nocolor.yaml <<'YAML'
+format: pickplace-real-balls
+version: 1
+colors: [{name: red}, {name: teal}]
+frames:
+  - file: scene_0.png
+    balls:
+      - {color: red, center_px: [100, 100]}
+YAML
+expect 1 "labels_nocolor.yaml.*colors\[1\].*'teal' has no ball" "$pp" colors learn sceneA/scene_0.png --labels labels_nocolor.yaml --out learned.yaml
+expect 1 "no images" "$pp" colors learn --labels labels.yaml --out learned.yaml
+expect 1 "other.png" "$pp" colors learn other.png --labels labels.yaml --out learned.yaml
+[ ! -e learned.yaml ] || fail "a failed colors learn left learned.yaml"
+# On the real frames (when ../shared/datasets is there): learn, then detect with what was learned.
+real=${PICKPLACE_REAL_DATA:-$(dirname "$0")/../../../shared/datasets}/real-balls
+if [ -f "$real/truth.yaml" ]; then
+  expect 0 "wrote learned.yaml" "$pp" colors learn "$real"/*.png --labels "$real/truth.yaml" --out learned.yaml
+  grep -q "name: green" learned.yaml || fail "learned.yaml has no green class"
+  out=$("$pp" --json detect "$real/team18_four_balls_800x600.png" --colors learned.yaml 2>/dev/null)
+  for c in red orange yellow green; do
+    grep -q "\"color\": \"$c\"" <<<"$out" || fail "detect with learned colours misses $c: $out"
+  done
+  # A frame whose board is not found: balls have region unknown and stderr says why.
+  expect 0 "board 7x10@25mm not found" "$pp" detect "$real/terracris_balls_off_board_1920x1080.png"
+  expect 0 "off_board" "$pp" detect "$real/terracris_balls_off_board_1920x1080.png" --board 10x4@30mm
+fi
+
 # Bad images and files: named, exit 1, nothing written.
 expect 1 "missing.png" "$pp" detect missing.png
 printf 'not a png' >corrupt.png
