@@ -19,7 +19,7 @@
 
 #include "detection_scoring.h"
 #include "pickplace/calib/checkerboard_detector.h"
-#include "pickplace/calib/work_cell.h"
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/motion/robot_model.h"
@@ -74,7 +74,7 @@ int RunRealImages(const std::filesystem::path& dir, const ColorClasses& classes)
     if (entry.path().extension() == ".png") paths.push_back(entry.path());
   }
   std::sort(paths.begin(), paths.end());
-  const calib::WorkCell cell = calib::LoadWorkCell("");
+  const cell::WorkCell cell = cell::LoadWorkCell("");
   const BoardRegion cell_region = BoardRegion::FromWorkCell(cell);
   const calib::CheckerboardDetector corners(cell.board);
   BallDetector detector(classes);
@@ -107,7 +107,7 @@ int RunRealImages(const std::filesystem::path& dir, const ColorClasses& classes)
 // Learns colour classes from the twin's fully visible balls of `scenes` scenes (labels from the
 // truth, white balance as Detect does it) and writes them to `out`.
 int RunLearnColors(int scenes, uint64_t seed, const std::string& out) {
-  const sim::Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
+  const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   const BoardRegion region = BoardRegion::FromWorkCell(twin.cell());
   BallDetector balancer(LoadColorClasses(""));
   std::vector<ColorExample> examples;
@@ -165,7 +165,7 @@ int Run(int argc, char** argv) {
   const ColorClasses classes = LoadColorClasses(colors);
   if (!real_images.empty()) return RunRealImages(real_images, classes);
 
-  const sim::Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
+  const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   BallDetector detector(classes);
   const BoardRegion region = BoardRegion::FromWorkCell(twin.cell());
   // The image point of the optical axis.
@@ -177,7 +177,7 @@ int Run(int argc, char** argv) {
   int on_board_required = 0;
   // Off-board balls whose centre lies within kNearEdgeMm beyond the printed sheet's edge.
   int off_board_near_edge = 0;
-  const calib::Board& board = twin.cell().board;
+  const cell::Board& board = twin.cell().board;
   const Eigen::Isometry3d board_T_base = twin.cell().base_T_board.inverse();
   const double sheet_lo = -board.square_mm - board.margin_mm;
   const Eigen::Vector2d sheet_hi(board.InnerCols() * board.square_mm + board.margin_mm,

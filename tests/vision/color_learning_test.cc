@@ -24,7 +24,7 @@ namespace {
 using ::testing::HasSubstr;
 
 const sim::Twin& LabTwin() {
-  static const sim::Twin twin(calib::LoadWorkCell(""), motion::RobotModel::Load());
+  static const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   return twin;
 }
 
@@ -93,7 +93,7 @@ TEST(ColorLearningTest, LearnsFromHalfTheTwinsBallsAndClassesTheOtherHalf) {
 
 // The real frames, each with its white balance; the frames whose labels are in `frames`.
 std::vector<ColorExample> RealExamples(const BallLabels& labels) {
-  const calib::Board board = calib::Board::Parse("7x10@25mm");
+  const cell::Board board = cell::Board::Parse("7x10@25mm");
   BallDetector balancer(LoadColorClasses(""));
   std::vector<ColorExample> out;
   for (const FrameLabels& f : labels.frames) {
@@ -134,7 +134,7 @@ TEST(ColorLearningTest, RealFramesClassedByClassesLearnedFromTheOthers) {
   }
   ASSERT_NE(held_out, nullptr);
   const ColorClasses learned = LearnColorClasses(others, {});
-  const calib::Board board = calib::Board::Parse("7x10@25mm");
+  const cell::Board board = cell::Board::Parse("7x10@25mm");
   const calib::CornerDetection c = calib::CheckerboardDetector(board).Detect(held_out->image_bgr);
   ASSERT_TRUE(c.ok()) << c.reason;
   std::string why;

@@ -37,7 +37,7 @@ FrameResult DetectFrame(const std::filesystem::path& path, const std::string& bo
   EXPECT_FALSE(image.empty()) << path;
   FrameResult r;
   if (image.empty()) return r;
-  const calib::Board board = calib::Board::Parse(board_text);
+  const cell::Board board = cell::Board::Parse(board_text);
   std::optional<BoardRegion> region;
   std::string why;
   if (const calib::CornerDetection c = calib::CheckerboardDetector(board).Detect(image); c.ok()) {

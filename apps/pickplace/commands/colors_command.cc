@@ -32,7 +32,7 @@ void RunLearn(const LearnArgs& a, const CommandContext& ctx) {
   Stopwatch watch;
   if (a.images.empty()) throw Error("colors learn: no images given (IMAGE... is empty)");
   const vision::BallLabels labels = vision::ReadBallLabelsFile(a.labels);
-  const calib::Board board = calib::Board::Parse(a.board);
+  const cell::Board board = cell::Board::Parse(a.board);
   const calib::CheckerboardDetector corners(board);
   vision::BallDetector balancer(vision::LoadColorClasses(""));
   std::vector<vision::ColorExample> examples;
