@@ -1,12 +1,16 @@
-// Detection accuracy on the twin (issue 5's goals): renders seeded ball scenes (4-16 balls of the
-// six colours, light 50%-150%, warm and cool tints, sensor noise, touching balls, the gripper
-// over a ball, sorted balls off the board), detects with the work cell's board region, and
+// Detection accuracy on the twin: renders seeded ball scenes with the lab's variety
+// (sim::BallSceneOptions::LabVariety: 4-16 balls of the six colours in the real balls' colours and
+// other shades, 10-12.5 mm, light 50%-150%, warm to bluish tints, sensor noise, touching balls,
+// the gripper over a ball, sorted balls off the board, coloured distractors beside the plate:
+// rulers, printed labels, coloured parts by the arm, coloured bins), detects with the work
+// cell's board region, and
 // prints recall, precision, colour and region errors and the centre error against the true
 // silhouette centre; then the bias between the silhouette centre and the projection of the
 // ball's centre over the image.
-//   detection_evaluation [--scenes 200] [--seed 20261213] [--no-region] [--verbose]
-//                        [--write DIR] [--hsv-stats] [--no-chroma]
-//   detection_evaluation --real-images DIR [--no-chroma]
+//   detection_evaluation [--scenes 200] [--seed 20261213] [--no-region] [--plain] [--verbose]
+//                        [--write DIR] [--colors FILE]
+//   detection_evaluation --real-images DIR [--colors FILE]
+//   detection_evaluation --learn-colors OUT [--scenes N] [--seed S]
 // Scene i uses seed + i, so `--seed S+i --scenes 1` replays one scene.
 #include <fmt/format.h>
 #include "pickplace/core/logging.h"
@@ -144,6 +148,7 @@ int Run(int argc, char** argv) {
   std::string colors;
   std::string real_images;
   std::string learn_colors;
+  bool plain = false;
   CLI::App app{"Ball detection accuracy on the digital twin"};
   app.add_option("--scenes", scenes, "Number of scenes")->capture_default_str();
   app.add_option("--seed", seed, "First scene seed")->capture_default_str();
@@ -156,6 +161,9 @@ int Run(int argc, char** argv) {
   app.add_option("--real-images", real_images,
                  "Instead of twin scenes: count the false balls in a folder of real images "
                  "without balls (e.g. ../shared/datasets/rbe3001-2021-a/images)");
+  app.add_flag("--plain", plain,
+               "Scenes without the lab's variety (10 mm balls in the default colours, tint +-0.15, "
+               "no distractors)");
   app.add_option("--learn-colors", learn_colors,
                  "Instead of scoring: learn colour classes from the scenes' fully visible balls "
                  "and write them to this file");
@@ -185,7 +193,8 @@ int Run(int argc, char** argv) {
   std::vector<double> truth_check_px;
   Stopwatch watch;
   for (int i = 0; i < scenes; ++i) {
-    sim::BallSceneOptions options;
+    sim::BallSceneOptions options =
+        plain ? sim::BallSceneOptions{} : sim::BallSceneOptions::LabVariety();
     options.balls = kMinBalls + static_cast<int>((seed + i) % (kMaxBalls - kMinBalls + 1));
     const sim::Scene scene = sim::SampleBallScene(twin, options, seed + i);
     const sim::SyntheticImage shot = twin.Render(scene, sim::RenderOptions{}, seed + i);

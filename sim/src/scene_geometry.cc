@@ -75,7 +75,7 @@ SceneGeometry::SceneGeometry(const Scene& scene) : scene_(&scene) {
     p.surface = Surface::kBall;
     p.shape = static_cast<int>(spheres_.size()) - 1;
     p.ball = static_cast<int>(i);
-    p.albedo = BallAlbedo(look, ball.color);
+    p.albedo = ball.reflectance_rgb ? *ball.reflectance_rgb : BallAlbedo(look, ball.color);
     p.bound = spheres_.back();
     p.occlusion_bound = {spheres_.back().center, kBallShadowReachRadii * ball.radius_mm};
     Add(p);
@@ -102,6 +102,10 @@ SceneGeometry::SceneGeometry(const Scene& scene) : scene_(&scene) {
         AddSolid(solid.shape, camera_T_base, Surface::kObstacle, look.obstacle);
         break;
     }
+  }
+
+  for (const Distractor& d : scene.distractors) {
+    AddSolid(cell::Shape(d.box), camera_T_base, Surface::kObstacle, d.reflectance_rgb);
   }
 
   // The arm, when posed: the bodies the planner checks (the held ball is one of scene.balls).

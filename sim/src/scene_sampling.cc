@@ -216,7 +216,25 @@ bool BallSceneOptions::IsValid(std::string* why) const {
   if (!(max_tint >= 0.0 && max_tint < 1.0)) {
     return Fail(why, fmt::format("max_tint must be in [0, 1), got {}", max_tint));
   }
+  for (const double r : radii_mm) {
+    if (!(r > 0.0)) return Fail(why, fmt::format("radii_mm must be > 0, got {}", r));
+  }
+  if (!IsFraction(variant_fraction)) return Fail(why, "variant_fraction must be in [0, 1]");
+  if (distractors < 0)
+    return Fail(why, fmt::format("distractors must be >= 0, got {}", distractors));
   return true;
+}
+
+BallSceneOptions BallSceneOptions::LabVariety() {
+  constexpr double kLabTint = 0.25;
+  constexpr double kLabVariantFraction = 1.0 / 3.0;
+  constexpr int kLabDistractors = 2;
+  BallSceneOptions o;
+  o.radii_mm = {10.0, 11.5, 12.5};
+  o.variant_fraction = kLabVariantFraction;
+  o.max_tint = kLabTint;
+  o.distractors = kLabDistractors;
+  return o;
 }
 
 bool GripperSequenceOptions::IsValid(std::string* why) const {
@@ -326,13 +344,184 @@ Scene SampleCalibrationView(const Twin& twin, const CalibrationViewOptions& opti
   return *best;
 }
 
+namespace {
+
+// Distractors: sizes [mm], how far beyond the plate's edge their centre lies [mm], the shade
+// range of their colour (times a ball colour), and the attempts to place one in view.
+constexpr double kRulerLengthMm = 300.0, kRulerWidthMm = 30.0, kRulerThicknessMm = 3.0;
+constexpr double kLabelLengthMm = 50.0, kLabelWidthMm = 30.0, kLabelThicknessMm = 0.3;
+constexpr double kLabelPrintLengthMm = 40.0, kLabelPrintWidthMm = 8.0;
+constexpr double kPartLengthMm = 40.0, kPartWidthMm = 22.0, kPartHeightMm = 30.0;
+constexpr double kBinSizeMm = 60.0, kBinHeightMm = 35.0, kBinWallMm = 3.0;
+constexpr double kMinBeyondPlateMm = 8.0, kMaxBeyondPlateMm = 60.0;
+// Coloured parts stand this far from the arm's base axis [mm].
+constexpr double kPartMinRadiusMm = 55.0, kPartMaxRadiusMm = 80.0;
+constexpr double kMinShade = 0.8, kMaxShade = 1.1;
+constexpr int kDistractorAttempts = 50;
+// A distractor keeps this clearance from every ball [mm].
+constexpr double kBallClearanceMm = 2.0;
+constexpr const char* kDistractorKinds[] = {"ruler", "label", "arm_part", "bin_wall"};
+
+cell::Box FlatBox(const Eigen::Vector3d& center_base, double yaw, const Eigen::Vector3d& size) {
+  cell::Box b;
+  b.frame_T_box =
+      Eigen::Translation3d(center_base) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+  b.half_size = 0.5 * size;
+  return b;
+}
+
+// Adds distractors of random kinds on the table beside the plate (or beside the arm's base for
+// coloured parts), each fully clear of the balls and with its centre in the image.
+void AddDistractors(const Twin& twin, int count, Rng& rng, Scene* scene) {
+  const cell::WorkCell& cell = twin.cell();
+  const Eigen::Isometry3d camera_T_base = cell.base_T_camera.inverse();
+  std::vector<Eigen::Vector3d> colours;
+  for (const auto& [name, rgb] : scene->appearance.balls) colours.push_back(rgb);
+  auto in_view = [&](const Eigen::Vector3d& p_base) {
+    Eigen::Vector2d px;
+    return twin.lens().Project(camera_T_base * p_base, &px) && px.x() >= 0 && px.y() >= 0 &&
+           px.x() < cell.camera.width() && px.y() < cell.camera.height();
+  };
+  // Tall distractors lean outward in the image: their height counts as clearance too.
+  auto clear_of_balls = [&](const Eigen::Vector3d& c, double reach, double height) {
+    for (const Ball& b : scene->balls) {
+      if ((b.p_base - c).head<2>().norm() < b.radius_mm + reach + height + kBallClearanceMm) {
+        return false;
+      }
+    }
+    return true;
+  };
+  for (int i = 0; i < count; ++i) {
+    const std::string kind = kDistractorKinds[rng.Index(std::size(kDistractorKinds))];
+    const Eigen::Vector3d colour =
+        rng.Uniform(kMinShade, kMaxShade) * colours[rng.Index(static_cast<int>(colours.size()))];
+    for (int attempt = 0; attempt < kDistractorAttempts; ++attempt) {
+      // A point beyond a random edge of the plate, and the yaw of that edge.
+      const int side = rng.Index(4);
+      const Eigen::Vector2d lo = cell.plate.min_mm, hi = cell.plate.max_mm;
+      const double beyond = rng.Uniform(kMinBeyondPlateMm, kMaxBeyondPlateMm);
+      Eigen::Vector2d p_board;
+      bool along_x = true;
+      switch (side) {
+        case 0:
+          p_board = {rng.Uniform(lo.x(), hi.x()), lo.y() - beyond};
+          break;
+        case 1:
+          p_board = {rng.Uniform(lo.x(), hi.x()), hi.y() + beyond};
+          break;
+        case 2:
+          p_board = {lo.x() - beyond, rng.Uniform(lo.y(), hi.y())};
+          along_x = false;
+          break;
+        default:
+          p_board = {hi.x() + beyond, rng.Uniform(lo.y(), hi.y())};
+          along_x = false;
+          break;
+      }
+      Eigen::Vector3d c = scene->base_T_board * Eigen::Vector3d(p_board.x(), p_board.y(), 0.0);
+      c.z() = cell.table_z_mm;
+      const Eigen::Vector3d edge_base =
+          scene->base_T_board.linear() *
+          (along_x ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY());
+      const double edge_yaw = std::atan2(edge_base.y(), edge_base.x());
+      std::vector<Distractor> parts;
+      double reach = 0.0;
+      if (kind == "ruler") {
+        // Lying along the plate's edge, beyond it by at least half its width.
+        c +=
+            (0.5 * kRulerWidthMm) *
+            (c - scene->base_T_board * Eigen::Vector3d(p_board.x(), p_board.y(), 0.0)).normalized();
+        c.z() = cell.table_z_mm + 0.5 * kRulerThicknessMm;
+        parts.push_back({kind,
+                         FlatBox(c, edge_yaw, {kRulerLengthMm, kRulerWidthMm, kRulerThicknessMm}),
+                         colour});
+        reach = 0.5 * std::hypot(kRulerLengthMm, kRulerWidthMm);
+      } else if (kind == "label") {
+        const double yaw = rng.Uniform(0.0, 2.0 * std::numbers::pi);
+        c.z() = cell.table_z_mm + 0.5 * kLabelThicknessMm;
+        parts.push_back({kind, FlatBox(c, yaw, {kLabelLengthMm, kLabelWidthMm, kLabelThicknessMm}),
+                         scene->appearance.paper});
+        Eigen::Vector3d print = c;
+        print.z() += kLabelThicknessMm;
+        parts.push_back(
+            {kind,
+             FlatBox(print, yaw, {kLabelPrintLengthMm, kLabelPrintWidthMm, kLabelThicknessMm}),
+             colour});
+        reach = 0.5 * std::hypot(kLabelLengthMm, kLabelWidthMm);
+      } else if (kind == "arm_part") {
+        // Beside the arm's base column, off the printed sheet, standing on the plate or the
+        // table.
+        const double phi = rng.Uniform(0.0, 2.0 * std::numbers::pi);
+        const double radius = rng.Uniform(kPartMinRadiusMm, kPartMaxRadiusMm);
+        c = Eigen::Vector3d(radius * std::cos(phi), radius * std::sin(phi), 0.0);
+        reach = 0.5 * std::hypot(kPartLengthMm, kPartWidthMm);
+        const Eigen::Vector3d on_board = scene->base_T_board.inverse() * c;
+        const Eigen::Vector2d sheet_lo = cell.board.MinCorner(), sheet_hi = cell.board.MaxCorner();
+        if (on_board.x() > sheet_lo.x() - reach && on_board.x() < sheet_hi.x() + reach &&
+            on_board.y() > sheet_lo.y() - reach && on_board.y() < sheet_hi.y() + reach) {
+          continue;
+        }
+        const bool over_plate = on_board.x() >= cell.plate.min_mm.x() - reach &&
+                                on_board.x() <= cell.plate.max_mm.x() + reach &&
+                                on_board.y() >= cell.plate.min_mm.y() - reach &&
+                                on_board.y() <= cell.plate.max_mm.y() + reach;
+        const double ground =
+            over_plate
+                ? (scene->base_T_board * Eigen::Vector3d(on_board.x(), on_board.y(), 0.0)).z()
+                : cell.table_z_mm;
+        c.z() = ground + 0.5 * kPartHeightMm;
+        parts.push_back(
+            {kind, FlatBox(c, phi, {kPartLengthMm, kPartWidthMm, kPartHeightMm}), colour});
+      } else {
+        // A coloured bin: four walls around a square, open at the top.
+        const double yaw = edge_yaw;
+        const Eigen::Matrix3d r =
+            Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        const double off = 0.5 * (kBinSizeMm - kBinWallMm);
+        for (int w = 0; w < 4; ++w) {
+          const Eigen::Vector3d dir = r * (w < 2 ? Eigen::Vector3d((w == 0 ? 1 : -1), 0, 0)
+                                                 : Eigen::Vector3d(0, (w == 2 ? 1 : -1), 0));
+          const Eigen::Vector3d wc = c + off * dir + Eigen::Vector3d(0, 0, 0.5 * kBinHeightMm);
+          const Eigen::Vector3d size = w < 2
+                                           ? Eigen::Vector3d(kBinWallMm, kBinSizeMm, kBinHeightMm)
+                                           : Eigen::Vector3d(kBinSizeMm, kBinWallMm, kBinHeightMm);
+          parts.push_back({kind, FlatBox(wc, yaw, size), colour});
+        }
+        reach = 0.5 * std::sqrt(2.0) * kBinSizeMm;
+      }
+      double height = 0.0;
+      for (const Distractor& d : parts) height = std::max(height, 2.0 * d.box.half_size.z());
+      if (!in_view(c) || !clear_of_balls(c, reach, height)) continue;
+      scene->distractors.insert(scene->distractors.end(), parts.begin(), parts.end());
+      break;
+    }
+  }
+}
+
+// A salt for the variety's own random stream.
+constexpr uint64_t kVarietySalt = 0x9E3779B97F4A7C15ULL;
+
+}  // namespace
+
 Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_t seed) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("ball scene options: " + why);
   Rng rng(seed);
+  Rng variety(seed ^ kVarietySalt);
   const cell::WorkCell& cell = twin.cell();
   const cell::Board& board = cell.board;
   Scene scene = twin.EmptyScene();
+  // The radius of the next ball, and its shade.
+  auto radius_of = [&](const std::string& color) {
+    if (options.radii_mm.empty()) return cell.BallRadius(color);
+    return options.radii_mm[variety.Index(static_cast<int>(options.radii_mm.size()))];
+  };
+  auto shade_of = [&](const std::string& color) -> std::optional<Eigen::Vector3d> {
+    if (!variety.Chance(options.variant_fraction)) return std::nullopt;
+    const auto it = scene.appearance.ball_variants.find(color);
+    if (it == scene.appearance.ball_variants.end() || it->second.empty()) return std::nullopt;
+    return it->second[variety.Index(static_cast<int>(it->second.size()))];
+  };
   scene.lighting.level = rng.Uniform(options.min_light, options.max_light);
   const double tint = rng.Uniform(-options.max_tint, options.max_tint);
   scene.lighting.tint_rgb =
@@ -342,8 +531,8 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
 
   const double s = board.square_mm;
   auto add_on_board = [&](const std::string& color, double x, double y) {
-    const double r = cell.BallRadius(color);
-    scene.balls.push_back({color, r, cell.BallOnBoard(x, y, r), false});
+    const double r = radius_of(color);
+    scene.balls.push_back({color, r, cell.BallOnBoard(x, y, r), false, shade_of(color)});
   };
   if (options.grid) {
     int k = 0;
@@ -358,7 +547,8 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
     const motion::CollisionWorld obstacles = motion::MakeCollisionWorld(cell);
     for (int i = 0; i < options.balls; ++i) {
       const std::string& color = options.colors[rng.Index(static_cast<int>(options.colors.size()))];
-      const double r = cell.BallRadius(color);
+      const double r = radius_of(color);
+      const std::optional<Eigen::Vector3d> shade = shade_of(color);
       if (rng.Chance(options.off_board_fraction)) {
         // Already sorted: set aside in view beside the sheet, or in its bin when it has one,
         // else on the table beside the plate.
@@ -393,7 +583,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
             p.z() = cell.table_z_mm + r;
           }
           if (!OverlapsAny(scene.balls, p, r)) {
-            scene.balls.push_back({color, r, p, false});
+            scene.balls.push_back({color, r, p, false, shade});
             break;
           }
         }
@@ -417,7 +607,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
                             p_board.y() >= -s + r && p_board.y() <= board.InnerRows() * s - r;
         if (inside && !OverlapsAny(scene.balls, p, r)) {
           on_board.push_back(static_cast<int>(scene.balls.size()));
-          scene.balls.push_back({color, r, p, false});
+          scene.balls.push_back({color, r, p, false, shade});
           break;
         }
       }
@@ -435,6 +625,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
       if (const motion::IkSolution* best = ik.Best()) twin.PoseArm(&scene, best->q);
     }
   }
+  AddDistractors(twin, options.distractors, variety, &scene);
   return scene;
 }
 

@@ -58,6 +58,11 @@ constexpr double kMinRemainderFraction = 0.3;
 constexpr double kDuplicateFraction = 0.5;
 // Ellipses flatter than this are no ball seen through the lens.
 constexpr double kMaxEllipseAxisRatio = 1.6;
+// ... and a blob filling less than this share of its ellipse (or more than its inverse) is not
+// one ball.
+constexpr double kMinEllipseFill = 0.85;
+// The fitted circle's radius lies within [tolerance x minor, major / tolerance] semi-axis.
+constexpr double kEllipseSizeTolerance = 0.8;
 // The radius used for the on-board test when no radius is known [mm].
 constexpr double kNominalRadiusMm = 10.0;
 // White-square samples darker than this fraction of the median are covered by something dark.
@@ -123,12 +128,23 @@ bool BallDetectorOptions::IsValid(std::string* why) const {
   if (!(split_area_ratio > 1.0) || !(split_core_fraction > 0.0 && split_core_fraction < 1.0)) {
     return fail("split_area_ratio must be > 1 and split_core_fraction in (0, 1)");
   }
+  if (!(partial_max_color_distance > 0.0) || !(off_board_max_color_distance > 0.0) ||
+      !(partial_min_radius_mm >= 0.0)) {
+    return fail(fmt::format(
+        "partial_max_color_distance and off_board_max_color_distance must be > 0, "
+        "partial_min_radius_mm >= 0, got {}, {} and {}",
+        partial_max_color_distance, off_board_max_color_distance, partial_min_radius_mm));
+  }
+  if (!(partial_max_color_distance > 0.0)) {
+    return fail(fmt::format("partial_max_color_distance must be > 0, got {}",
+                            partial_max_color_distance));
+  }
   for (const double f : {unknown_min_outline_fraction, unknown_min_edge_fraction,
-                         off_board_min_outline_fraction}) {
+                         off_board_min_outline_fraction, partial_outline_fraction}) {
     if (!(f >= 0.0 && f <= 1.0)) {
       return fail(fmt::format(
-          "unknown_min_outline_fraction, unknown_min_edge_fraction and "
-          "off_board_min_outline_fraction must be in [0, 1], got {}",
+          "unknown_min_outline_fraction, unknown_min_edge_fraction, "
+          "off_board_min_outline_fraction and partial_outline_fraction must be in [0, 1], got {}",
           f));
     }
   }
@@ -578,12 +594,18 @@ struct BallDetector::Impl {
   // centre holding a point within outline_inlier_px of it); 0 for an ellipse flatter than
   // kMaxEllipseAxisRatio. Near the image's edge the lens squashes a ball into an ellipse, whose
   // outline a circle follows only in part.
-  double EllipseOutlineFraction(const std::vector<cv::Point>& outline) {
+  double EllipseOutlineFraction(const std::vector<cv::Point>& outline, double area_px,
+                                double radius_px) {
     if (outline.size() < 5) return 0.0;
     const cv::RotatedRect e = cv::fitEllipseDirect(outline);
     const double a = 0.5 * std::max(e.size.width, e.size.height);
     const double b = 0.5 * std::min(e.size.width, e.size.height);
     if (!(b > 0.0) || a / b > kMaxEllipseAxisRatio) return 0.0;
+    // The squashed ball's ellipse is the fitted circle's size: its circle lies between the axes.
+    if (radius_px < kEllipseSizeTolerance * b || radius_px > a / kEllipseSizeTolerance) return 0.0;
+    // A ball's blob fills its ellipse; an L- or U-shaped blob (a bin's walls) does not.
+    const double fill = area_px / (std::numbers::pi * a * b);
+    if (fill < kMinEllipseFill || fill > 1.0 / kMinEllipseFill) return 0.0;
     const double angle = e.angle * std::numbers::pi / 180.0;
     const double c = std::cos(angle), s = std::sin(angle);
     // cv::RotatedRect's width lies along its angle.
@@ -914,10 +936,44 @@ struct BallDetector::Impl {
                               ? BallRegion::kOnBoard
                               : BallRegion::kOffBoard;
           }
+          // A partial outline with a colour far from its shade is too little evidence (the
+          // corner of a coloured bin or part in shadow beside the board).
+          if (ball.color != kUnknownColor &&
+              ball.outline_fraction < options.partial_outline_fraction &&
+              ball.color_distance > options.partial_max_color_distance) {
+            spdlog::debug("candidate at ({:.1f}, {:.1f}): partial outline {:.2f} and colour {:.2f} "
+                          "sigmas from its shade",
+                          ball.center_px.x(), ball.center_px.y(), ball.outline_fraction,
+                          ball.color_distance);
+            ++summary.rejected_blobs;
+            continue;
+          }
+          // A partial arc of a larger ball, cut by the arm, a bin's wall or the image's edge,
+          // fits a smaller circle: partial outlines need a radius well inside the range.
+          if (!fixed_mm && ball.radius_mm > 0.0 &&
+              ball.outline_fraction < options.partial_outline_fraction &&
+              ball.radius_mm < options.partial_min_radius_mm) {
+            spdlog::debug("candidate at ({:.1f}, {:.1f}): partial outline {:.2f} of a {:.1f} mm "
+                          "circle",
+                          ball.center_px.x(), ball.center_px.y(), ball.outline_fraction,
+                          ball.radius_mm);
+            ++summary.rejected_blobs;
+            continue;
+          }
+          // Off the board (clutter, shadow) a colour must match its shade closely.
+          if (ball.region == BallRegion::kOffBoard && ball.color != kUnknownColor &&
+              ball.color_distance > options.off_board_max_color_distance) {
+            spdlog::debug("candidate at ({:.1f}, {:.1f}) off the board: colour {:.2f} sigmas from "
+                          "its shade",
+                          ball.center_px.x(), ball.center_px.y(), ball.color_distance);
+            ++summary.rejected_blobs;
+            continue;
+          }
           if (ball.region != BallRegion::kOnBoard &&
               std::max(ball.outline_fraction, ball.edge_fraction) <
                   options.off_board_min_outline_fraction &&
-              EllipseOutlineFraction(ball.outline) < options.off_board_min_outline_fraction) {
+              EllipseOutlineFraction(ball.outline, ball.area_px, ball.radius_px) <
+                  options.off_board_min_outline_fraction) {
             spdlog::debug(
                 "candidate at ({:.1f}, {:.1f}) off the board: outline {:.2f} and edges {:.2f} "
                 "below {:.2f}",

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "pickplace/cell/shapes.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/arm_collision_model.h"
 
@@ -20,6 +21,17 @@ struct Ball {
   double radius_mm = 10.0;                           // [mm]
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  // centre in the base frame [mm]
   bool in_gripper = false;                           // held by the gripper (sequence for issue 6)
+  // Its surface colour when not the appearance's colour for `color` (another shade of the
+  // class, Appearance::ball_variants), linear RGB reflectance.
+  std::optional<Eigen::Vector3d> reflectance_rgb = std::nullopt;
+};
+
+// A coloured object beside the board that is no ball (a ruler, a printed label, a coloured part
+// of the arm, a coloured bin's wall): a box in the base frame.
+struct Distractor {
+  std::string kind;  // "ruler", "label", "arm_part", "bin_wall" (for messages)
+  cell::Box box;     // frame_T_box is base_T_box [mm]
+  Eigen::Vector3d reflectance_rgb = Eigen::Vector3d::Ones();  // linear RGB
 };
 
 // Light in the cell: ambient, a directional "window" light, and a lamp whose inverse-square
@@ -52,11 +64,23 @@ struct Appearance {
   Eigen::Vector3d arm{0.035, 0.035, 0.04};       // links and gripper (dark plastic)
   Eigen::Vector3d bin{0.55, 0.55, 0.58};         // neutral bin walls (colour: a label strip)
   Eigen::Vector3d obstacle{0.15, 0.15, 0.16};    // mast, walls
-  // Ball colours by class name; a scene with a colour not listed here is an error.
+  // Ball colours by class name; a scene with a colour not listed here is an error. Red, orange,
+  // yellow, green and purple reproduce the white-balanced CIELAB colours measured on the lab's
+  // real balls (`pickplace colors learn` on ../shared/datasets/real-balls: dull red, orange,
+  // pale yellow, lime green, magenta); the lab frames show no blue ball on the board, so blue is
+  // a plain saturated one.
   std::map<std::string, Eigen::Vector3d> balls{
-      {"red", {0.62, 0.04, 0.04}},    {"orange", {0.80, 0.25, 0.03}},
-      {"yellow", {0.75, 0.62, 0.04}}, {"green", {0.07, 0.40, 0.08}},
-      {"blue", {0.04, 0.12, 0.55}},   {"purple", {0.30, 0.06, 0.42}}};
+      {"red", {0.287, 0.021, 0.039}}, {"orange", {0.924, 0.248, 0.063}},
+      {"yellow", {0.762, 0.543, 0.067}}, {"green", {0.366, 0.427, 0.050}},
+      {"blue", {0.04, 0.12, 0.55}},   {"purple", {0.536, 0.057, 0.147}}};
+  // Other shades of the classes, as other labs' balls may be (saturated plastic: the twin's
+  // earlier colours); scene sampling draws them for a share of the balls (BallSceneOptions).
+  std::map<std::string, std::vector<Eigen::Vector3d>> ball_variants{
+      {"red", {{0.62, 0.04, 0.04}}},
+      {"orange", {{0.80, 0.25, 0.03}}},
+      {"yellow", {{0.75, 0.62, 0.04}}},
+      {"green", {{0.07, 0.40, 0.08}}},
+      {"purple", {{0.30, 0.06, 0.42}}}};
 };
 
 struct Scene {
@@ -67,6 +91,7 @@ struct Scene {
   cell::WorkCell cell;
   Eigen::Isometry3d base_T_board = Eigen::Isometry3d::Identity();  // this image's board pose
   std::vector<Ball> balls;
+  std::vector<Distractor> distractors;  // coloured objects beside the board
   std::optional<Eigen::Vector3d> joint_angles;  // the arm's joint angles when it is drawn [rad]
   // The arm's bodies at joint_angles, as the planner checks them (motion::ArmCollisionModel: the
   // robot file's collision volumes); the renderer draws the column, the links and the gripper.

@@ -58,7 +58,20 @@ struct BallSceneOptions {
   double min_light = 0.5;            // lighting level range (1 = nominal)
   double max_light = 1.5;
   double max_tint = 0.15;  // warm/cool light: red and blue gains 1 +- this, opposite signs
+  // Ball radii drawn uniformly from this list [mm]; empty: the cell's radius for the colour.
+  std::vector<double> radii_mm;
+  // Share of balls in another shade of their colour (Appearance::ball_variants).
+  double variant_fraction = 0.0;
+  // Coloured objects placed beside the plate, in view (Scene::distractors): rulers, printed
+  // labels with a coloured print, coloured parts beside the arm's base, coloured bins' walls.
+  int distractors = 0;
   bool IsValid(std::string* why) const;
+
+  // The variety of the lab's real frames, as detection_evaluation draws it: balls of 10, 11.5
+  // and 12.5 mm, a third of them in other shades, warm to bluish light (tint +-0.25 on the lab's
+  // warm light), and 2 distractors. These draws use their own random stream, so the balls'
+  // positions, the light and the arm are those of the default options with the same seed.
+  static BallSceneOptions LabVariety();
 };
 
 // One ball held by the gripper, the arm at a random in-limit pose where the ball is seen.

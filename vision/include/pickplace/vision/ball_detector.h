@@ -108,6 +108,19 @@ struct BallDetectorOptions {
   // arm) whose fragments fit partial circles, while the balls set aside there lie in the open.
   // Partly hidden balls on the board (behind the gripper) keep min_outline_fraction.
   double off_board_min_outline_fraction = 0.6;
+  // A ball whose outline is seen over less than partial_outline_fraction must have a colour
+  // within partial_max_color_distance of its shade (ColorClasses::Match's sigmas): a partial arc
+  // is weak evidence of a ball, and the corners of coloured bins and parts beside the board lie
+  // in shadow, far from the shades. Partly hidden twin balls measure at most 1.7 sigmas.
+  double partial_outline_fraction = 0.65;
+  double partial_max_color_distance = 2.0;
+  // ... and, with a measured size, a radius of at least this: an arc of a ball cut by the arm, a
+  // bin's wall or the image's edge fits a smaller circle (twin balls of 10 mm measure at least
+  // 9.1 mm; slivers of hidden ones 8.1-8.7 mm) [mm].
+  double partial_min_radius_mm = 9.0;
+  // A ball off the board must have a colour within this of its shade [sigmas]: there the
+  // clutter's colours (shaded bin walls, labels) are close to the balls'.
+  double off_board_max_color_distance = 2.0;
   // RMS distance of the outline inliers from the fitted circle above which the blob is not round
   // enough for a ball [px].
   double max_fit_rms_px = 2.0;
