@@ -26,7 +26,7 @@ struct Workload {
   Workload() {
     const sim::Twin twin(cell, motion::RobotModel::Load());
     for (int i = 0; i < kFrames; ++i) {
-      sim::BallSceneOptions options;
+      sim::BallSceneOptions options = sim::BallSceneOptions::LabVariety();
       options.balls = kMinBalls + kBallsPerFrameStep * i;
       const sim::Scene scene = sim::SampleBallScene(twin, options, kSeed + i);
       frames.push_back(twin.Render(scene, sim::RenderOptions{}, kSeed + i).image);

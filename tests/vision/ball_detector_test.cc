@@ -312,7 +312,8 @@ TEST(BallDetectorTest, EvaluationScenesThatFailedBefore) {
   ExpectPerfect(total, 2 * kMaxErrorPx);
 }
 
-// Seeded random scenes as the benchmark draws them: 100% recall and precision, right colours.
+// Seeded random scenes (the default draws; detection_evaluation scores the lab's variety over 200
+// scenes): 100% recall and precision, right colours.
 TEST(BallDetectorTest, RandomScenes) {
   const uint64_t seed = pickplace::testing::TestSeed();
   SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);

@@ -56,6 +56,11 @@ constexpr double kRemainderClearPx = 1.0;
 constexpr double kMinRemainderFraction = 0.3;
 // Two detections of one class closer than this fraction of their radius are the same ball.
 constexpr double kDuplicateFraction = 0.5;
+// A circle with at least this share of its outline inside the image is not cut by its edge (a
+// whole ball near the edge, squashed by the lens, fits a circle reaching slightly beyond it).
+constexpr double kWholeInImage = 0.85;
+// There, it needs sharp edges on at least this share of the in-image outline.
+constexpr double kBorderMinEdgeFraction = 0.3;
 // Ellipses flatter than this are no ball seen through the lens.
 constexpr double kMaxEllipseAxisRatio = 1.6;
 // ... and a blob filling less than this share of its ellipse (or more than its inverse) is not
@@ -134,6 +139,10 @@ bool BallDetectorOptions::IsValid(std::string* why) const {
         "partial_max_color_distance and off_board_max_color_distance must be > 0, "
         "partial_min_radius_mm >= 0, got {}, {} and {}",
         partial_max_color_distance, off_board_max_color_distance, partial_min_radius_mm));
+  }
+  if (!(border_max_color_distance > 0.0)) {
+    return fail(fmt::format("border_max_color_distance must be > 0, got {}",
+                            border_max_color_distance));
   }
   if (!(partial_max_color_distance > 0.0)) {
     return fail(fmt::format("partial_max_color_distance must be > 0, got {}",
@@ -590,6 +599,18 @@ struct BallDetector::Impl {
     return seed;
   }
 
+  // Share of the circle's outline inside the image.
+  static double InImageFraction(const cv::Mat& image, const Eigen::Vector2d& center,
+                                double radius) {
+    int inside = 0;
+    for (int k = 0; k < kOutlineBins; ++k) {
+      const double a = 2.0 * std::numbers::pi * (k + 0.5) / kOutlineBins;
+      const double x = center.x() + radius * std::cos(a), y = center.y() + radius * std::sin(a);
+      inside += x >= 0.0 && y >= 0.0 && x <= image.cols - 1.0 && y <= image.rows - 1.0;
+    }
+    return static_cast<double>(inside) / kOutlineBins;
+  }
+
   // Share of an ellipse fitted to the outline that the outline follows (angular bins around its
   // centre holding a point within outline_inlier_px of it); 0 for an ellipse flatter than
   // kMaxEllipseAxisRatio. Near the image's edge the lens squashes a ball into an ellipse, whose
@@ -969,9 +990,25 @@ struct BallDetector::Impl {
             ++summary.rejected_blobs;
             continue;
           }
-          if (ball.region != BallRegion::kOnBoard &&
-              std::max(ball.outline_fraction, ball.edge_fraction) <
-                  options.off_board_min_outline_fraction &&
+          // The image's edge hides part of a ball there: judge the outline seen against the
+          // part of the circle inside the image.
+          const double in_image = InImageFraction(image, ball.center_px, ball.radius_px);
+          const double seen = std::max(ball.outline_fraction, ball.edge_fraction) /
+                              std::max(in_image, options.min_outline_fraction);
+          // ... and there, where a cut-off arc of anything round-cornered looks like a ball's,
+          // the colour must match its shade closely.
+          if (ball.region != BallRegion::kOnBoard && in_image < kWholeInImage &&
+              ball.color != kUnknownColor &&
+              (ball.color_distance > options.border_max_color_distance ||
+               ball.edge_fraction < kBorderMinEdgeFraction * in_image)) {
+            spdlog::debug("candidate at ({:.1f}, {:.1f}) at the image's edge off the board: "
+                          "colour {:.2f} sigmas from its shade, edges {:.2f}",
+                          ball.center_px.x(), ball.center_px.y(), ball.color_distance,
+                          ball.edge_fraction);
+            ++summary.rejected_blobs;
+            continue;
+          }
+          if (ball.region != BallRegion::kOnBoard && seen < options.off_board_min_outline_fraction &&
               EllipseOutlineFraction(ball.outline, ball.area_px, ball.radius_px) <
                   options.off_board_min_outline_fraction) {
             spdlog::debug(

@@ -107,7 +107,7 @@ struct BallDetectorOptions {
   // squashes balls into ellipses): there the background is clutter (wood, cables, labels, the
   // arm) whose fragments fit partial circles, while the balls set aside there lie in the open.
   // Partly hidden balls on the board (behind the gripper) keep min_outline_fraction.
-  double off_board_min_outline_fraction = 0.6;
+  double off_board_min_outline_fraction = 0.7;
   // A ball whose outline is seen over less than partial_outline_fraction must have a colour
   // within partial_max_color_distance of its shade (ColorClasses::Match's sigmas): a partial arc
   // is weak evidence of a ball, and the corners of coloured bins and parts beside the board lie
@@ -121,6 +121,9 @@ struct BallDetectorOptions {
   // A ball off the board must have a colour within this of its shade [sigmas]: there the
   // clutter's colours (shaded bin walls, labels) are close to the balls'.
   double off_board_max_color_distance = 2.0;
+  // ... and within this when the image's edge cuts it (its outline is judged on the part in the
+  // image, where cut-off corners of clutter look like arcs) [sigmas].
+  double border_max_color_distance = 1.2;
   // RMS distance of the outline inliers from the fitted circle above which the blob is not round
   // enough for a ball [px].
   double max_fit_rms_px = 2.0;
