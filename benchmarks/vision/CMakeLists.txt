@@ -3,4 +3,4 @@ pickplace_add_benchmark(NAME detection_evaluation SOURCES detection_evaluation.c
                         DEPS pickplace::vision pickplace::sim CLI11::CLI11 fmt::fmt)
 target_include_directories(detection_evaluation PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision)
 pickplace_add_benchmark(NAME ball_detector_benchmark SOURCES ball_detector_benchmark.cc
-                        DEPS pickplace::vision pickplace::sim benchmark::benchmark)
+                        DEPS pickplace::vision pickplace::sim pickplace::calib benchmark::benchmark)

@@ -1,9 +1,15 @@
-// Ball detection speed (issue 5's goal: <= 2 ms median per 800x600 frame on one core, all
-// colours at once), with a full-frame cv::cvtColor to HSV as the yardstick.
+// Ball detection speed (goals: <= 3 ms median per 800x600 frame and <= 10 ms per 1920x1080 frame
+// with the board region, one core, all colours at once), with a full-frame cv::cvtColor to HSV as
+// the yardstick. Frames are the twin's with the lab's variety (sim::BallSceneOptions::LabVariety);
+// the 1920x1080 frames are the same scaled by 1.8 and widened with mirrored borders, their board
+// region from the checkerboard found in them.
 //   ball_detector_benchmark --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "pickplace/calib/checkerboard_detector.h"
 
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
@@ -20,16 +26,34 @@ constexpr int kFrames = 8;
 constexpr int kMinBalls = 4;
 constexpr int kBallsPerFrameStep = 2;
 
+// The 1080p frames: scale and width.
+constexpr double kFullHdScale = 1.8;
+constexpr int kFullHdWidth = 1920;
+
 struct Workload {
   cell::WorkCell cell = cell::LoadWorkCell("");
   std::vector<cv::Mat> frames;
+  std::vector<cv::Mat> full_hd;
+  std::vector<std::optional<BoardRegion>> full_hd_regions;
   Workload() {
     const sim::Twin twin(cell, motion::RobotModel::Load());
+    const calib::CheckerboardDetector corners(cell.board);
     for (int i = 0; i < kFrames; ++i) {
       sim::BallSceneOptions options = sim::BallSceneOptions::LabVariety();
       options.balls = kMinBalls + kBallsPerFrameStep * i;
       const sim::Scene scene = sim::SampleBallScene(twin, options, kSeed + i);
       frames.push_back(twin.Render(scene, sim::RenderOptions{}, kSeed + i).image);
+      cv::Mat big;
+      cv::resize(frames.back(), big, cv::Size(), kFullHdScale, kFullHdScale, cv::INTER_LINEAR);
+      const int pad = (kFullHdWidth - big.cols) / 2;
+      cv::copyMakeBorder(big, big, 0, 0, pad, kFullHdWidth - big.cols - pad, cv::BORDER_REFLECT);
+      std::string why;
+      std::optional<BoardRegion> region;
+      if (const calib::CornerDetection c = corners.Detect(big); c.ok()) {
+        region = BoardRegion::FromCorners(cell.board, c, &why);
+      }
+      full_hd.push_back(big);
+      full_hd_regions.push_back(std::move(region));
     }
   }
 };
@@ -55,6 +79,31 @@ void BM_DetectBalls(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(balls) / state.iterations());
 }
 BENCHMARK(BM_DetectBalls)->ArgName("region")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+// 1920x1080 frames with the board region found in them (the frames without one are skipped).
+void BM_DetectBallsFullHd(benchmark::State& state) {
+  const Workload& w = Frames();
+  BallDetector detector(LoadColorClasses(""));
+  std::vector<size_t> usable;
+  for (size_t i = 0; i < w.full_hd.size(); ++i) {
+    if (w.full_hd_regions[i]) usable.push_back(i);
+  }
+  if (usable.empty()) {
+    state.SkipWithError("no board region found in the 1920x1080 frames");
+    return;
+  }
+  size_t i = 0, balls = 0;
+  for (auto _ : state) {
+    const size_t k = usable[i++ % usable.size()];
+    const BallDetectionResult r = detector.Detect(w.full_hd[k], &*w.full_hd_regions[k]);
+    balls += r.balls.size();
+    benchmark::DoNotOptimize(r.balls.data());
+  }
+  state.counters["balls_per_frame"] =
+      benchmark::Counter(static_cast<double>(balls) / state.iterations());
+  state.counters["frames"] = static_cast<double>(usable.size());
+}
+BENCHMARK(BM_DetectBallsFullHd)->Unit(benchmark::kMillisecond);
 
 // The per-pixel class of the whole frame (what --mask costs).
 void BM_ClassifyPixels(benchmark::State& state) {

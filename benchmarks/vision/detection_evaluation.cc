@@ -24,6 +24,7 @@
 #include "detection_scoring.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/cell/work_cell.h"
+#include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/motion/robot_model.h"
@@ -31,7 +32,6 @@
 #include "pickplace/sim/twin.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/color_learning.h"
-#include "pickplace/core/atomic_file.h"
 
 namespace pickplace::vision {
 namespace {
@@ -54,7 +54,8 @@ struct BiasRing {
 
 // Per class: the found twin balls' chroma and colour distance (ColorClasses::Match).
 void PrintTwinColours(const testing::SceneScore& total, const ColorClasses& classes) {
-  fmt::print("found balls per class: median-colour chroma (min) and distance to the shade (max):\n");
+  fmt::print(
+      "found balls per class: median-colour chroma (min) and distance to the shade (max):\n");
   for (int k = 0; k < classes.size(); ++k) {
     std::vector<double> c, d;
     for (size_t i = 0; i < total.chromas.size(); ++i) {
@@ -62,10 +63,11 @@ void PrintTwinColours(const testing::SceneScore& total, const ColorClasses& clas
       c.push_back(total.chromas[i]);
       d.push_back(total.color_distances[i]);
     }
-    fmt::print("  {:<8} n {:5d}  chroma min {:.1f}  distance p50 {:.2f}  max {:.2f} (max_distance "
-               "{:.2f})\n",
-               classes[k].name, c.size(), testing::Percentile(c, 0.0), testing::Percentile(d, 0.5),
-               testing::Percentile(d, 1.0), classes.thresholds().max_distance);
+    fmt::print(
+        "  {:<8} n {:5d}  chroma min {:.1f}  distance p50 {:.2f}  max {:.2f} (max_distance "
+        "{:.2f})\n",
+        classes[k].name, c.size(), testing::Percentile(c, 0.0), testing::Percentile(d, 0.5),
+        testing::Percentile(d, 1.0), classes.thresholds().max_distance);
   }
 }
 
@@ -96,11 +98,13 @@ int RunRealImages(const std::filesystem::path& dir, const ColorClasses& classes)
       const bool on_board = b.region == BallRegion::kOnBoard;
       on += on_board;
       off += !on_board;
-      fmt::print("  {}: {} {} at ({:.0f}, {:.0f}) r {:.1f} px {:.1f} mm, LCh ({:.1f}, {:.1f}, "
-                 "{:.1f}) distance {:.2f}, outline {:.2f}, edges {:.2f}, fill {:.2f}, confidence {:.2f}\n",
-                 path.filename().string(), classes.Name(b.color), BallRegionName(b.region),
-                 b.center_px.x(), b.center_px.y(), b.radius_px, b.radius_mm, b.lch.lightness,
-                 b.lch.chroma, b.lch.hue_deg, b.color_distance, b.outline_fraction, b.edge_fraction, testing::FillRatio(b), b.confidence);
+      fmt::print(
+          "  {}: {} {} at ({:.0f}, {:.0f}) r {:.1f} px {:.1f} mm, LCh ({:.1f}, {:.1f}, "
+          "{:.1f}) distance {:.2f}, outline {:.2f}, edges {:.2f}, fill {:.2f}, confidence {:.2f}\n",
+          path.filename().string(), classes.Name(b.color), BallRegionName(b.region),
+          b.center_px.x(), b.center_px.y(), b.radius_px, b.radius_mm, b.lch.lightness, b.lch.chroma,
+          b.lch.hue_deg, b.color_distance, b.outline_fraction, b.edge_fraction,
+          testing::FillRatio(b), b.confidence);
     }
   }
   fmt::print("{} real images in {}: {} false balls on the board, {} off it\n", paths.size(),
@@ -134,7 +138,7 @@ int RunLearnColors(int scenes, uint64_t seed, const std::string& out) {
   ColorLearningSummary summary;
   const ColorClasses classes = LearnColorClasses(examples, {}, {}, &summary);
   WriteFileAtomically(out, ColorClassesYaml(classes, fmt::format("# twin scenes {}..{}\n", seed,
-                                                                   seed + scenes - 1)));
+                                                                 seed + scenes - 1)));
   fmt::print("{}\nwrote {}\n", summary.BriefReport(), out);
   return 0;
 }

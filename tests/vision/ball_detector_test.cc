@@ -337,8 +337,9 @@ TEST(BallDetectorTest, RandomScenes) {
 // The real calibration images (board, arm, clamp, no balls): no ball anywhere, with the board
 // region from the corners detected in each image (the board moved between shots) or, when too
 // few are found, from the lab cell. The black squares read as dark blue-violet after white
-// balance, brownish wood and cables as dull red or orange. Every kImageStride-th image (sorted by name) keeps the test fast; the detector sees each
-// image independently, so a subset checks the same thing on fewer views.
+// balance, brownish wood and cables as dull red or orange. Every kImageStride-th image (sorted by
+// name) keeps the test fast; the detector sees each image independently, so a subset checks the
+// same thing on fewer views.
 TEST(RealImagesTest, CalibrationImagesHaveNoBalls) {
   constexpr size_t kImageStride = 3;
   constexpr int kImagesInSet = 60;
@@ -369,7 +370,8 @@ TEST(RealImagesTest, CalibrationImagesHaveNoBalls) {
     const BallDetectionResult r = detector.Detect(image, region ? &*region : &cell_region);
     for (const DetectedBall& b : r.balls) {
       ADD_FAILURE() << fmt::format(
-          "{}: {} ball {} at ({:.1f}, {:.1f}) r {:.1f} px ({:.1f} mm), fill {:.2f}, outline {:.2f}, "
+          "{}: {} ball {} at ({:.1f}, {:.1f}) r {:.1f} px ({:.1f} mm), fill {:.2f}, outline "
+          "{:.2f}, "
           "edges {:.2f}, LCh ({:.1f}, {:.1f}, {:.1f}), distance {:.2f}, confidence {:.2f}",
           paths[i].filename().string(), Classes().Name(b.color), BallRegionName(b.region),
           b.center_px.x(), b.center_px.y(), b.radius_px, b.radius_mm, testing::FillRatio(b),

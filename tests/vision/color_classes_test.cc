@@ -77,7 +77,8 @@ TEST(ColorClassesTest, DistanceIsNormalisedAndSymmetricInHue) {
     const double dl = (x.lightness - s.center.lightness) / s.sigma.lightness;
     const double dc = (x.chroma - s.center.chroma) / s.sigma.chroma;
     EXPECT_NEAR(ColorClasses::Distance(x, s), std::sqrt(dh * dh + dl * dl + dc * dc), 1e-9);
-    const Lch mirrored{x.lightness, x.chroma, std::fmod(2 * s.center.hue_deg - x.hue_deg + 720, 360)};
+    const Lch mirrored{x.lightness, x.chroma,
+                       std::fmod(2 * s.center.hue_deg - x.hue_deg + 720, 360)};
     EXPECT_NEAR(ColorClasses::Distance(mirrored, s), ColorClasses::Distance(x, s), 1e-9);
   }
 }
@@ -130,13 +131,15 @@ TEST(ColorClassesTest, BuiltInClassifiesTheLabColours) {
   }
   EXPECT_EQ(classes.Find("black"), -1);
   // White-balanced colours measured on the lab's real balls (truth.yaml frames): each its class.
-  auto name = [&](double l, double c, double h) { return classes.Name(classes.Match({l, c, h}).color); };
-  EXPECT_EQ(name(42.9, 50.3, 13.6), "red");      // dull red, team18
-  EXPECT_EQ(name(76.6, 67.0, 54.9), "orange");   // team18
-  EXPECT_EQ(name(94.0, 69.2, 92.2), "yellow");   // pale yellow, team18
-  EXPECT_EQ(name(76.9, 57.7, 109.7), "green");   // lime (hue 69 deg in HSV), team18
-  EXPECT_EQ(name(82.3, 70.6, 108.9), "green");   // lime, mhb
-  EXPECT_EQ(name(56.6, 58.2, 4.0), "purple");    // magenta, kohmeik
+  auto name = [&](double l, double c, double h) {
+    return classes.Name(classes.Match({l, c, h}).color);
+  };
+  EXPECT_EQ(name(42.9, 50.3, 13.6), "red");     // dull red, team18
+  EXPECT_EQ(name(76.6, 67.0, 54.9), "orange");  // team18
+  EXPECT_EQ(name(94.0, 69.2, 92.2), "yellow");  // pale yellow, team18
+  EXPECT_EQ(name(76.9, 57.7, 109.7), "green");  // lime (hue 69 deg in HSV), team18
+  EXPECT_EQ(name(82.3, 70.6, 108.9), "green");  // lime, mhb
+  EXPECT_EQ(name(56.6, 58.2, 4.0), "purple");   // magenta, kohmeik
   // The board's black squares (bluish after white balance) and the table's wood: no class.
   EXPECT_EQ(name(14.5, 36.8, 303.2), "unknown");
   EXPECT_EQ(name(78.3, 30.1, 67.7), "unknown");

@@ -49,7 +49,8 @@ std::vector<TwinShot> TwinShots(uint64_t seed, int scenes) {
     for (size_t b = 0; b < t.shot.truth.balls.size(); ++b) {
       const datasets::BallTruth& ball = t.shot.truth.balls[b];
       if (ball.visible_fraction < testing::kCompleteVisibleFraction) continue;
-      t.example.balls.push_back({ball.color, "", ball.silhouette_px, "", "balls[" + std::to_string(b) + "]"});
+      t.example.balls.push_back(
+          {ball.color, "", ball.silhouette_px, "", "balls[" + std::to_string(b) + "]"});
     }
     out.push_back(std::move(t));
   }
@@ -166,14 +167,15 @@ TEST(ColorLearningTest, RealFramesClassedByClassesLearnedFromTheOthers) {
       for (int dy = -kPatch; dy <= kPatch; ++dy) {
         for (int dx = -kPatch; dx <= kPatch; ++dx) {
           const cv::Vec3b p = ex.image_bgr.at<cv::Vec3b>(static_cast<int>(b.center_px.y()) + dy,
-                                                          static_cast<int>(b.center_px.x()) + dx);
+                                                         static_cast<int>(b.center_px.x()) + dx);
           for (int k = 0; k < 3; ++k) {
             v[k].push_back(std::min(255.0, std::round(p[k] * ex.gains_bgr[k])) / 200.0);
           }
         }
       }
       for (auto& x : v) std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());
-      const Lch lch = LchFromRgb(v[2][v[2].size() / 2], v[1][v[1].size() / 2], v[0][v[0].size() / 2]);
+      const Lch lch =
+          LchFromRgb(v[2][v[2].size() / 2], v[1][v[1].size() / 2], v[0][v[0].size() / 2]);
       const ColorMatch m = from_all.Match(lch);
       EXPECT_EQ(from_all.Name(m.color), b.color)
           << ex.name << " " << b.entry << ": LCh (" << lch.lightness << ", " << lch.chroma << ", "
@@ -227,8 +229,9 @@ TEST(ColorLearningTest, BadLabelsAreNamed) {
     return ReadBallLabels(YamlNode::LoadString(text, "labels.yaml"), ".");
   };
   try {
-    read(head + "colors: [{name: red}, {name: blue}]\nframes:\n  - {file: a.png, balls: [{color: "
-                "red, center_px: [1, 2]}]}\n");
+    read(head +
+         "colors: [{name: red}, {name: blue}]\nframes:\n  - {file: a.png, balls: [{color: "
+         "red, center_px: [1, 2]}]}\n");
     FAIL() << "a colour with no ball was accepted";
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("labels.yaml"));
@@ -236,8 +239,9 @@ TEST(ColorLearningTest, BadLabelsAreNamed) {
     EXPECT_THAT(e.what(), HasSubstr("'blue' has no ball"));
   }
   try {
-    read(head + "colors: [{name: red}]\nframes:\n  - {file: a.png, balls: [{color: green, "
-                "center_px: [1, 2]}]}\n");
+    read(head +
+         "colors: [{name: red}]\nframes:\n  - {file: a.png, balls: [{color: green, "
+         "center_px: [1, 2]}]}\n");
     FAIL() << "an undeclared colour was accepted";
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("frames[0].balls[0].color"));
@@ -248,8 +252,9 @@ TEST(ColorLearningTest, BadLabelsAreNamed) {
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("frames[0].balls[0].center_px"));
   }
-  const BallLabels ok = read(head + "frames:\n  - {file: sub/a.png, balls: [{color: red, center_px: "
-                                    "[3, 4], shade: dull, region: on_board}]}\n");
+  const BallLabels ok = read(head +
+                             "frames:\n  - {file: sub/a.png, balls: [{color: red, center_px: "
+                             "[3, 4], shade: dull, region: on_board}]}\n");
   ASSERT_EQ(ok.frames.size(), 1u);
   EXPECT_EQ(ok.frames[0].balls[0].shade, "dull");
   EXPECT_NE(ok.FindFrame("a.png"), nullptr);

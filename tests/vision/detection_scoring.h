@@ -181,12 +181,12 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
     ++score.false_detections;
     const DetectedBall& det = result.balls[d];
     score.problems.push_back(fmt::format(
-        "{}: false {} ball at ({:.1f}, {:.1f}) r {:.1f} px ({:.1f} mm, {}), LCh ({:.1f}, {:.1f}, {:.1f}), "
+        "{}: false {} ball at ({:.1f}, {:.1f}) r {:.1f} px ({:.1f} mm, {}), LCh ({:.1f}, {:.1f}, "
+        "{:.1f}), "
         "distance {:.2f}, outline {:.2f}, edges {:.2f}",
         label, classes.Name(det.color), det.center_px.x(), det.center_px.y(), det.radius_px,
-        det.radius_mm, BallRegionName(det.region),
-        det.lch.lightness, det.lch.chroma, det.lch.hue_deg, det.color_distance,
-        det.outline_fraction, det.edge_fraction));
+        det.radius_mm, BallRegionName(det.region), det.lch.lightness, det.lch.chroma,
+        det.lch.hue_deg, det.color_distance, det.outline_fraction, det.edge_fraction));
   }
   return score;
 }

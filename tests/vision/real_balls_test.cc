@@ -82,8 +82,7 @@ void CheckFrame(const FrameLabels& frame, const FrameResult& r, const ColorClass
     const DetectedBall& b = r.detections.balls[i];
     if (matched[i] || b.region != BallRegion::kOnBoard) continue;
     ADD_FAILURE() << frame.file << ": false " << classes.Name(b.color) << " ball on the board at ("
-                  << b.center_px.x() << ", " << b.center_px.y() << ") r " << b.radius_px
-                  << " px";
+                  << b.center_px.x() << ", " << b.center_px.y() << ") r " << b.radius_px << " px";
   }
 }
 

@@ -76,8 +76,13 @@ constexpr double kMinWhiteFraction = 0.6;
 constexpr int kFallbackStride = 4;
 // Fewest bright near-neutral pixels for that white balance.
 constexpr int kMinFallbackPixels = 50;
-// The Hough retry over unknown sizes tries radii this factor apart.
-constexpr double kRadiusStepFactor = 1.08;
+// The Hough retry over unknown sizes tries radii this factor apart (the vote's 3x3 cells absorb
+// a few percent).
+constexpr double kRadiusStepFactor = 1.12;
+// The smallest ball in the image is looked for on a kSizeGrid x kSizeGrid grid of image points;
+// towards the corners the lens shrinks balls by up to this factor more.
+constexpr int kSizeGrid = 3;
+constexpr double kSizeGridMargin = 0.8;
 
 int LabelOf(int pixel_class) {
   return pixel_class == kUnknownColor ? kUnknownLabel
@@ -111,9 +116,10 @@ bool BallDetectorOptions::IsValid(std::string* why) const {
                             max_radius_px));
   }
   if (!(min_radius_mm > 0.0 && max_radius_mm > min_radius_mm)) {
-    return fail(fmt::format("min_radius_mm and max_radius_mm must satisfy 0 < min < max, got {} "
-                            "and {}",
-                            min_radius_mm, max_radius_mm));
+    return fail(
+        fmt::format("min_radius_mm and max_radius_mm must satisfy 0 < min < max, got {} "
+                    "and {}",
+                    min_radius_mm, max_radius_mm));
   }
   if (!(min_radius_fraction > 0.0 && max_radius_fraction > min_radius_fraction)) {
     return fail(fmt::format("radius fractions must satisfy 0 < min < max, got {} and {}",
@@ -141,12 +147,12 @@ bool BallDetectorOptions::IsValid(std::string* why) const {
         partial_max_color_distance, off_board_max_color_distance, partial_min_radius_mm));
   }
   if (!(border_max_color_distance > 0.0)) {
-    return fail(fmt::format("border_max_color_distance must be > 0, got {}",
-                            border_max_color_distance));
+    return fail(
+        fmt::format("border_max_color_distance must be > 0, got {}", border_max_color_distance));
   }
   if (!(partial_max_color_distance > 0.0)) {
-    return fail(fmt::format("partial_max_color_distance must be > 0, got {}",
-                            partial_max_color_distance));
+    return fail(
+        fmt::format("partial_max_color_distance must be > 0, got {}", partial_max_color_distance));
   }
   for (const double f : {unknown_min_outline_fraction, unknown_min_edge_fraction,
                          off_board_min_outline_fraction, partial_outline_fraction}) {
@@ -199,7 +205,7 @@ std::string BallDetectionSummary::BriefReport() const {
       "white gains (b, g, r) = ({:.3f}, {:.3f}, {:.3f}) from {} {}, {} coarse blobs, {} "
       "rejected, {} split, {:.3f} ms",
       white_gains_bgr[0], white_gains_bgr[1], white_gains_bgr[2], white_samples,
-      white_source == WhiteSource::kBoard ? "white squares"
+      white_source == WhiteSource::kBoard           ? "white squares"
       : white_source == WhiteSource::kBrightNeutral ? "bright neutral pixels"
                                                     : "(none)",
       coarse_blobs, rejected_blobs, split_blobs, 1e3 * time_s);
@@ -247,7 +253,8 @@ struct BallDetector::Impl {
     // The centre of the quantisation bin stands for all values in it; colours are relative to
     // the white level.
     std::vector<double> linear(levels);
-    for (int i = 0; i < levels; ++i) linear[i] = SrgbToLinear((i + 0.5) * bin / options.white_level);
+    for (int i = 0; i < levels; ++i)
+      linear[i] = SrgbToLinear((i + 0.5) * bin / options.white_level);
     for (int r = 0; r < levels; ++r) {
       for (int g = 0; g < levels; ++g) {
         for (int b = 0; b < levels; ++b) {
@@ -379,7 +386,31 @@ struct BallDetector::Impl {
     int min_x = 0, min_y = 0, max_x = 0, max_y = 0;  // coarse cells
   };
 
-  void CoarsePass(const cv::Mat& image, std::vector<CoarseBlob>* blobs) {
+  // The smallest image radius a ball may have anywhere in the image [px]: with a board region,
+  // a ball of min_radius_mm (or the fixed radius) at a grid of image points, else the image-size
+  // range's lower end.
+  double SmallestBallPx(const cv::Mat& image, const BoardRegion* region) const {
+    const double diagonal = std::hypot(image.cols, image.rows);
+    const double no_board = std::max(options.min_radius_px, options.min_radius_fraction * diagonal);
+    if (region == nullptr) return no_board;
+    double r_mm = options.fixed_radius_mm.value_or(options.min_radius_mm);
+    for (const ColorClass& c : classes.classes()) r_mm = std::min(r_mm, c.radius_mm.value_or(r_mm));
+    double smallest = std::numeric_limits<double>::infinity();
+    for (int gy = 0; gy < kSizeGrid; ++gy) {
+      for (int gx = 0; gx < kSizeGrid; ++gx) {
+        const Eigen::Vector2d p((gx + 0.5) * image.cols / kSizeGrid,
+                                (gy + 0.5) * image.rows / kSizeGrid);
+        if (const std::optional<double> e = region->ExpectedRadiusPx(p, r_mm)) {
+          smallest = std::min(smallest, *e);
+        }
+      }
+    }
+    if (!std::isfinite(smallest)) return no_board;
+    // Towards the image's corners the lens shrinks balls further than at the grid's points.
+    return std::max(options.min_radius_px, kSizeGridMargin * smallest);
+  }
+
+  void CoarsePass(const cv::Mat& image, double smallest_ball_px, std::vector<CoarseBlob>* blobs) {
     const int step = options.coarse_step_px;
     const int cw = image.cols / step, ch = image.rows / step;
     coarse.create(ch, cw, CV_8U);
@@ -390,10 +421,9 @@ struct BallDetector::Impl {
     }
     coarse_visited.assign(static_cast<size_t>(cw) * ch, -1);
     int next_id = 0;
-    const int min_samples =
-        std::max(kMinCoarseSamples,
-                 static_cast<int>(kMinCoarseAreaFraction * std::numbers::pi *
-                                  options.min_radius_px * options.min_radius_px / (step * step)));
+    const int min_samples = std::max(
+        kMinCoarseSamples, static_cast<int>(kMinCoarseAreaFraction * std::numbers::pi *
+                                            smallest_ball_px * smallest_ball_px / (step * step)));
     blobs->clear();
     for (int y = 0; y < ch; ++y) {
       for (int x = 0; x < cw; ++x) {
@@ -765,7 +795,7 @@ struct BallDetector::Impl {
     summary.white_samples = WhiteBalance(image, region, &summary.white_source);
     summary.white_gains_bgr = gains;
     std::vector<CoarseBlob> blobs;
-    CoarsePass(image, &blobs);
+    CoarsePass(image, SmallestBallPx(image, region), &blobs);
     summary.coarse_blobs = static_cast<int>(blobs.size());
     const int step = options.coarse_step_px;
     const cv::Rect image_rect(0, 0, image.cols, image.rows);
@@ -940,11 +970,11 @@ struct BallDetector::Impl {
             ++summary.rejected_blobs;
             continue;
           }
-          spdlog::debug("ball at ({:.1f}, {:.1f}) r {:.2f} px: LCh ({:.1f}, {:.1f}, {:.1f}) -> {} "
-                        "({:.2f} sigmas)",
-                        ball.center_px.x(), ball.center_px.y(), ball.radius_px, ball.lch.lightness,
-                        ball.lch.chroma, ball.lch.hue_deg, classes.Name(ball.color),
-                        match.distance);
+          spdlog::debug(
+              "ball at ({:.1f}, {:.1f}) r {:.2f} px: LCh ({:.1f}, {:.1f}, {:.1f}) -> {} "
+              "({:.2f} sigmas)",
+              ball.center_px.x(), ball.center_px.y(), ball.radius_px, ball.lch.lightness,
+              ball.lch.chroma, ball.lch.hue_deg, classes.Name(ball.color), match.distance);
           if (fixed_mm) {
             ball.radius_mm = *fixed_mm;
             ball.radius_fixed = true;
@@ -962,10 +992,10 @@ struct BallDetector::Impl {
           if (ball.color != kUnknownColor &&
               ball.outline_fraction < options.partial_outline_fraction &&
               ball.color_distance > options.partial_max_color_distance) {
-            spdlog::debug("candidate at ({:.1f}, {:.1f}): partial outline {:.2f} and colour {:.2f} "
-                          "sigmas from its shade",
-                          ball.center_px.x(), ball.center_px.y(), ball.outline_fraction,
-                          ball.color_distance);
+            spdlog::debug(
+                "candidate at ({:.1f}, {:.1f}): partial outline {:.2f} and colour {:.2f} "
+                "sigmas from its shade",
+                ball.center_px.x(), ball.center_px.y(), ball.outline_fraction, ball.color_distance);
             ++summary.rejected_blobs;
             continue;
           }
@@ -974,19 +1004,20 @@ struct BallDetector::Impl {
           if (!fixed_mm && ball.radius_mm > 0.0 &&
               ball.outline_fraction < options.partial_outline_fraction &&
               ball.radius_mm < options.partial_min_radius_mm) {
-            spdlog::debug("candidate at ({:.1f}, {:.1f}): partial outline {:.2f} of a {:.1f} mm "
-                          "circle",
-                          ball.center_px.x(), ball.center_px.y(), ball.outline_fraction,
-                          ball.radius_mm);
+            spdlog::debug(
+                "candidate at ({:.1f}, {:.1f}): partial outline {:.2f} of a {:.1f} mm "
+                "circle",
+                ball.center_px.x(), ball.center_px.y(), ball.outline_fraction, ball.radius_mm);
             ++summary.rejected_blobs;
             continue;
           }
           // Off the board (clutter, shadow) a colour must match its shade closely.
           if (ball.region == BallRegion::kOffBoard && ball.color != kUnknownColor &&
               ball.color_distance > options.off_board_max_color_distance) {
-            spdlog::debug("candidate at ({:.1f}, {:.1f}) off the board: colour {:.2f} sigmas from "
-                          "its shade",
-                          ball.center_px.x(), ball.center_px.y(), ball.color_distance);
+            spdlog::debug(
+                "candidate at ({:.1f}, {:.1f}) off the board: colour {:.2f} sigmas from "
+                "its shade",
+                ball.center_px.x(), ball.center_px.y(), ball.color_distance);
             ++summary.rejected_blobs;
             continue;
           }
@@ -1001,14 +1032,15 @@ struct BallDetector::Impl {
               ball.color != kUnknownColor &&
               (ball.color_distance > options.border_max_color_distance ||
                ball.edge_fraction < kBorderMinEdgeFraction * in_image)) {
-            spdlog::debug("candidate at ({:.1f}, {:.1f}) at the image's edge off the board: "
-                          "colour {:.2f} sigmas from its shade, edges {:.2f}",
-                          ball.center_px.x(), ball.center_px.y(), ball.color_distance,
-                          ball.edge_fraction);
+            spdlog::debug(
+                "candidate at ({:.1f}, {:.1f}) at the image's edge off the board: "
+                "colour {:.2f} sigmas from its shade, edges {:.2f}",
+                ball.center_px.x(), ball.center_px.y(), ball.color_distance, ball.edge_fraction);
             ++summary.rejected_blobs;
             continue;
           }
-          if (ball.region != BallRegion::kOnBoard && seen < options.off_board_min_outline_fraction &&
+          if (ball.region != BallRegion::kOnBoard &&
+              seen < options.off_board_min_outline_fraction &&
               EllipseOutlineFraction(ball.outline, ball.area_px, ball.radius_px) <
                   options.off_board_min_outline_fraction) {
             spdlog::debug(
@@ -1131,7 +1163,7 @@ BallDetectionResult BallDetector::Detect(const cv::Mat& image_bgr, const BoardRe
 }
 
 BallDetectionSummary BallDetector::BalanceWhite(const cv::Mat& image_bgr,
-                                               const BoardRegion* region) {
+                                                const BoardRegion* region) {
   CheckImage(image_bgr);
   BallDetectionSummary summary;
   summary.white_samples = impl_->WhiteBalance(image_bgr, region, &summary.white_source);

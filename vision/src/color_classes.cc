@@ -123,7 +123,8 @@ bool ColorThresholds::IsValid(std::string* why) const {
     if (why != nullptr) *why = std::move(m);
     return false;
   };
-  if (!(max_distance > 0.0)) return fail(fmt::format("max_distance must be > 0, got {}", max_distance));
+  if (!(max_distance > 0.0))
+    return fail(fmt::format("max_distance must be > 0, got {}", max_distance));
   if (!(pixel_max_hue_distance > 0.0)) {
     return fail(fmt::format("pixel_max_hue_distance must be > 0, got {}", pixel_max_hue_distance));
   }
@@ -161,9 +162,10 @@ ColorClasses::ColorClasses(std::vector<ColorClass> classes, const ColorThreshold
   for (int i = 0; i < size(); ++i) {
     const ColorClass& a = classes_[i];
     if (a.name.empty() || a.name == kUnknownName) {
-      throw Error(fmt::format("{}: field 'classes[{}].name': '{}' is not a class name ('{}' is "
-                              "reserved for balls of no class)",
-                              source, i, a.name, kUnknownName));
+      throw Error(
+          fmt::format("{}: field 'classes[{}].name': '{}' is not a class name ('{}' is "
+                      "reserved for balls of no class)",
+                      source, i, a.name, kUnknownName));
     }
     if (a.shades.empty()) {
       throw Error(fmt::format("{}: field 'classes[{}].shades': class '{}' has no shade", source, i,
@@ -172,16 +174,18 @@ ColorClasses::ColorClasses(std::vector<ColorClass> classes, const ColorThreshold
     for (size_t s = 0; s < a.shades.size(); ++s) {
       const ColorShade& sh = a.shades[s];
       if (!(sh.sigma.lightness > 0.0 && sh.sigma.chroma > 0.0 && sh.sigma.hue_deg > 0.0)) {
-        throw Error(fmt::format("{}: field 'classes[{}].shades[{}].sigma': class '{}': spreads "
-                                "must be > 0",
-                                source, i, s, a.name));
+        throw Error(
+            fmt::format("{}: field 'classes[{}].shades[{}].sigma': class '{}': spreads "
+                        "must be > 0",
+                        source, i, s, a.name));
       }
     }
     for (int j = i + 1; j < size(); ++j) {
       if (a.name == classes_[j].name) {
-        throw Error(fmt::format("{}: field 'classes[{}].name': duplicate class '{}' (also "
-                                "classes[{}])",
-                                source, j, a.name, i));
+        throw Error(
+            fmt::format("{}: field 'classes[{}].name': duplicate class '{}' (also "
+                        "classes[{}])",
+                        source, j, a.name, i));
       }
     }
   }
@@ -259,8 +263,8 @@ int ColorClasses::PixelClass(const Lch& lch) const {
 
 ColorClasses ReadColorClasses(const YamlNode& node) {
   CheckKeys(node, {"version", "max_distance", "pixel_max_hue_distance", "pixel_lc_weight",
-                   "pixel_min_chroma_fraction", "min_chroma",
-                   "min_lightness", "unknown_min_chroma", "unknown_min_lightness", "classes"});
+                   "pixel_min_chroma_fraction", "min_chroma", "min_lightness", "unknown_min_chroma",
+                   "unknown_min_lightness", "classes"});
   const YamlNode version = node["version"];
   if (version.AsInt() != kFormatVersion) {
     version.Fail(fmt::format(
@@ -322,8 +326,8 @@ std::string ColorClassesYaml(const ColorClasses& classes, const std::string& hea
       out += fmt::format(
           "      - {{name: '{}', lch: [{:.1f}, {:.1f}, {:.1f}], sigma: [{:.2f}, {:.2f}, {:.2f}], "
           "samples: {}}}\n",
-          s.name, s.center.lightness, s.center.chroma, hue, s.sigma.lightness,
-          s.sigma.chroma, s.sigma.hue_deg, s.samples);
+          s.name, s.center.lightness, s.center.chroma, hue, s.sigma.lightness, s.sigma.chroma,
+          s.sigma.hue_deg, s.samples);
     }
   }
   return out;

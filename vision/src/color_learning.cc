@@ -199,7 +199,8 @@ bool ColorLearningOptions::IsValid(std::string* why) const {
   if (!(white_level > 0.0 && white_level <= 255.0)) return fail("white_level must be in (0, 255]");
   if (rays < 4) return fail(fmt::format("rays must be >= 4, got {}", rays));
   if (center_patch_px < 0) return fail("center_patch_px must be >= 0");
-  if (!(ray_max_hue_deg > 0.0) || !(ray_min_chroma_fraction >= 0.0 && ray_min_chroma_fraction < 1.0))
+  if (!(ray_max_hue_deg > 0.0) ||
+      !(ray_min_chroma_fraction >= 0.0 && ray_min_chroma_fraction < 1.0))
     return fail("ray_max_hue_deg must be > 0 and ray_min_chroma_fraction in [0, 1)");
   if (!(min_radius_px > 0.0 && max_radius_px > min_radius_px))
     return fail("min_radius_px and max_radius_px must satisfy 0 < min < max");
@@ -252,7 +253,8 @@ ColorClasses LearnColorClasses(const std::vector<ColorExample>& examples,
         for (int x = std::max(0, cx - pr); x <= std::min(w - 1, cx + pr); ++x) {
           const cv::Vec3b p = ex.image_bgr.at<cv::Vec3b>(y, x);
           for (int c = 0; c < 3; ++c) {
-            ch[c].push_back(std::min(255.0, std::round(p[c] * ex.gains_bgr[c])) / options.white_level);
+            ch[c].push_back(std::min(255.0, std::round(p[c] * ex.gains_bgr[c])) /
+                            options.white_level);
           }
         }
       }
@@ -272,7 +274,8 @@ ColorClasses LearnColorClasses(const std::vector<ColorExample>& examples,
         double t = 0.0;
         while (t < options.max_radius_px) {
           const Eigen::Vector2d q = ball.center_px + (t + kRayStepPx) * dir;
-          const int x = static_cast<int>(std::lround(q.x())), y = static_cast<int>(std::lround(q.y()));
+          const int x = static_cast<int>(std::lround(q.x())),
+                    y = static_cast<int>(std::lround(q.y()));
           if (x < 0 || y < 0 || x >= w || y >= h) break;
           const Lch p = img.At(x, y);
           if (HueDifferenceDeg(p.hue_deg, center.hue_deg) > options.ray_max_hue_deg ||
@@ -320,12 +323,13 @@ ColorClasses LearnColorClasses(const std::vector<ColorExample>& examples,
                    options.thresholds.max_distance;
       });
       if (it == pools.end()) {
-        const int same = static_cast<int>(std::count_if(pools.begin(), pools.end(), [&](const Pool& p) {
-          return p.color == ball.color && p.shade == ball.shade;
-        }));
+        const int same =
+            static_cast<int>(std::count_if(pools.begin(), pools.end(), [&](const Pool& p) {
+              return p.color == ball.color && p.shade == ball.shade;
+            }));
         if (same > 0) {
-          ball_pixels.shade_name = fmt::format("{}{}{}", ball.shade, ball.shade.empty() ? "shade" : "-",
-                                               same + 1);
+          ball_pixels.shade_name =
+              fmt::format("{}{}{}", ball.shade, ball.shade.empty() ? "shade" : "-", same + 1);
         }
         pools.push_back(std::move(ball_pixels));
         continue;

@@ -45,9 +45,9 @@ void RunLearn(const LearnArgs& a, const CommandContext& ctx) {
     if (image.empty()) throw Error(fmt::format("{}: not a readable image", path));
     for (const vision::BallLabel& b : frame->balls) {
       if (b.center_px.x() > image.cols - 1 || b.center_px.y() > image.rows - 1) {
-        throw Error(fmt::format("{}: field '{}.center_px': ({}, {}) lies outside the {}x{} image {}",
-                                a.labels, b.entry, b.center_px.x(), b.center_px.y(), image.cols,
-                                image.rows, path));
+        throw Error(fmt::format(
+            "{}: field '{}.center_px': ({}, {}) lies outside the {}x{} image {}", a.labels, b.entry,
+            b.center_px.x(), b.center_px.y(), image.cols, image.rows, path));
       }
     }
     std::optional<vision::BoardRegion> region;
@@ -57,7 +57,8 @@ void RunLearn(const LearnArgs& a, const CommandContext& ctx) {
     } else {
       why = c.reason;
     }
-    const vision::BallDetectionSummary wb = balancer.BalanceWhite(image, region ? &*region : nullptr);
+    const vision::BallDetectionSummary wb =
+        balancer.BalanceWhite(image, region ? &*region : nullptr);
     spdlog::info("colors learn: {}: {} balls, white from {} ({} samples){}", path,
                  frame->balls.size(), vision::WhiteSourceName(wb.white_source), wb.white_samples,
                  region ? "" : fmt::format("; board {} not found: {}", a.board, why));
@@ -85,10 +86,11 @@ void RunLearn(const LearnArgs& a, const CommandContext& ctx) {
   } else {
     for (const vision::ColorClass& c : classes.classes()) {
       for (const vision::ColorShade& s : c.shades) {
-        fmt::print("{:<8} {:<10} L {:5.1f}  C {:5.1f}  h {:5.1f} deg  (sigma {:.1f}, {:.1f}, {:.1f})"
-                   "  {} px\n",
-                   c.name, s.name.empty() ? "-" : s.name, s.center.lightness, s.center.chroma,
-                   s.center.hue_deg, s.sigma.lightness, s.sigma.chroma, s.sigma.hue_deg, s.samples);
+        fmt::print(
+            "{:<8} {:<10} L {:5.1f}  C {:5.1f}  h {:5.1f} deg  (sigma {:.1f}, {:.1f}, {:.1f})"
+            "  {} px\n",
+            c.name, s.name.empty() ? "-" : s.name, s.center.lightness, s.center.chroma,
+            s.center.hue_deg, s.sigma.lightness, s.sigma.chroma, s.sigma.hue_deg, s.samples);
       }
     }
     fmt::print("wrote {} ({}, {:.3f} s)\n", a.out, summary.BriefReport(), seconds);
@@ -104,9 +106,10 @@ void RegisterColorsCommand(CLI::App& app, const CommandContext& ctx) {
   CLI::App* learn = cmd->add_subcommand(
       "learn", "Learn colour classes from labelled balls and write a colours file");
   learn->add_option("images", args->images, "Images whose balls the labels file names");
-  learn->add_option("--labels", args->labels,
-                    "Labels: each ball's colour and centre pixel (the real-balls truth.yaml "
-                    "format)")
+  learn
+      ->add_option("--labels", args->labels,
+                   "Labels: each ball's colour and centre pixel (the real-balls truth.yaml "
+                   "format)")
       ->required();
   learn->add_option("--out", args->out, "Colours file to write")->required();
   learn->add_option("--board", args->board, "Board whose white squares give the white balance")

@@ -70,9 +70,9 @@ struct Appearance {
   // pale yellow, lime green, magenta); the lab frames show no blue ball on the board, so blue is
   // a plain saturated one.
   std::map<std::string, Eigen::Vector3d> balls{
-      {"red", {0.287, 0.021, 0.039}}, {"orange", {0.924, 0.248, 0.063}},
+      {"red", {0.287, 0.021, 0.039}},    {"orange", {0.924, 0.248, 0.063}},
       {"yellow", {0.762, 0.543, 0.067}}, {"green", {0.366, 0.427, 0.050}},
-      {"blue", {0.04, 0.12, 0.55}},   {"purple", {0.536, 0.057, 0.147}}};
+      {"blue", {0.04, 0.12, 0.55}},      {"purple", {0.536, 0.057, 0.147}}};
   // Other shades of the classes, as other labs' balls may be (saturated plastic: the twin's
   // earlier colours); scene sampling draws them for a share of the balls (BallSceneOptions).
   std::map<std::string, std::vector<Eigen::Vector3d>> ball_variants{
@@ -91,7 +91,7 @@ struct Scene {
   cell::WorkCell cell;
   Eigen::Isometry3d base_T_board = Eigen::Isometry3d::Identity();  // this image's board pose
   std::vector<Ball> balls;
-  std::vector<Distractor> distractors;  // coloured objects beside the board
+  std::vector<Distractor> distractors;          // coloured objects beside the board
   std::optional<Eigen::Vector3d> joint_angles;  // the arm's joint angles when it is drawn [rad]
   // The arm's bodies at joint_angles, as the planner checks them (motion::ArmCollisionModel: the
   // robot file's collision volumes); the renderer draws the column, the links and the gripper.

@@ -30,8 +30,8 @@
 #include <Eigen/Core>
 #include <array>
 #include <memory>
-#include <optional>
 #include <opencv2/core/mat.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -140,24 +140,24 @@ std::string_view BallRegionName(BallRegion region);  // "on_board", "off_board",
 struct DetectedBall {
   int color = 0;  // index into the ColorClasses, or kUnknownColor
   Eigen::Vector2d center_px = Eigen::Vector2d::Zero();  // silhouette centre, 0-based [px]
-  double radius_px = 0.0;   // radius of the circle fitted to the outline [px]
+  double radius_px = 0.0;  // radius of the circle fitted to the outline [px]
   // Ball radius: measured from radius_px and the board's scale, or the fixed one; 0 without a
   // board region [mm].
   double radius_mm = 0.0;
   bool radius_fixed = false;  // radius_mm is the class's or caller's fixed radius
-  double confidence = 0.0;  // [0, 1]: outline completeness x roundness x size
+  double confidence = 0.0;    // [0, 1]: outline completeness x roundness x size
   BallRegion region = BallRegion::kUnknown;
-  double area_px = 0.0;             // pixels of the blob (holes filled)
+  double area_px = 0.0;  // pixels of the blob (holes filled)
   // For a fixed radius: the image radius the board region expects at this position; else 0.
   double expected_radius_px = 0.0;
-  double outline_fraction = 0.0;    // share of the fitted circle's outline seen (1: complete)
+  double outline_fraction = 0.0;  // share of the fitted circle's outline seen (1: complete)
   // Share of the subpixel outline's rays that found a sharp edge on the fitted circle.
   double edge_fraction = 0.0;
-  Lch lch;                        // of its pixels' white-balanced per-channel median colour
-  double chroma = 0.0;            // lch.chroma [CIELAB C]
-  int shade = -1;                 // nearest shade of the class (-1 for unknown)
-  double color_distance = 0.0;    // to the nearest shade [sigmas] (ColorClasses::Match)
-  bool split = false;   // separated from a blob of touching balls of one colour
+  Lch lch;                         // of its pixels' white-balanced per-channel median colour
+  double chroma = 0.0;             // lch.chroma [CIELAB C]
+  int shade = -1;                  // nearest shade of the class (-1 for unknown)
+  double color_distance = 0.0;     // to the nearest shade [sigmas] (ColorClasses::Match)
+  bool split = false;              // separated from a blob of touching balls of one colour
   std::vector<cv::Point> outline;  // the blob's outline in image pixels (for overlays)
 };
 

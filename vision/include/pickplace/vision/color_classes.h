@@ -60,10 +60,10 @@ double SrgbToLinear(double v);
 double HueDifferenceDeg(double a_deg, double b_deg);
 
 struct ColorShade {
-  std::string name;           // e.g. "lime"; may be empty
-  Lch center;                 // robust centre (medians; circular median of the hue)
-  Lch sigma{1.0, 1.0, 1.0};   // robust spreads of L, C and h (each > 0)
-  int samples = 0;            // pixels it was learned from (0: written by hand)
+  std::string name;          // e.g. "lime"; may be empty
+  Lch center;                // robust centre (medians; circular median of the hue)
+  Lch sigma{1.0, 1.0, 1.0};  // robust spreads of L, C and h (each > 0)
+  int samples = 0;           // pixels it was learned from (0: written by hand)
 };
 
 struct ColorClass {
@@ -136,8 +136,9 @@ class ColorClasses {
   // colour is greyer than min_chroma or darker than min_lightness).
   ColorMatch Match(const Lch& lch) const;
   // Per-pixel class for segmentation: the class of the nearest shade (pixel_lc_weight) among
-  // those within pixel_max_hue_distance of its hue, kUnknownColor for another colour at least unknown_min_chroma, else
-  // kNoColor (also for colours greyer than min_chroma or darker than min_lightness).
+  // those within pixel_max_hue_distance of its hue, kUnknownColor for another colour at least
+  // unknown_min_chroma, else kNoColor (also for colours greyer than min_chroma or darker than
+  // min_lightness).
   int PixelClass(const Lch& lch) const;
 
  private:

@@ -44,10 +44,10 @@ struct BallLabel {
 };
 
 struct FrameLabels {
-  std::string file;                     // as written in the labels file
-  std::filesystem::path path;           // resolved against the labels file's folder
+  std::string file;            // as written in the labels file
+  std::filesystem::path path;  // resolved against the labels file's folder
   std::vector<BallLabel> balls;
-  std::string entry;                    // e.g. "frames[0]"
+  std::string entry;  // e.g. "frames[0]"
 };
 
 struct ClassDeclaration {
@@ -56,8 +56,8 @@ struct ClassDeclaration {
 };
 
 struct BallLabels {
-  std::string source;                        // the labels file
-  std::vector<ClassDeclaration> colors;      // declared classes; empty: those the balls name
+  std::string source;                    // the labels file
+  std::vector<ClassDeclaration> colors;  // declared classes; empty: those the balls name
   std::vector<FrameLabels> frames;
   // The frame whose file name (or path) is `image`, or nullptr.
   const FrameLabels* FindFrame(const std::filesystem::path& image) const;
