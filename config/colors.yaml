@@ -15,8 +15,10 @@
 #   are small (L 6, C 6-7, h 4-7 at the learner's floors), so the spreads here are widened to what
 #   other cameras and lights move a colour: L 10, C 8, h 5 where a neighbouring class is close
 #   (yellow at 92 and lime at 110 degrees, magenta at 4 and dull red at 17), else 7-8.
-# - "twin" shades: `detection_evaluation --learn-colors` on the twin's saturated balls
-#   (sim::Appearance::ball_variants: the plastic of other labs' balls), spreads widened alike.
+# - "twin" shades: `detection_evaluation --learn-colors` (default draws) on the twin's saturated balls
+#   (sim::Appearance::balls: the plastic of other labs' balls), spreads widened alike. The twin
+#   renders the real shades too (Appearance::ball_variants: reflectances fitted so that the
+#   twin's white-balanced ball pixels give back the real shades within 1-3 units).
 #   Blue has no real ball on a board in the shared frames, so only the twin's.
 # - Thresholds: min_chroma 12 and min_lightness 20 keep paper, ink and the arm out (the 60 real
 #   calibration images' black squares read L 8-26, C 35-49, h ~303 after white balance: too dark);

@@ -227,7 +227,7 @@ bool BallSceneOptions::IsValid(std::string* why) const {
 
 BallSceneOptions BallSceneOptions::LabVariety() {
   constexpr double kLabTint = 0.25;
-  constexpr double kLabVariantFraction = 1.0 / 3.0;
+  constexpr double kLabVariantFraction = 2.0 / 3.0;
   constexpr int kLabDistractors = 2;
   BallSceneOptions o;
   o.radii_mm = {10.0, 11.5, 12.5};
@@ -517,7 +517,8 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
     return options.radii_mm[variety.Index(static_cast<int>(options.radii_mm.size()))];
   };
   auto shade_of = [&](const std::string& color) -> std::optional<Eigen::Vector3d> {
-    if (!variety.Chance(options.variant_fraction)) return std::nullopt;
+    // A variant when the draw lands in the top variant_fraction of [0, 1).
+    if (variety.Chance(1.0 - options.variant_fraction)) return std::nullopt;
     const auto it = scene.appearance.ball_variants.find(color);
     if (it == scene.appearance.ball_variants.end() || it->second.empty()) return std::nullopt;
     return it->second[variety.Index(static_cast<int>(it->second.size()))];

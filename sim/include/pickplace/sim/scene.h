@@ -64,23 +64,22 @@ struct Appearance {
   Eigen::Vector3d arm{0.035, 0.035, 0.04};       // links and gripper (dark plastic)
   Eigen::Vector3d bin{0.55, 0.55, 0.58};         // neutral bin walls (colour: a label strip)
   Eigen::Vector3d obstacle{0.15, 0.15, 0.16};    // mast, walls
-  // Ball colours by class name; a scene with a colour not listed here is an error. Red, orange,
-  // yellow, green and purple reproduce the white-balanced CIELAB colours measured on the lab's
-  // real balls (`pickplace colors learn` on ../shared/datasets/real-balls: dull red, orange,
-  // pale yellow, lime green, magenta); the lab frames show no blue ball on the board, so blue is
-  // a plain saturated one.
+  // Ball colours by class name; a scene with a colour not listed here is an error.
   std::map<std::string, Eigen::Vector3d> balls{
-      {"red", {0.287, 0.021, 0.039}},    {"orange", {0.924, 0.248, 0.063}},
-      {"yellow", {0.762, 0.543, 0.067}}, {"green", {0.366, 0.427, 0.050}},
-      {"blue", {0.04, 0.12, 0.55}},      {"purple", {0.536, 0.057, 0.147}}};
-  // Other shades of the classes, as other labs' balls may be (saturated plastic: the twin's
-  // earlier colours); scene sampling draws them for a share of the balls (BallSceneOptions).
+      {"red", {0.62, 0.04, 0.04}},    {"orange", {0.80, 0.25, 0.03}},
+      {"yellow", {0.75, 0.62, 0.04}}, {"green", {0.07, 0.40, 0.08}},
+      {"blue", {0.04, 0.12, 0.55}},   {"purple", {0.30, 0.06, 0.42}}};
+  // Other shades of the classes; scene sampling draws them for a share of the balls
+  // (BallSceneOptions::variant_fraction). These reproduce the white-balanced CIELAB colours
+  // measured on the lab's real balls (`pickplace colors learn` on ../shared/datasets/real-balls:
+  // dull red, orange, pale yellow, lime green, magenta); the shared frames show no blue ball on a
+  // board, so blue has none.
   std::map<std::string, std::vector<Eigen::Vector3d>> ball_variants{
-      {"red", {{0.62, 0.04, 0.04}}},
-      {"orange", {{0.80, 0.25, 0.03}}},
-      {"yellow", {{0.75, 0.62, 0.04}}},
-      {"green", {{0.07, 0.40, 0.08}}},
-      {"purple", {{0.30, 0.06, 0.42}}}};
+      {"red", {{0.287, 0.021, 0.039}}},
+      {"orange", {{0.924, 0.248, 0.063}}},
+      {"yellow", {{0.762, 0.543, 0.067}}},
+      {"green", {{0.366, 0.427, 0.050}}},
+      {"purple", {{0.536, 0.057, 0.147}}}};
 };
 
 struct Scene {

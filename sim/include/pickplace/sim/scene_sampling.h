@@ -68,7 +68,8 @@ struct BallSceneOptions {
   bool IsValid(std::string* why) const;
 
   // The variety of the lab's real frames, as detection_evaluation draws it: balls of 10, 11.5
-  // and 12.5 mm, a third of them in other shades, warm to bluish light (tint +-0.25 on the lab's
+  // and 12.5 mm, two thirds of them in the real balls' colours (Appearance::ball_variants),
+  // warm to bluish light (tint +-0.25 on the lab's
   // warm light), and 2 distractors. These draws use their own random stream, so the balls'
   // positions, the light and the arm are those of the default options with the same seed.
   static BallSceneOptions LabVariety();
