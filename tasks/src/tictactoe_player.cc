@@ -256,7 +256,7 @@ GridReading TicTacToePlayer::Read(const vision::BallDetectionResult& detected) c
   for (const vision::DetectedBall& b : detected.balls) {
     if (b.region != vision::BallRegion::kOnBoard) continue;
     SeenPiece piece;
-    piece.color = colors_[b.color].name;
+    piece.color = colors_.Name(b.color);  // "unknown": neither player's
     piece.radius_mm = cell_.BallRadius(piece.color);
     const calib::BallLocation at = localizer_.Locate(b.center_px, piece.radius_mm);
     if (!at.ok()) continue;
