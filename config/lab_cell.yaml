@@ -51,8 +51,10 @@ base_T_camera:
 # The table top (under the 6 mm plate).
 table_z_mm: -6
 
-# Ball radius per colour class (the lab's balls are 10 mm; another team used 12.5 mm).
-ball_radius_mm: {default: 10, red: 10, orange: 10, yellow: 10, green: 10, blue: 10, purple: 10}
+# Ball radius [mm]: labs use 10, 11.5 and 12.5 mm balls, so none is fixed per colour here and the
+# detector measures each ball from the board's scale (a colour listed here, e.g. `red: 12.5`,
+# fixes that colour's radius instead); the default is what is used when nothing is measured.
+ball_radius_mm: {default: 10}
 
 # One bin per colour, off the printed sheet and reachable for a vertical drop. What bounds the
 # layout: J1 stays within +-90 deg, so every bin lies at base x > 0; the arm reaches 200 mm from

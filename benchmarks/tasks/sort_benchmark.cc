@@ -13,6 +13,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <vector>
@@ -105,6 +106,10 @@ SceneResult RunScene(const sim::Twin& twin, const motion::RobotModel& model, int
       return (p - arm.balls()[i].p_base).norm() < 20.0;
     });
     (reported ? r.skipped_with_reason : r.left_behind)++;
+    if (!reported && std::getenv("PICKPLACE_BENCH_VERBOSE")) {
+      fmt::print(stderr, "  left: ball {} ({}) from ({:.0f}, {:.0f}, {:.0f}) now at ({:.0f}, {:.0f}, {:.0f})\n", i, before.color, before.p_base.x(), before.p_base.y(), before.p_base.z(), arm.balls()[i].p_base.x(), arm.balls()[i].p_base.y(), arm.balls()[i].p_base.z());
+      for (const auto& e : arm.record().balls) if (e.ball == static_cast<int>(i)) fmt::print(stderr, "    {} at {:.1f} s: {}\n", sim::ToString(e.kind), e.t_s, e.where);
+    }
   }
   r.ok = r.collisions == 0 && r.limit_violations == 0 && r.left_behind == 0 &&
          s.termination == tasks::SortTermination::kBoardEmpty;

@@ -38,9 +38,11 @@ class ScopedGrasp {
 }  // namespace
 
 bool PickPlaceOptions::IsValid(std::string* why) const {
-  if (!(approach_height_mm > 0.0) || !(gripper_open_s > 0.0) || !(gripper_close_s > 0.0) ||
-      !(plan_budget_s > 0.0)) {
-    *why = "approach_height_mm, gripper_open_s, gripper_close_s and plan_budget_s must be > 0";
+  if (!(approach_height_mm > 0.0) || !(min_approach_height_mm > 0.0) || !(gripper_open_s > 0.0) ||
+      !(gripper_close_s > 0.0) || !(plan_budget_s > 0.0)) {
+    *why =
+        "approach_height_mm, min_approach_height_mm, gripper_open_s, gripper_close_s and "
+        "plan_budget_s must be > 0";
     return false;
   }
   if (!camera_clear_q.allFinite()) {
@@ -121,8 +123,28 @@ bool PickPlacePlanner::FreeMotion(const JointVector& q, const std::vector<JointV
 bool PickPlacePlanner::FindApproach(const JointVector& q, const Vector3d& p,
                                     const GraspState& free_grasp, const GraspState& descent_grasp,
                                     JointVector* q_above, LineResult* descent, std::string* why) {
+  // The usual height first; then lower ones, for targets near the base where the arm folded
+  // over a high approach pose meets itself.
+  const double high = options_.approach_height_mm;
+  const double low = std::min(options_.min_approach_height_mm, high);
+  std::string reasons;
+  for (const double height : {high, 0.5 * (high + low), low}) {
+    std::string why_here;
+    if (FindApproachAt(q, p, height, free_grasp, descent_grasp, q_above, descent, &why_here)) {
+      return true;
+    }
+    if (reasons.empty()) reasons = why_here;
+    if (height <= low) break;
+  }
+  *why = reasons;
+  return false;
+}
+
+bool PickPlacePlanner::FindApproachAt(const JointVector& q, const Vector3d& p, double height_mm,
+                                      const GraspState& free_grasp, const GraspState& descent_grasp,
+                                      JointVector* q_above, LineResult* descent, std::string* why) {
   const RobotModel& model = checker_->robot();
-  const Vector3d p_above = p + Vector3d(0.0, 0.0, options_.approach_height_mm);
+  const Vector3d p_above = p + Vector3d(0.0, 0.0, height_mm);
   const PositionGoals above = GoalsForPosition(model, p_above, q);
   if (above.status != PlanStatus::kSuccess) {
     *why = fmt::format("above the target: {} ({})", ToString(above.status), above.message);

@@ -606,7 +606,11 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
         const Eigen::Vector3d p_board = scene.base_T_board.inverse() * p;
         const bool inside = p_board.x() >= -s + r && p_board.x() <= board.InnerCols() * s - r &&
                             p_board.y() >= -s + r && p_board.y() <= board.InnerRows() * s - r;
-        if (inside && !OverlapsAny(scene.balls, p, r)) {
+        // The board's top rows run under the arm's base: no ball stands inside its column.
+        const bool in_column =
+            scene.arm &&
+            (p - scene.arm->column.a).head<2>().norm() < scene.arm->column.radius + r;
+        if (inside && !in_column && !OverlapsAny(scene.balls, p, r)) {
           on_board.push_back(static_cast<int>(scene.balls.size()));
           scene.balls.push_back({color, r, p, false, shade});
           break;

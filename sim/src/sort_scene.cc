@@ -8,7 +8,8 @@
 namespace pickplace::sim {
 
 BallSceneOptions SortSceneOptions(int balls) {
-  BallSceneOptions o;
+  // The lab's variety: real balls' colours and sizes, warm to bluish light, distractors.
+  BallSceneOptions o = BallSceneOptions::LabVariety();
   o.balls = balls;
   o.off_board_fraction = 0.15;
   o.touching_fraction = 0.25;

@@ -24,7 +24,9 @@ namespace {
 using Eigen::Vector3d;
 using motion::JointVector;
 
-constexpr const char* kUnknownColor = "unknown";
+constexpr const char* kUnknownColorName = "unknown";
+// The deepest the arm may press into a ball on the board [mm] (SortOptions::ball_clearance_mm).
+constexpr double kMaxBallPushMm = 5.0;
 
 // A ball seen in one photo, on the board.
 struct Seen {
@@ -65,8 +67,11 @@ bool SortOptions::IsValid(std::string* why) const {
   if (!(drop_height_mm >= 0.0 && std::isfinite(drop_height_mm))) {
     return fail(fmt::format("drop_height_mm must be >= 0, got {}", drop_height_mm));
   }
-  if (!(ball_clearance_mm >= 0.0 && std::isfinite(ball_clearance_mm))) {
-    return fail(fmt::format("ball_clearance_mm must be >= 0, got {}", ball_clearance_mm));
+  if (!(ball_clearance_mm >= -kMaxBallPushMm && std::isfinite(ball_clearance_mm))) {
+    return fail(
+        fmt::format("ball_clearance_mm must be >= -{} (a push deeper than that moves a "
+                    "ball too far), got {}",
+                    kMaxBallPushMm, ball_clearance_mm));
   }
   std::string inner;
   if (!pick_place.IsValid(&inner)) return fail("pick_place: " + inner);
@@ -258,8 +263,17 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     seen.clear();
     for (const vision::DetectedBall& b : detected.balls) {
       if (b.region != vision::BallRegion::kOnBoard) continue;
-      const std::string color = colors_[b.color].name;
-      const double radius = cell_.BallRadius(color);
+      const std::string color = colors_.Name(b.color);
+      // The radius for the height compensation and the grasp: the colours file's fixed one, the
+      // cell's for the colour, else the measured one, else the cell's default.
+      double radius = cell_.default_ball_radius_mm;
+      if (b.radius_fixed) {
+        radius = b.radius_mm;
+      } else if (cell_.ball_radius_mm.count(color) != 0) {
+        radius = cell_.ball_radius_mm.at(color);
+      } else if (b.radius_mm > 0.0) {
+        radius = b.radius_mm;
+      }
       const calib::BallLocation at = localizer.Locate(b.center_px, radius);
       if (!at.ok()) continue;
       seen.push_back({color, at.p_base, radius, -1});
@@ -367,6 +381,10 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
           best = (p - b.detected_base).norm();
           b.true_base = p;
         }
+      }
+      if (b.color == kUnknownColorName) {
+        b.outcome = BallOutcome::kSkipped;
+        b.reason = "unknown colour: left on the board";
       }
       summary.balls.push_back(b);
       known_of_seen[i] = b.id;

@@ -27,8 +27,11 @@
 namespace pickplace::motion {
 
 struct PickPlaceOptions {
-  // The vertical approach starts this far above the grasp or drop point [mm].
+  // The vertical approach starts this far above the grasp or drop point [mm] ...
   double approach_height_mm = 40.0;
+  // ... or, where no approach from there is valid (near the base the arm folds over a high
+  // approach pose into itself), as low as this [mm].
+  double min_approach_height_mm = 15.0;
   // Time the gripper needs to open or close; the arm holds still meanwhile [s].
   double gripper_open_s = 0.4;
   double gripper_close_s = 0.6;
@@ -105,6 +108,10 @@ class PickPlacePlanner {
   bool FindApproach(const JointVector& q, const Eigen::Vector3d& p, const GraspState& free_grasp,
                     const GraspState& descent_grasp, JointVector* q_above, LineResult* descent,
                     std::string* why);
+  // The same from one approach height [mm].
+  bool FindApproachAt(const JointVector& q, const Eigen::Vector3d& p, double height_mm,
+                      const GraspState& free_grasp, const GraspState& descent_grasp,
+                      JointVector* q_above, LineResult* descent, std::string* why);
   MotionStep GripperStep(const std::string& label, int command, double duration_s,
                          const JointVector& q) const;
 

@@ -21,8 +21,10 @@ namespace pickplace::sim {
 // Most balls that a sorting scene may hold (every one must fit on the board).
 inline constexpr int kMaxSortBalls = 40;
 
-// The options of a sorting scene of `balls` balls: a share already off the board, a quarter of
-// the rest touching another, light 60-140 %, the gripper away.
+// The options of a sorting scene of `balls` balls: the lab's variety (BallSceneOptions::
+// LabVariety: the real balls' colours and 10-12.5 mm sizes, warm to bluish light, distractors), a
+// share already off the board, a quarter of the rest touching another, light 60-140 %, the
+// gripper away.
 BallSceneOptions SortSceneOptions(int balls);
 
 // A seeded random sorting scene; throws pickplace::Error when `balls` is outside 1..kMaxSortBalls.

@@ -42,11 +42,12 @@ struct SortOptions {
   int max_photos = 200;
   // The ball's bottom is this far above its bin's rim when it is released [mm].
   double drop_height_mm = 15.0;
-  // The arm keeps this from the balls on the board, less than the robot file's clearance from
-  // the cell: a ball brushed by the gripper is not a collision, and touching balls would
-  // otherwise block each other's picks [mm]. The balls enter the planner's world smaller by the
-  // difference.
-  double ball_clearance_mm = 0.5;
+  // The arm keeps this from the balls on the board, instead of the robot file's clearance from
+  // the cell [mm]; negative: it may press into a neighbour by that much. A ball is light and
+  // rolls aside (the next photo locates it again); with the cell's clearance the gripper housing
+  // (58 mm across, its underside 11 mm above the held ball's centre) would keep any two touching
+  // balls from ever being picked. The balls enter the planner's world smaller by the difference.
+  double ball_clearance_mm = -2.0;
   // Pick and place motions: approach height, gripper times, the camera-clear pose, planning.
   motion::PickPlaceOptions pick_place;
 
