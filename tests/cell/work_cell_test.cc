@@ -98,7 +98,8 @@ TEST(WorkCellTest, BadFilesNameTheFieldAndValue) {
                "version: 1\nradial_correction: {center_px: [400, 300], max_radius_px: 500, "
                "coefficients_px: [0.1, 0.2, 0.1, 0.0]}",
                "radial_correction");
-  expect_error("red: 10,", "red: 0,", "ball_radius_mm.red");
+  expect_error("{default: 10}", "{default: 10, red: 0}", "ball_radius_mm.red");
+  expect_error("{default: 10}", "{default: .nan}", "ball_radius_mm.default");
 }
 
 TEST(WorkCellTest, CameraCanBeInlineOrNextToTheFile) {
