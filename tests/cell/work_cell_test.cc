@@ -139,7 +139,8 @@ TEST(WorkCellTest, BadFilesNameTheFieldAndValue) {
                "version: 1\nradial_correction: {center_px: [400, 300], max_radius_px: 500, "
                "coefficients_px: [0.1, 0.2, 0.1, 0.0]}",
                "radial_correction");
-  expect_error("red: 10,", "red: 0,", "ball_radius_mm.red");
+  expect_error("{default: 10}", "{default: 10, red: 0}", "ball_radius_mm.red");
+  expect_error("{default: 10}", "{default: .nan}", "ball_radius_mm.default");
   expect_error("origin_square: [4, 4]", "origin_square: [8, 4]", "tictactoe.origin_square [8, 4]");
   expect_error("origin_square: [4, 4]", "origin_square: [4.5, 4]", "tictactoe.origin_square");
   expect_error("cell_squares: 1", "cell_squares: 0", "tictactoe.cell_squares");
