@@ -7,5 +7,6 @@ pickplace_add_library(NAME vision
     src/board_region.cc
     src/color_classes.cc
     src/frame_source.cc
+    src/color_learning.cc
   DEPS pickplace::calib pickplace::core ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt opencv_videoio)
