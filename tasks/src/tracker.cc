@@ -44,6 +44,10 @@ constexpr double kAtRestRadS = 1e-9;
 constexpr double kReadyToleranceRad = 0.0087266462599716478;  // 0.5 deg
 // The shortest share of a ball's outline the tracker's detector accepts.
 constexpr double kTrackingMinOutlineFraction = 0.2;
+// The tracking filter's detection noise [mm] and acceleration density [mm^2/s^3]
+// (TrackOptions::filter says why).
+constexpr double kTrackingMeasurementSigmaMm = 0.5;
+constexpr double kTrackingAccelerationPsd = 5000.0;
 // The arm's bodies the ball is checked against.
 constexpr motion::ArmBody kMovingBodies[] = {motion::ArmBody::kUpperArm, motion::ArmBody::kForearm,
                                              motion::ArmBody::kGripper};
@@ -137,6 +141,13 @@ double Horizontal(const Vector3d& a, const Vector3d& b) { return (a - b).head<2>
 vision::BallDetectorOptions TrackingDetectorOptions() {
   vision::BallDetectorOptions o;
   o.min_outline_fraction = kTrackingMinOutlineFraction;
+  return o;
+}
+
+BallFilterOptions TrackingFilterOptions() {
+  BallFilterOptions o;
+  o.measurement_sigma_mm = kTrackingMeasurementSigmaMm;
+  o.acceleration_psd = kTrackingAccelerationPsd;
   return o;
 }
 
@@ -274,14 +285,22 @@ Tracker::Tracker(cell::WorkCell cell, motion::RobotModel model, vision::ColorCla
       options_(std::move(options)) {
   std::string why;
   if (!options_.IsValid(&why)) throw Error(why);
-  const double radius =
+  radius_mm_ =
       options_.color.empty() ? cell_.default_ball_radius_mm : cell_.BallRadius(options_.color);
-  ready_q_ = TrackReadyPose(model_, cell_, options_, radius);
   if (!options_.color.empty()) {
-    bool known = false;
-    for (const vision::ColorClass& c : colors_.classes()) known = known || c.name == options_.color;
-    if (!known) throw Error(fmt::format("track colour '{}' is not a colour class", options_.color));
+    const vision::ColorClass* tracked = nullptr;
+    for (const vision::ColorClass& c : colors_.classes()) {
+      if (c.name == options_.color) tracked = &c;
+    }
+    if (tracked == nullptr) {
+      throw Error(fmt::format("track colour '{}' is not a colour class", options_.color));
+    }
+    if (tracked->radius_mm) radius_mm_ = *tracked->radius_mm;
   }
+  // The gripper above the ball hides most of it, so its size cannot be measured from the arc
+  // that shows: the detector fits the known radius.
+  if (!options_.detector.fixed_radius_mm) options_.detector.fixed_radius_mm = radius_mm_;
+  ready_q_ = TrackReadyPose(model_, cell_, options_, radius_mm_);
 }
 
 Tracker::~Tracker() = default;
@@ -348,7 +367,7 @@ TrackSummary Tracker::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
                       : std::string("free-running"),
                   camera.Describe(), arm.transport().Describe()));
 
-  double ball_z = cell_.BallOnBoard(0.0, 0.0, cell_.default_ball_radius_mm).z();
+  double ball_z = cell_.BallOnBoard(0.0, 0.0, radius_mm_).z();
   double next_progress = kProgressPeriodS;
   bool reached = false;
 
@@ -367,9 +386,10 @@ TrackSummary Tracker::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     double best_score = -std::numeric_limits<double>::infinity();
     for (const vision::DetectedBall& b : found.balls) {
       if (b.region != vision::BallRegion::kOnBoard) continue;
-      const std::string& name = colors_.classes()[b.color].name;
-      if (!o.color.empty() && name != o.color) continue;
-      const calib::BallLocation loc = localizer.Locate(b.center_px, cell_.BallRadius(name));
+      // An unknown colour is clutter as often as a ball: only classified balls are tracked.
+      if (b.color == vision::kUnknownColor) continue;
+      if (!o.color.empty() && colors_.Name(b.color) != o.color) continue;
+      const calib::BallLocation loc = localizer.Locate(b.center_px, b.radius_mm);
       if (!loc.ok()) continue;
       // The one nearest the prediction once the filter has the ball; the most confident before.
       const double score = filter.initialised()
@@ -464,8 +484,7 @@ TrackSummary Tracker::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     if (row.true_base) {
       row.error_mm = Horizontal(row.ee_base, *row.true_base);
       const motion::PosedArm posed = bodies.Pose(q);
-      const double radius =
-          o.color.empty() ? cell_.default_ball_radius_mm : cell_.BallRadius(o.color);
+      const double radius = radius_mm_;
       double clearance = std::numeric_limits<double>::infinity();
       for (motion::ArmBody body : kMovingBodies) {
         clearance = std::min(

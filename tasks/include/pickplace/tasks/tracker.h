@@ -66,6 +66,9 @@ enum class FrameTiming {
 
 // The detector's options for tracking: the defaults with a shorter visible outline accepted.
 vision::BallDetectorOptions TrackingDetectorOptions();
+// The filter's options for tracking: the defaults trusting the detections more and letting the
+// ball change velocity faster (see TrackOptions::filter).
+BallFilterOptions TrackingFilterOptions();
 // The intercept's options for tracking: the defaults hovering kTrackingHoverHeightMm high.
 inline constexpr double kTrackingHoverHeightMm = 60.0;
 InterceptOptions TrackingInterceptOptions();
@@ -89,10 +92,14 @@ struct TrackOptions {
   Eigen::Vector2d ready_ball_base_mm = Eigen::Vector2d(90.0, 0.0);
   // The detector. The gripper hovering above the ball hides most of it from the overhead camera:
   // what shows is an arc of its outline, so the tracker accepts a shorter one than sorting does
-  // (the detector then finds the centre the visible arc agrees on, with the radius known).
+  // (the detector then finds the centre the visible arc agrees on, with the radius known: a
+  // fixed_radius_mm left unset becomes the tracked ball's radius).
   vision::BallDetectorOptions detector = TrackingDetectorOptions();
-  // The ball's filter: noise, gating.
-  BallFilterOptions filter;
+  // The ball's filter: noise, gating. The located ball scatters by 0.1-0.3 mm on the twin, and a
+  // ball that stops within a quarter of a second or rolls round a 25 mm circle at 50 mm/s
+  // outruns the default's constant-velocity prior by more than the 5 mm goal: the tracking
+  // default takes a 0.5 mm detection noise and a 5000 mm^2/s^3 acceleration density.
+  BallFilterOptions filter = TrackingFilterOptions();
   // Hover height, the share of the limits, the follow time (the seed's cubic uses the same
   // hover height and limit scale). The tracking default hovers higher than InterceptOptions':
   // under the lab camera, the gripper 30-35 mm above the ball's centre hides it completely once
@@ -190,6 +197,8 @@ class Tracker {
   const motion::JointVector& ready_q() const { return ready_q_; }
   const TrackOptions& options() const { return options_; }
   const cell::WorkCell& cell() const { return cell_; }
+  // The tracked ball's radius: its colour class's fixed one, else the cell's for the colour [mm].
+  double ball_radius_mm() const { return radius_mm_; }
 
  private:
   cell::WorkCell cell_;
@@ -197,6 +206,7 @@ class Tracker {
   vision::ColorClasses colors_;
   TrackOptions options_;
   motion::JointVector ready_q_ = motion::JointVector::Zero();
+  double radius_mm_ = 0.0;
 };
 
 // The arm's ready pose for `options`: the tool point hover_height_mm above a ball of `radius_mm`
