@@ -20,6 +20,8 @@ namespace {
 // fraction; more is reported as a disagreement.
 constexpr double kAgreementMm = 1e-3;
 constexpr double kAgreementFraction = 0.01;
+// A log row counts as from the reach on within this of reached_s (the log's rounding) [s].
+constexpr double kReachedSlackS = 1e-3;
 
 constexpr const char* kPointSeries[] = {"detected_mm", "filtered_mm", "predicted_mm", "ee_mm"};
 
@@ -122,7 +124,17 @@ Section BuildTrackingSection(const SectionInput& in) {
   }
   if (!log_json.is_null()) {
     const nlohmann::json log = LogData(JsonField(log_json, log_source));
-    const Stats e = Describe(Values(log["error_mm"]));
+    // The summary's RMS and max are over the frames from the reach on when it names the reach's
+    // frame (reached_s), else over every frame.
+    std::vector<double> errors = Values(log["error_mm"]);
+    if (!is_log && doc.Has("reached_s")) {
+      const double reached_s = doc["reached_s"].AsDouble();
+      const std::vector<double> t = Values(log["t_s"]);
+      for (size_t k = 0; k < errors.size() && k < t.size(); ++k) {
+        if (t[k] < reached_s - kReachedSlackS) errors[k] = std::nan("");
+      }
+    }
+    const Stats e = Describe(errors);
     const Stats c = Describe(Values(log["compute_ms"]));
     int detected = 0;
     for (const nlohmann::json& d : log["detected"]) detected += d.get<double>() != 0.0;

@@ -32,3 +32,12 @@ if(TARGET pickplace)
                    ${CMAKE_CURRENT_BINARY_DIR}/tictactoe_work)
   set_tests_properties(CommandLine.TicTacToe PROPERTIES LABELS cli TIMEOUT 120)
 endif()
+
+# Following a moving ball on the twin through the command line: the summary and log against each
+# other and the report, bad input.
+if(TARGET pickplace)
+  add_test(NAME CommandLine.Track
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/track_test.sh $<TARGET_FILE:pickplace>
+                   ${CMAKE_CURRENT_BINARY_DIR}/track_work)
+  set_tests_properties(CommandLine.Track PROPERTIES LABELS cli TIMEOUT 120)
+endif()
