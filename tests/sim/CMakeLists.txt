@@ -12,3 +12,4 @@ pickplace_add_test(NAME simulated_arm_test SOURCES simulated_arm_test.cc DEPS pi
 pickplace_add_test(NAME ball_drop_test SOURCES ball_drop_test.cc DEPS pickplace::sim)
 # The tracking scenario's moving ball and the driver's streaming session against the arm.
 pickplace_add_test(NAME moving_ball_test SOURCES moving_ball_test.cc DEPS pickplace::sim fmt::fmt)
+pickplace_add_test(NAME stream_session_test SOURCES stream_session_test.cc DEPS pickplace::sim)
