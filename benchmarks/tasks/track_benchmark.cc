@@ -61,8 +61,9 @@ struct RunResult {
 RunResult RunOne(const sim::Twin& twin, const motion::RobotModel& model,
                  const vision::ColorClasses& colors, tasks::TrackStrategy strategy,
                  sim::BallMotionKind motion, double speed_mm_s, double duration_s, uint64_t seed,
-                 int supersampling) {
+                 int supersampling, const tasks::BallFilterOptions& filter) {
   tasks::TrackOptions options;
+  options.filter = filter;
   options.strategy = strategy;
   options.duration_s = duration_s;
   options.color = kColor;
@@ -135,7 +136,10 @@ int Main(int argc, char** argv) {
   double duration_s = 2.0;
   int supersampling = 1;
   std::string motions = "line,circle,walk,stop-go";
+  std::string strategy_names = "intercept,seed-cubic";
   bool json = false;
+  tasks::BallFilterOptions filter = tasks::TrackOptions().filter;
+  std::vector<uint64_t> only_seeds;
   CLI::App app{"Following a moving ball over seeded twin runs, against the seed's approach"};
   app.add_option("--runs", runs, "Runs per motion type")->capture_default_str();
   app.add_option("--seed", seed, "First run's seed")->capture_default_str();
@@ -143,8 +147,18 @@ int Main(int argc, char** argv) {
   app.add_option("--duration-s", duration_s, "Each run's tracking time [s]")->capture_default_str();
   app.add_option("--motions", motions, "Comma-separated: line, circle, walk, stop-go")
       ->capture_default_str();
+  app.add_option("--strategies", strategy_names, "Comma-separated: intercept, seed-cubic")
+      ->capture_default_str();
   app.add_option("--supersampling", supersampling, "The twin camera's supersampling")
       ->capture_default_str();
+  app.add_option("--filter-psd", filter.acceleration_psd,
+                 "The ball filter's acceleration density [mm^2/s^3]")
+      ->capture_default_str();
+  app.add_option("--filter-sigma-mm", filter.measurement_sigma_mm,
+                 "The ball filter's detection noise [mm]")
+      ->capture_default_str();
+  app.add_option("--seeds", only_seeds, "Run these seeds only (instead of --runs from --seed)")
+      ->delimiter(',');
   app.add_flag("--json", json, "One JSON document on stdout");
   CLI11_PARSE(app, argc, argv);
   std::vector<sim::BallMotionKind> kinds;
@@ -156,6 +170,12 @@ int Main(int argc, char** argv) {
     }
     kinds.push_back(kind);
   }
+  if (!only_seeds.empty()) runs = static_cast<int>(only_seeds.size());
+  std::string why;
+  if (!filter.IsValid(&why)) {
+    fmt::print(stderr, "{}\n", why);
+    return 1;
+  }
   if (runs < 1 || !(speed_mm_s > 0.0) || !(duration_s > kGoalReachS) || supersampling < 1) {
     fmt::print(stderr, "--runs >= 1, --speed-mm-s > 0, --duration-s > 1, --supersampling >= 1\n");
     return 1;
@@ -165,8 +185,15 @@ int Main(int argc, char** argv) {
   const sim::Twin twin(cell::LoadWorkCell(""), model);
   const vision::ColorClasses colors = vision::LoadColorClasses("");
   const tasks::TrackOptions defaults;
-  const tasks::TrackStrategy strategies[] = {tasks::TrackStrategy::kIntercept,
-                                             tasks::TrackStrategy::kSeedCubic};
+  std::vector<tasks::TrackStrategy> strategies;
+  for (const std::string& name : Split(strategy_names)) {
+    tasks::TrackStrategy strategy;
+    if (!tasks::ParseTrackStrategy(name, &strategy)) {
+      fmt::print(stderr, "--strategies: '{}' is not intercept or seed-cubic\n", name);
+      return 1;
+    }
+    strategies.push_back(strategy);
+  }
   nlohmann::json result = {{"runs_per_motion", runs},
                            {"seed", seed},
                            {"speed_mm_s", speed_mm_s},
@@ -184,9 +211,9 @@ int Main(int argc, char** argv) {
       std::vector<double> reach_s, rms_mm, moving_mm, compute_ms;
       nlohmann::json failed = nlohmann::json::array();
       for (int k = 0; k < runs; ++k) {
-        const uint64_t s = seed + static_cast<uint64_t>(k);
-        const RunResult r =
-            RunOne(twin, model, colors, strategy, kind, speed_mm_s, duration_s, s, supersampling);
+        const uint64_t s = only_seeds.empty() ? seed + static_cast<uint64_t>(k) : only_seeds[k];
+        const RunResult r = RunOne(twin, model, colors, strategy, kind, speed_mm_s, duration_s, s,
+                                   supersampling, filter);
         ok += r.ok;
         reached += r.reached;
         collisions += r.collisions;
