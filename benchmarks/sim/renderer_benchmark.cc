@@ -1,4 +1,4 @@
-// Render time of the twin (issue 3's goal: an 800x600 image in <= 150 ms on one core with 4x4
+// Render time of the twin (goal: an 800x600 image in <= 150 ms on one core with 4x4
 // supersampling), the ground truth, and the full-supersampling reference.
 //   renderer_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>

@@ -19,7 +19,7 @@ namespace {
 // squares of the calibration views; the start is off by up to a pixel.
 constexpr int kSubPixHalfWindow = 5;
 constexpr double kStartOffsetPx = 1.0;
-constexpr double kCornerRmsGoalPx = 0.05;  // issue 3's goal on sharp renders
+constexpr double kCornerRmsGoalPx = 0.05;  // the goal on sharp renders
 constexpr int kViews = 8;
 // The lab lens's softness. With no blur at all cornerSubPix itself scatters by 0.043-0.062 px
 // RMS (its gradients alias on perfectly sharp edges): the render is then still exact (see

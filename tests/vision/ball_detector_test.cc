@@ -1,4 +1,4 @@
-// The ball detector on the digital twin's images, against exact truth: each case of issue 5
+// The ball detector on the digital twin's images, against exact truth: each hard case
 // (lighting, tint, touching balls of one and of different colours, the gripper hiding part of a
 // ball, balls off the board), seeded random scenes, and bad input.
 #include "pickplace/vision/ball_detector.h"

@@ -1,5 +1,5 @@
 // The lens a synthetic dataset was rendered with: a camera model plus an optional smooth radial
-// residual that no fitted model of the same family can express exactly (issue 6 needs a residual
+// residual that no fitted model of the same family can express exactly (the learned radial correction needs a residual
 // to exist). The residual displaces each pixel radially about `center_px`:
 //   r' = r + amplitude_px * sin(2 pi r / period_px),
 // where r is the distance of the model's pixel from the centre. It is zero at the centre and

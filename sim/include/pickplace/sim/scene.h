@@ -20,7 +20,7 @@ struct Ball {
   std::string color;                                 // colour class, e.g. "red"
   double radius_mm = 10.0;                           // [mm]
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  // centre in the base frame [mm]
-  bool in_gripper = false;                           // held by the gripper (sequence for issue 6)
+  bool in_gripper = false;                           // held by the gripper
   // Its surface colour when not the appearance's colour for `color` (another shade of the
   // class, Appearance::ball_variants), linear RGB reflectance.
   std::optional<Eigen::Vector3d> reflectance_rgb = std::nullopt;
