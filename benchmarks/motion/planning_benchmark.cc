@@ -10,7 +10,9 @@
 // with 50 ms as the path-length reference, the NLopt optimiser alone and the default OMPL + NLopt
 // combination, and the smoothness of cubic, quintic, spline and NLopt-smoothed trajectories on the
 // same paths. Then carrying motions (a ball held) on the same worlds, with and without roadmaps
-// built holding the ball.
+// built holding the ball. With --lazyprm also OMPL's LazyPRM and LazyPRMstar on the coarse
+// roadmap's graph (and LazyPRMstar on none) against ours with the coarse roadmap alone. The
+// sorter's moves (BM_SortMoves) time whole picks and places.
 //
 //   planning_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //   planning_benchmark --benchmark_filter=none --queries=1000      # the study only
@@ -18,13 +20,20 @@
 //   planning_benchmark --benchmark_filter=none --ours_only         # ours only
 //   planning_benchmark --benchmark_filter=none --no_nlopt          # with RRT*, without NLopt
 //   planning_benchmark --benchmark_filter=none --no_roadmap        # ours without the roadmaps
+//   planning_benchmark --benchmark_filter=none --lazyprm           # + OMPL's lazy roadmaps
+//   planning_benchmark --benchmark_filter=none --cpu_budget        # budgets in thread CPU time
 //
 // Google Benchmark times one query per iteration, cycling through the workload; the study that
 // follows times every query once and prints medians and the 99th percentile.
 #include <benchmark/benchmark.h>
+#include <ompl/base/PlannerData.h>
 #include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/base/goals/GoalStates.h>
+#include <ompl/base/objectives/PathLengthOptimizationObjective.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
+#include <ompl/geometric/planners/prm/LazyPRM.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 
@@ -38,10 +47,12 @@
 #include <variant>
 #include <vector>
 
+#include "pickplace/cell/work_cell.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/motion/motion_plan.h"
 #include "pickplace/motion/nlopt_planner.h"
 #include "pickplace/motion/ompl_planner.h"
+#include "pickplace/motion/pick_place.h"
 #include "pickplace/motion/roadmap.h"
 #include "pickplace/motion/smooth_planner.h"
 #include "pickplace/motion/trajectory_generation.h"
@@ -71,6 +82,12 @@ bool g_ours_only = false;
 bool g_no_nlopt = false;
 // --no_roadmap: ours without the lab cell's roadmaps (direct, detours, then trees).
 bool g_no_roadmap = false;
+// --lazyprm: also OMPL's LazyPRM and LazyPRMstar on the coarse roadmap's graph, and ours with the
+// coarse roadmap alone (the same roadmap size), on the same queries.
+bool g_lazyprm = false;
+// --cpu_budget: the study's budgets count this thread's CPU time instead of the wall clock (on a
+// machine shared with other jobs the wall clock counts the time the thread waited for a core).
+bool g_cpu_budget = false;
 
 // The lab cell's roadmaps, coarse and fine (OmplPlanner::set_roadmaps), built once per process
 // (their build time is set-up, reported by the study); empty with --no_roadmap.
@@ -100,6 +117,19 @@ std::vector<std::shared_ptr<const Roadmap>> LabRoadmaps(
   static const std::vector<std::shared_ptr<const Roadmap>> roadmaps = BuildLabRoadmaps(0.0, &built);
   if (summaries != nullptr) *summaries = built;
   if (g_no_roadmap) return {};
+  return roadmaps;
+}
+
+// The lab's balls (config/colors.yaml radius_mm) [mm].
+constexpr double kCarriedBallRadius = 10.0;
+
+// The lab cell's roadmaps built holding a ball (for carrying motions), once per process.
+const std::vector<std::shared_ptr<const Roadmap>>& HeldBallRoadmaps(
+    std::vector<RoadmapSummary>* summaries = nullptr) {
+  static std::vector<RoadmapSummary> built;
+  static const std::vector<std::shared_ptr<const Roadmap>> roadmaps =
+      BuildLabRoadmaps(kCarriedBallRadius, &built);
+  if (summaries != nullptr) *summaries = built;
   return roadmaps;
 }
 
@@ -133,7 +163,8 @@ struct OmplDefault {
   }
 
   // Plans and simplifies; the path (empty on failure).
-  std::vector<JointVector> Solve(const JointVector& a, const JointVector& b, double budget) {
+  std::vector<JointVector> Solve(const JointVector& a, const JointVector& b,
+                                 const Termination& termination) {
     setup->clear();
     ob::ScopedState<> start(setup->getStateSpace()), goal(setup->getStateSpace());
     for (int i = 0; i < kNumJoints; ++i) {
@@ -142,7 +173,8 @@ struct OmplDefault {
     }
     setup->setStartAndGoalStates(start, goal);
     // A non-threaded deadline (solve(double) would start a thread for >= 1 s budgets).
-    const ob::PlannerStatus status = setup->solve(ob::timedPlannerTerminationCondition(budget));
+    const ob::PlannerStatus status =
+        setup->solve(ob::PlannerTerminationCondition([&termination] { return termination(); }));
     std::vector<JointVector> path;
     if (status != ob::PlannerStatus::EXACT_SOLUTION) return path;
     setup->simplifySolution();
@@ -184,7 +216,7 @@ void BM_PlanSimplify_OmplDefault(benchmark::State& state) {
   for (auto _ : state) {
     const size_t k = i++ % queries.size();
     const std::vector<JointVector> path =
-        setups[k]->Solve(queries[k].start, queries[k].goal, kPlanBudget);
+        setups[k]->Solve(queries[k].start, queries[k].goal, Termination(kPlanBudget));
     solved += !path.empty();
     ++n;
     benchmark::DoNotOptimize(path);
@@ -192,6 +224,61 @@ void BM_PlanSimplify_OmplDefault(benchmark::State& state) {
   state.counters["success_rate"] = double(solved) / double(n);
 }
 BENCHMARK(BM_PlanSimplify_OmplDefault)->Unit(benchmark::kMicrosecond);
+
+// ---- The sorter's moves ----
+
+// Ball bottom above a bin's rim at release [mm], as in the pick and place tests.
+constexpr double kDropHeight = 20.0;
+constexpr int kSortedBalls = 6;  // one per lab bin
+
+// Sorting six balls from the board's middle rows into the six bins, a pick and a place per ball
+// (PickPlacePlanner: free motions planned, vertical ones along tool-point lines, all timed and
+// checked), from a fresh world each iteration. Arg 0: the OMPL planner with the lab cell's
+// roadmaps (empty-handed and holding a ball); 1: the same followed by NLopt smoothing
+// (SmoothPlanner, pick_place.h's example). `per_ball`: one pick and one place.
+void BM_SortMoves(benchmark::State& state) {
+  const cell::WorkCell& lab = testing::LabCell();
+  std::vector<std::shared_ptr<const Roadmap>> roadmaps = LabRoadmaps();
+  for (const auto& map : HeldBallRoadmaps()) roadmaps.push_back(map);
+  int sorted = 0, tried = 0;
+  for (auto _ : state) {
+    CollisionWorld world = testing::LabWorld();
+    std::vector<int> balls;
+    for (int i = 0; i < kSortedBalls; ++i) {
+      const Eigen::Vector3d p =
+          lab.BallOnBoard(25.0 + 50.0 * (i % 4), 75.0 + 50.0 * (i / 4), kCarriedBallRadius);
+      balls.push_back(world.AddBall("ball " + std::to_string(i), p, kCarriedBallRadius));
+    }
+    auto checker = std::make_shared<CollisionChecker>(Rbe3001Model(), std::move(world));
+    std::unique_ptr<Planner> planner;
+    if (state.range(0) == 0) {
+      auto ompl = std::make_unique<OmplPlanner>();
+      ompl->set_roadmaps(roadmaps);
+      planner = std::move(ompl);
+    } else {
+      auto smooth = std::make_unique<SmoothPlanner>();
+      smooth->set_roadmaps(roadmaps);
+      planner = std::move(smooth);
+    }
+    PickPlacePlanner primitives(checker, std::move(planner));
+    JointVector q = primitives.options().camera_clear_q;
+    for (int i = 0; i < kSortedBalls; ++i) {
+      ++tried;
+      const PrimitiveResult pick = primitives.Pick(q, balls[i], kCarriedBallRadius);
+      if (!pick.ok()) continue;
+      const PrimitiveResult place =
+          primitives.Place(pick.program.final_q,
+                           cell::BinDropPoint(lab, lab.bins[i], kCarriedBallRadius, kDropHeight));
+      if (!place.ok()) break;  // the ball is still held: the next pick would throw
+      ++sorted;
+      q = place.program.final_q;
+    }
+  }
+  state.counters["per_ball"] = benchmark::Counter(
+      kSortedBalls, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["sorted"] = static_cast<double>(sorted) / std::max(tried, 1);
+}
+BENCHMARK(BM_SortMoves)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // ---- Distance queries: FCL against this library's primitives (CollisionOptions::backend) ----
 
@@ -353,21 +440,172 @@ struct Timer {
   }
 };
 
+// A planning budget of `budget_s`: wall clock, or with --cpu_budget this thread's CPU time.
+Termination Budget(double budget_s) {
+  if (!g_cpu_budget) return Termination(budget_s);
+  // The wall-clock bound only guards against a thread that never gets a core.
+  constexpr double kWallGuard = 100.0;
+  const double cpu0 = ThreadCpuSeconds();
+  return Termination(budget_s * kWallGuard,
+                     [cpu0, budget_s] { return ThreadCpuSeconds() - cpu0 >= budget_s; });
+}
+
+// The elapsed time that counts against a budget [us]: wall or CPU (--cpu_budget).
+double BudgetTimeUs(const std::vector<double>& us, const std::vector<double>& cpu_us) {
+  return g_cpu_budget ? cpu_us.back() : us.back();
+}
+
 struct Latencies {
   std::vector<double> us, cpu_us;
-  int solved = 0;
+  int solved = 0;  // successes within the budget
   int total = 0;
   void Add(const Timer& t) {
     us.push_back(t.wall.ElapsedSeconds() * 1e6);
     cpu_us.push_back((ThreadCpuSeconds() - t.cpu0) * 1e6);
   }
+  // Counts one query: a success counts only when it came within `budget_s` (a path found after
+  // the budget, e.g. by a simplification that overran it, is a failure).
+  bool Count(bool ok, double budget_s) {
+    ++total;
+    const bool in_time = ok && BudgetTimeUs(us, cpu_us) <= budget_s * 1e6;
+    solved += in_time;
+    return in_time;
+  }
   void Print(const char* name) const {
     std::printf(
-        "  %-34s median %8.1f us (cpu %8.1f)   p99 %9.1f us (cpu %9.1f)   success %6.2f %% "
-        "(%d / %d)\n",
+        "  %-34s median %8.1f us (cpu %8.1f)   p99 %9.1f us (cpu %9.1f)   p99.9 %9.1f us (cpu "
+        "%9.1f)   success %6.2f %% (%d / %d)\n",
         name, Median(us), Median(cpu_us), Percentile(us, 0.99), Percentile(cpu_us, 0.99),
-        100.0 * solved / std::max(total, 1), solved, total);
+        Percentile(us, 0.999), Percentile(cpu_us, 0.999), 100.0 * solved / std::max(total, 1),
+        solved, total);
   }
+};
+
+// OMPL's lazy roadmap planners on our coarse roadmap's graph (its nodes and edges as PlannerData;
+// the same roadmap size), or on none (LazyPRM grows its own for the query), with our checker as
+// state validity checker and continuous motion validator, so that what they certify is what ours
+// does: the straight segment first, then LazyPRM or LazyPRMstar, its path simplified
+// (reduceVertices, shortcutPath), and where it finds none our planner without roadmaps (detours,
+// RRTConnect) in what is left of the budget.
+class LazyPrmPeer {
+ public:
+  // LazyPRM keeps sampling until the termination condition when the roadmap holds no path (it
+  // has no failure of its own): after this many new milestones the peer moves on.
+  static constexpr unsigned kMaxNewMilestones = 200;
+
+  LazyPrmPeer(const std::shared_ptr<const CollisionChecker>& checker, const Roadmap* roadmap,
+              bool star)
+      : checker_(checker) {
+    const RobotModel& model = checker->robot();
+    auto space = std::make_shared<ob::RealVectorStateSpace>(kNumJoints);
+    ob::RealVectorBounds bounds(kNumJoints);
+    for (int i = 0; i < kNumJoints; ++i) {
+      bounds.setLow(i, model.joint(i).min);
+      bounds.setHigh(i, model.joint(i).max);
+    }
+    space->setBounds(bounds);
+    si_ = std::make_shared<ob::SpaceInformation>(space);
+    const CollisionChecker* c = checker.get();
+    si_->setStateValidityChecker([c](const ob::State* s) { return c->IsValid(Joints(s)); });
+    si_->setMotionValidator(std::make_shared<Motion>(si_, c));
+    si_->setup();
+    if (roadmap == nullptr) {
+      prm_ = std::make_shared<og::LazyPRM>(si_, star);
+    } else {
+      // PlannerData tells vertices apart by their state pointers: one state each, freed once
+      // LazyPRM has cloned them.
+      ob::PlannerData data(si_);
+      std::vector<ob::State*> states;
+      for (int i = 0; i < roadmap->num_nodes(); ++i) {
+        states.push_back(si_->allocState());
+        auto* v = states.back()->as<ob::RealVectorStateSpace::StateType>();
+        for (int j = 0; j < kNumJoints; ++j) v->values[j] = roadmap->node(i)[j];
+        data.addVertex(ob::PlannerDataVertex(states.back()));
+      }
+      for (int e = 0; e < roadmap->num_edges(); ++e) {
+        const Roadmap::Edge& edge = roadmap->edge(e);
+        data.addEdge(edge.a, edge.b, ob::PlannerDataEdge(), ob::Cost(edge.length));
+      }
+      prm_ = std::make_shared<og::LazyPRM>(data, star);
+      for (ob::State* state : states) si_->freeState(state);
+    }
+    simplifier_ = std::make_shared<og::PathSimplifier>(si_);
+    fallback_options_.try_roadmap = false;
+    fallback_ = std::make_unique<OmplPlanner>(fallback_options_);
+    fallback_->Setup(checker);
+  }
+
+  // The path (empty on failure) and how it was found: "direct", "lazy roadmap" or the fallback's.
+  std::vector<JointVector> Solve(const JointVector& a, const JointVector& b,
+                                 const Termination& termination, std::string* how) {
+    if (checker_->IsMotionValid(a, b)) {
+      *how = "direct";
+      return {a, b};
+    }
+    auto pdef = std::make_shared<ob::ProblemDefinition>(si_);
+    ob::ScopedState<> start(si_->getStateSpace()), goal(si_->getStateSpace());
+    for (int i = 0; i < kNumJoints; ++i) {
+      start[i] = a[i];
+      goal[i] = b[i];
+    }
+    pdef->setStartAndGoalStates(start, goal);
+    auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si_);
+    objective->setCostThreshold(ob::Cost(std::numeric_limits<double>::infinity()));
+    pdef->setOptimizationObjective(objective);
+    prm_->setProblemDefinition(pdef);
+    prm_->setup();
+    const unsigned long cap = prm_->milestoneCount() + kMaxNewMilestones;
+    const ob::PlannerStatus status = prm_->solve(ob::PlannerTerminationCondition(
+        [&] { return termination() || prm_->milestoneCount() > cap; }));
+    if (status == ob::PlannerStatus::EXACT_SOLUTION) {
+      og::PathGeometric& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
+      simplifier_->reduceVertices(path);
+      simplifier_->shortcutPath(path);
+      std::vector<JointVector> out;
+      for (size_t i = 0; i < path.getStateCount(); ++i) out.push_back(Joints(path.getState(i)));
+      *how = "lazy roadmap";
+      return out;
+    }
+    const PlanResult r = fallback_->Solve({a, {b}, {}}, termination);
+    *how = r.ok() ? (r.message.empty() ? "sampling" : r.message) : "failed";
+    return r.ok() ? r.path : std::vector<JointVector>();
+  }
+
+ private:
+  static JointVector Joints(const ob::State* s) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>();
+    return JointVector(v->values[0], v->values[1], v->values[2]);
+  }
+  class Motion : public ob::MotionValidator {
+   public:
+    Motion(const ob::SpaceInformationPtr& si, const CollisionChecker* c)
+        : ob::MotionValidator(si), c_(c) {}
+    bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+      return c_->IsMotionValid(Joints(s1), Joints(s2));
+    }
+    bool checkMotion(const ob::State* s1, const ob::State* s2,
+                     std::pair<ob::State*, double>& last_valid) const override {
+      double s = 0.0;
+      const bool ok = c_->IsMotionValid(Joints(s1), Joints(s2), &s);
+      last_valid.second = s;
+      if (!ok && last_valid.first != nullptr) {
+        const JointVector q = Joints(s1) + s * (Joints(s2) - Joints(s1));
+        auto* out = last_valid.first->as<ob::RealVectorStateSpace::StateType>();
+        for (int i = 0; i < kNumJoints; ++i) out->values[i] = q[i];
+      }
+      return ok;
+    }
+
+   private:
+    const CollisionChecker* c_;
+  };
+
+  std::shared_ptr<const CollisionChecker> checker_;
+  ob::SpaceInformationPtr si_;
+  std::shared_ptr<og::LazyPRM> prm_;
+  std::shared_ptr<og::PathSimplifier> simplifier_;
+  OmplPlannerOptions fallback_options_;
+  std::unique_ptr<OmplPlanner> fallback_;
 };
 
 void RunStudy() {
@@ -383,9 +621,9 @@ void RunStudy() {
   }
   std::printf(
       "Planning study: %zu random feasible queries in the lab cell, 0..%d extra "
-      "obstacles (seed %llu), budget %.0f ms\n",
+      "obstacles (seed %llu), budget %.0f ms of %s time\n",
       queries.size(), kMaxExtraObstacles, static_cast<unsigned long long>(kPlanningSeed),
-      kPlanBudget * 1e3);
+      kPlanBudget * 1e3, g_cpu_budget ? "thread CPU" : "wall-clock");
 
   Latencies ours, ootb, nlopt_alone, both;
   std::map<std::string, Latencies> by_method;
@@ -399,6 +637,32 @@ void RunStudy() {
   };
   Smooth cubic, quintic, spline, smoothed;
   int smoothed_ok = 0, smoothing_tried = 0;
+  // --lazyprm: the peers on the coarse roadmap alone; their lengths for the RRT* ratios.
+  struct Peer {
+    const char* name;
+    Latencies all, setup;
+    std::map<std::string, Latencies> by_method;
+    std::map<std::string, std::vector<double>> ratio_by_method;
+    std::vector<double> ratio;
+    double length = 0.0;  // this query's path length (0: none)
+    std::string how;      // and how it was found
+  };
+  std::vector<Peer> peers;
+  if (g_lazyprm && !roadmaps.empty()) {
+    for (const char* name :
+         {"ours, coarse roadmap only", "OMPL LazyPRM, coarse roadmap",
+          "OMPL LazyPRMstar, coarse roadmap", "OMPL LazyPRMstar, no prebuilt roadmap"}) {
+      peers.push_back(Peer{name, {}, {}, {}, {}, {}, 0.0, ""});
+    }
+  }
+  const auto record = [](std::map<std::string, Latencies>* by, const Latencies& all,
+                         const std::string& how, bool ok) {
+    Latencies& l = (*by)[ok ? how : "failed"];
+    l.us.push_back(all.us.back());
+    l.cpu_us.push_back(all.cpu_us.back());
+    ++l.total;
+    l.solved += ok;
+  };
 
   for (size_t i = 0; i < queries.size(); ++i) {
     const PlanningQuery& q = queries[i];
@@ -408,33 +672,52 @@ void RunStudy() {
     planner.set_roadmaps(roadmaps);
     planner.Setup(q.checker);
     Timer clock;
-    const PlanResult r = planner.Solve(request, Termination(kPlanBudget));
+    const PlanResult r = planner.Solve(request, Budget(kPlanBudget));
     ours.Add(clock);
-    ++ours.total;
-    // Per way of solving: "direct", a detour's name, "roadmap", or the sampling planner's.
-    Latencies& by = by_method[r.ok() ? (r.message.empty() ? "sampling" : r.message) : "failed"];
-    by.us.push_back(ours.us.back());
-    by.cpu_us.push_back(ours.cpu_us.back());
-    ++by.total;
-    by.solved += r.ok();
     // "Success within 10 ms": a path found after the budget (the simplification that follows the
     // trees can overrun it) counts as a failure in the overall rate.
-    const bool in_time = ours.us.back() <= kPlanBudget * 1e6;
+    const bool in_time = ours.Count(r.ok(), kPlanBudget);
     ours_late += r.ok() && !in_time;
+    // Per way of solving: "direct", a detour's name, "roadmap", or the sampling planner's.
+    record(&by_method, ours, r.message.empty() ? "sampling" : r.message, r.ok());
     if (r.ok()) {
-      ours.solved += in_time;
       ours_length.push_back(r.length);
       direct += r.path.size() == 2;
+    }
+    for (size_t k = 0; k < peers.size(); ++k) {
+      Peer& peer = peers[k];
+      std::vector<JointVector> path;
+      if (k == 0) {
+        OmplPlanner coarse;
+        coarse.set_roadmaps({roadmaps.front()});
+        clock.Restart();
+        coarse.Setup(q.checker);
+        peer.setup.Add(clock);
+        clock.Restart();
+        const PlanResult c = coarse.Solve(request, Budget(kPlanBudget));
+        peer.all.Add(clock);
+        peer.how = c.message.empty() ? "sampling" : c.message;
+        path = c.path;
+      } else {
+        clock.Restart();
+        LazyPrmPeer lazy(q.checker, k == 3 ? nullptr : roadmaps.front().get(), /*star=*/k >= 2);
+        peer.setup.Add(clock);
+        clock.Restart();
+        path = lazy.Solve(q.start, q.goal, Budget(kPlanBudget), &peer.how);
+        peer.all.Add(clock);
+      }
+      peer.all.Count(!path.empty(), kPlanBudget);
+      record(&peer.by_method, peer.all, peer.how, !path.empty());
+      peer.length = path.empty() ? 0.0 : PathLength(path);
     }
     if (g_ours_only) continue;
     OmplDefault baseline(q.checker);
     clock.Restart();
-    const std::vector<JointVector> path = baseline.Solve(q.start, q.goal, kPlanBudget);
+    const std::vector<JointVector> path = baseline.Solve(q.start, q.goal, Budget(kPlanBudget));
     ootb.Add(clock);
-    ++ootb.total;
-    ootb_late += !path.empty() && ootb.us.back() > kPlanBudget * 1e6;
+    const bool ootb_in_time = ootb.Count(!path.empty(), kPlanBudget);
+    ootb_late += !path.empty() && !ootb_in_time;
     if (!path.empty()) {
-      ootb.solved += ootb.us.back() <= kPlanBudget * 1e6;
       ootb_length.push_back(PathLength(path));
       // Does the default discrete check let a collision through between its states?
       for (size_t k = 1; k < path.size(); ++k) {
@@ -455,7 +738,13 @@ void RunStudy() {
       star.simplification = Simplification::kNone;
       OmplPlanner reference(star);
       reference.Setup(q.checker);
-      const PlanResult ref = reference.Solve(request, Termination(kRrtStarBudget));
+      const PlanResult ref = reference.Solve(request, Budget(kRrtStarBudget));
+      for (Peer& peer : peers) {
+        if (ref.ok() && peer.length > 0.0) {
+          peer.ratio.push_back(peer.length / ref.length);
+          peer.ratio_by_method[peer.how].push_back(peer.length / ref.length);
+        }
+      }
       if (ref.ok()) {
         ++reference_count;
         ratio_vs_rrtstar.push_back(r.length / ref.length);
@@ -469,7 +758,7 @@ void RunStudy() {
     NloptPlanner optimiser;
     optimiser.Setup(q.checker);
     clock.Restart();
-    const PlanResult n = optimiser.Solve(request, Termination(kNloptBudget));
+    const PlanResult n = optimiser.Solve(request, Budget(kNloptBudget));
     nlopt_alone.Add(clock);
     ++nlopt_alone.total;
     nlopt_alone.solved += n.ok();
@@ -478,7 +767,7 @@ void RunStudy() {
     combined.set_roadmaps(roadmaps);
     combined.Setup(q.checker);
     clock.Restart();
-    const PlanResult c = combined.Solve(request, Termination(kNloptBudget));
+    const PlanResult c = combined.Solve(request, Budget(kNloptBudget));
     both.Add(clock);
     ++both.total;
     both.solved += c.ok();
@@ -539,6 +828,20 @@ void RunStudy() {
                 method.c_str(), Median(ratios), Percentile(ratios, 0.9),
                 100.0 * within / std::max<size_t>(ratios.size(), 1), ratios.size());
   }
+  for (const Peer& peer : peers) {
+    peer.all.Print(peer.name);
+    std::printf("    set-up per query world: median %.1f us (cpu %.1f)\n", Median(peer.setup.us),
+                Median(peer.setup.cpu_us));
+    for (const auto& [method, latencies] : peer.by_method) {
+      latencies.Print(("  " + method).c_str());
+    }
+    const auto within = std::count_if(peer.ratio.begin(), peer.ratio.end(),
+                                      [](double r) { return r <= kFeasibleLengthSlack; });
+    std::printf(
+        "    vs RRT* (%zu queries): length ratio median %.4f, p99 %.4f; within 10%%: %.2f %%\n",
+        peer.ratio.size(), Median(peer.ratio), Percentile(peer.ratio, 0.99),
+        100.0 * within / std::max<size_t>(peer.ratio.size(), 1));
+  }
   if (g_no_nlopt) return;
   std::printf("trajectory optimisation (budget %.0f ms each):\n", kNloptBudget * 1e3);
   nlopt_alone.Print("NLopt alone (from the line)");
@@ -558,8 +861,6 @@ void RunStudy() {
   }
 }
 
-// Carrying motions: the lab's balls (config/colors.yaml radius_mm) [mm].
-constexpr double kCarriedBallRadius = 10.0;
 // Start and goal draws for the carrying queries (their own stream: the study's are untouched).
 constexpr uint64_t kCarrySeed = 777;
 
@@ -572,9 +873,7 @@ void RunCarryStudy() {
   std::vector<RoadmapSummary> summaries;
   const std::vector<std::shared_ptr<const Roadmap>> empty = LabRoadmaps();
   std::vector<std::shared_ptr<const Roadmap>> with_held = empty;
-  for (const auto& map : BuildLabRoadmaps(kCarriedBallRadius, &summaries)) {
-    with_held.push_back(map);
-  }
+  for (const auto& map : HeldBallRoadmaps(&summaries)) with_held.push_back(map);
   std::printf("\nCarrying a %.0f mm ball, set-up once per process:\n", kCarriedBallRadius);
   for (const RoadmapSummary& summary : summaries) {
     std::printf("  lab cell %s\n", summary.BriefReport().c_str());
@@ -600,12 +899,10 @@ void RunCarryStudy() {
       planner.set_roadmaps(variant == 0 ? empty : with_held);
       planner.Setup(checker);
       Timer clock;
-      const PlanResult r = planner.Solve({*start, {*goal}, {}}, Termination(kPlanBudget));
+      const PlanResult r = planner.Solve({*start, {*goal}, {}}, Budget(kPlanBudget));
       Latencies& l = variant == 0 ? alone : both;
       l.Add(clock);
-      ++l.total;
-      ok[variant] = r.ok() && l.us.back() <= kPlanBudget * 1e6;
-      l.solved += ok[variant];
+      ok[variant] = l.Count(r.ok(), kPlanBudget);
       length[variant] = r.length;
     }
     if (ok[0] && ok[1]) {
@@ -636,6 +933,8 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--no_roadmap") == 0) g_no_roadmap = true;
     if (std::strcmp(argv[i], "--ours_only") == 0) g_ours_only = g_plan_only = true;
     if (std::strcmp(argv[i], "--no_nlopt") == 0) g_no_nlopt = true;
+    if (std::strcmp(argv[i], "--lazyprm") == 0) g_lazyprm = true;
+    if (std::strcmp(argv[i], "--cpu_budget") == 0) g_cpu_budget = true;
     if (std::strncmp(argv[i], "--reference_queries=", 20) == 0) {
       g_reference_queries = std::atoi(argv[i] + 20);
     }
