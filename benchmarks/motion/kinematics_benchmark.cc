@@ -1,8 +1,8 @@
 // Kinematics kernels (ns per call) and the analytic side of the IK comparison with KDL
 // (kdl_ik_benchmark.cc, built when KDL is found). Run with repetitions and read the medians:
 //   kinematics_benchmark --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
-// After the table the program prints the KDL comparison and the speed ratio. The console table is
-// this program's own reporter; for JSON use --benchmark_out=FILE --benchmark_out_format=json.
+// After the results the program prints the KDL comparison and the speed ratio: on stdout after the
+// console table, on stderr with --benchmark_format=json (stdout then holds the JSON alone).
 #include <benchmark/benchmark.h>
 #include <ceres/jet.h>
 
@@ -11,9 +11,11 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "benchmark_format.h"
 #include "ik_comparison.h"
 #include "pickplace/core/units.h"
 #include "pickplace/motion/forward_kinematics.h"
@@ -173,15 +175,27 @@ void BM_IkComparison_Analytic(benchmark::State& state) {
 }
 BENCHMARK(BM_IkComparison_Analytic);
 
-// The console table, plus the comparison after it: per-solve medians (or single runs without
-// repetitions) of the analytic and the KDL benchmark, their success rates and the ratio.
-class ComparisonReporter : public benchmark::ConsoleReporter {
+// The reporter --benchmark_format names (console or json; the framework deprecates csv), and the
+// comparison after it: per-solve medians (or single runs without repetitions) of the analytic and
+// the KDL benchmark, their success rates and the ratio.
+class ComparisonReporter : public benchmark::BenchmarkReporter {
  public:
-  // Colours only on a terminal (the framework's --benchmark_color applies to its own reporter).
-  ComparisonReporter() : ConsoleReporter(isatty(fileno(stdout)) ? OO_ColorTabular : OO_Tabular) {}
+  explicit ComparisonReporter(const std::string& format) : console_(format != "json") {
+    if (format == "json") {
+      display_ = std::make_unique<benchmark::JSONReporter>();
+    } else {
+      // Colours only on a terminal, as the framework's own console reporter.
+      display_ = std::make_unique<benchmark::ConsoleReporter>(
+          isatty(fileno(stdout)) ? benchmark::ConsoleReporter::OO_ColorTabular
+                                 : benchmark::ConsoleReporter::OO_Tabular);
+    }
+  }
+
+  bool ReportContext(const Context& context) override { return display_->ReportContext(context); }
+  void Finalize() override { display_->Finalize(); }
 
   void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
+    display_->ReportRuns(runs);
     for (const Run& run : runs) {
       const bool median = run.run_type == Run::RT_Aggregate && run.aggregate_name == "median";
       if (run.run_type == Run::RT_Iteration || median) {
@@ -203,33 +217,35 @@ class ComparisonReporter : public benchmark::ConsoleReporter {
   }
 
   void PrintComparison() const {
+    FILE* out = console_ ? stdout : stderr;
     const auto analytic = entries_.find(kAnalyticComparison);
     const auto kdl = entries_.find(kKdlComparison);
     if (analytic == entries_.end() || kdl == entries_.end()) {
-      std::printf("\nIK comparison: %s\n", kdl == entries_.end()
-                                               ? "KDL benchmark not run (KDL not found or "
-                                                 "filtered out)"
-                                               : "analytic benchmark filtered out");
+      std::fprintf(out, "\nIK comparison: %s\n",
+                   kdl == entries_.end() ? "KDL benchmark not run (KDL not found or "
+                                           "filtered out)"
+                                         : "analytic benchmark filtered out");
       return;
     }
     const IkComparisonSet& set = ComparisonSet();
-    std::printf(
-        "\nIK comparison: %d random reachable targets, seed configuration (%.2f, %.2f, "
-        "%.2f) deg, %s\n",
-        kComparisonTargets, RadToDeg(set.q_seed[0]), RadToDeg(set.q_seed[1]),
-        RadToDeg(set.q_seed[2]),
-        analytic->second.from_median ? "median of repetitions" : "single run");
-    const auto line = [](const char* name, const Entry& e) {
-      std::printf(
-          "  %-16s %10.1f ns/solve (CPU %10.1f ns)  success %7.3f %%  within limits %7.3f %%", name,
-          e.ns, e.cpu_ns, 100 * e.success_rate, 100 * e.within_limits_rate);
+    std::fprintf(out,
+                 "\nIK comparison: %d random reachable targets, seed configuration (%.2f, %.2f, "
+                 "%.2f) deg, %s\n",
+                 kComparisonTargets, RadToDeg(set.q_seed[0]), RadToDeg(set.q_seed[1]),
+                 RadToDeg(set.q_seed[2]),
+                 analytic->second.from_median ? "median of repetitions" : "single run");
+    const auto line = [out](const char* name, const Entry& e) {
+      std::fprintf(
+          out, "  %-16s %10.1f ns/solve (CPU %10.1f ns)  success %7.3f %%  within limits %7.3f %%",
+          name, e.ns, e.cpu_ns, 100 * e.success_rate, 100 * e.within_limits_rate);
     };
     line("analytic SolveIk", analytic->second);
-    std::printf("\n");
+    std::fprintf(out, "\n");
     line("KDL LMA", kdl->second);
-    std::printf("  (%.1f iterations per solve)\n", kdl->second.iterations);
-    std::printf("  speed ratio KDL / analytic: %.0fx real time, %.0fx CPU time (goal >= 1000x)\n",
-                kdl->second.ns / analytic->second.ns, kdl->second.cpu_ns / analytic->second.cpu_ns);
+    std::fprintf(out, "  (%.1f iterations per solve)\n", kdl->second.iterations);
+    std::fprintf(
+        out, "  speed ratio KDL / analytic: %.0fx real time, %.0fx CPU time (goal >= 1000x)\n",
+        kdl->second.ns / analytic->second.ns, kdl->second.cpu_ns / analytic->second.cpu_ns);
   }
 
  private:
@@ -241,6 +257,8 @@ class ComparisonReporter : public benchmark::ConsoleReporter {
     double iterations = 0.0;
     bool from_median = false;
   };
+  std::unique_ptr<benchmark::BenchmarkReporter> display_;
+  bool console_;
   std::map<std::string, Entry> entries_;
 };
 
@@ -248,9 +266,10 @@ class ComparisonReporter : public benchmark::ConsoleReporter {
 }  // namespace pickplace::motion::bench
 
 int main(int argc, char** argv) {
+  const std::string format = pickplace::motion::bench::BenchmarkFormat(argc, argv);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  pickplace::motion::bench::ComparisonReporter reporter;
+  pickplace::motion::bench::ComparisonReporter reporter(format);
   benchmark::RunSpecifiedBenchmarks(&reporter);
   reporter.PrintComparison();
   benchmark::Shutdown();

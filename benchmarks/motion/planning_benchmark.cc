@@ -47,6 +47,7 @@
 #include <variant>
 #include <vector>
 
+#include "benchmark_format.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/motion/motion_plan.h"
@@ -72,6 +73,8 @@ constexpr double kRrtStarBudget = 0.050;
 constexpr double kNloptBudget = 0.050;
 constexpr double kFeasibleLengthSlack = 1.10;  // "within 10% of RRT*"
 
+// Where the study prints: stdout, or stderr when --benchmark_format asks for json or csv there.
+FILE* g_out = stdout;
 int g_queries = 1000;
 int g_reference_queries = 1000;  // queries given to RRT* (50 ms each)
 // --plan_only: only ours and OMPL's default (no RRT*, NLopt or smoothness), for quick runs.
@@ -472,7 +475,8 @@ struct Latencies {
     return in_time;
   }
   void Print(const char* name) const {
-    std::printf(
+    std::fprintf(
+        g_out,
         "  %-34s median %8.1f us (cpu %8.1f)   p99 %9.1f us (cpu %9.1f)   p99.9 %9.1f us (cpu "
         "%9.1f)   success %6.2f %% (%d / %d)\n",
         name, Median(us), Median(cpu_us), Percentile(us, 0.99), Percentile(cpu_us, 0.99),
@@ -614,16 +618,16 @@ void RunStudy() {
   const std::vector<PlanningQuery>& queries = Queries(g_queries);
   std::vector<RoadmapSummary> roadmap_summaries;
   const std::vector<std::shared_ptr<const Roadmap>> roadmaps = LabRoadmaps(&roadmap_summaries);
-  std::printf("\nSet-up, once per process%s:\n",
-              roadmaps.empty() ? " (not used: --no_roadmap)" : "");
+  std::fprintf(g_out, "\nSet-up, once per process%s:\n",
+               roadmaps.empty() ? " (not used: --no_roadmap)" : "");
   for (const RoadmapSummary& summary : roadmap_summaries) {
-    std::printf("  lab cell %s\n", summary.BriefReport().c_str());
+    std::fprintf(g_out, "  lab cell %s\n", summary.BriefReport().c_str());
   }
-  std::printf(
-      "Planning study: %zu random feasible queries in the lab cell, 0..%d extra "
-      "obstacles (seed %llu), budget %.0f ms of %s time\n",
-      queries.size(), kMaxExtraObstacles, static_cast<unsigned long long>(kPlanningSeed),
-      kPlanBudget * 1e3, g_cpu_budget ? "thread CPU" : "wall-clock");
+  std::fprintf(g_out,
+               "Planning study: %zu random feasible queries in the lab cell, 0..%d extra "
+               "obstacles (seed %llu), budget %.0f ms of %s time\n",
+               queries.size(), kMaxExtraObstacles, static_cast<unsigned long long>(kPlanningSeed),
+               kPlanBudget * 1e3, g_cpu_budget ? "thread CPU" : "wall-clock");
 
   Latencies ours, ootb, nlopt_alone, both;
   std::map<std::string, Latencies> by_method;
@@ -801,63 +805,68 @@ void RunStudy() {
     }
   }
 
-  std::printf("plan + simplify (budget %.0f ms each):\n", kPlanBudget * 1e3);
+  std::fprintf(g_out, "plan + simplify (budget %.0f ms each):\n", kPlanBudget * 1e3);
   ours.Print(!roadmaps.empty() ? "ours (direct, roadmap, detours, RRT)"
                                : "ours (direct, detours, RRTConnect)");
   ootb.Print("OMPL default (SimpleSetup)");
-  std::printf("  paths found after the 10 ms budget (not counted as successes): ours %d, OMPL %d\n",
-              ours_late, ootb_late);
-  std::printf("  ours: %d of %d solved queries were the direct segment\n", direct,
-              ours.solved + ours_late);
+  std::fprintf(
+      g_out, "  paths found after the 10 ms budget (not counted as successes): ours %d, OMPL %d\n",
+      ours_late, ootb_late);
+  std::fprintf(g_out, "  ours: %d of %d solved queries were the direct segment\n", direct,
+               ours.solved + ours_late);
   for (const auto& [method, latencies] : by_method) {
     latencies.Print(("  ours, " + method).c_str());
   }
-  std::printf("  OMPL default paths that collide between their checked states: %d of %d\n",
-              ootb_colliding, ootb.solved);
-  std::printf("  median path length [rad]: ours %.3f, OMPL default %.3f\n", Median(ours_length),
-              Median(ootb_length));
-  std::printf(
-      "  vs RRT* (%.0f ms, %d queries): length ratio median %.4f, p99 %.4f; within 10%%: "
-      "%.2f %%\n",
-      kRrtStarBudget * 1e3, reference_count, Median(ratio_vs_rrtstar),
-      Percentile(ratio_vs_rrtstar, 0.99), 100.0 * within_slack / std::max(reference_count, 1));
+  std::fprintf(g_out, "  OMPL default paths that collide between their checked states: %d of %d\n",
+               ootb_colliding, ootb.solved);
+  std::fprintf(g_out, "  median path length [rad]: ours %.3f, OMPL default %.3f\n",
+               Median(ours_length), Median(ootb_length));
+  std::fprintf(g_out,
+               "  vs RRT* (%.0f ms, %d queries): length ratio median %.4f, p99 %.4f; within 10%%: "
+               "%.2f %%\n",
+               kRrtStarBudget * 1e3, reference_count, Median(ratio_vs_rrtstar),
+               Percentile(ratio_vs_rrtstar, 0.99),
+               100.0 * within_slack / std::max(reference_count, 1));
   for (const auto& [method, ratios] : ratio_by_method) {
     const auto within = std::count_if(ratios.begin(), ratios.end(),
                                       [](double r) { return r <= kFeasibleLengthSlack; });
-    std::printf("    %-32s length ratio median %.4f, p90 %.4f; within 10%%: %.1f %% (%zu)\n",
-                method.c_str(), Median(ratios), Percentile(ratios, 0.9),
-                100.0 * within / std::max<size_t>(ratios.size(), 1), ratios.size());
+    std::fprintf(g_out,
+                 "    %-32s length ratio median %.4f, p90 %.4f; within 10%%: %.1f %% (%zu)\n",
+                 method.c_str(), Median(ratios), Percentile(ratios, 0.9),
+                 100.0 * within / std::max<size_t>(ratios.size(), 1), ratios.size());
   }
   for (const Peer& peer : peers) {
     peer.all.Print(peer.name);
-    std::printf("    set-up per query world: median %.1f us (cpu %.1f)\n", Median(peer.setup.us),
-                Median(peer.setup.cpu_us));
+    std::fprintf(g_out, "    set-up per query world: median %.1f us (cpu %.1f)\n",
+                 Median(peer.setup.us), Median(peer.setup.cpu_us));
     for (const auto& [method, latencies] : peer.by_method) {
       latencies.Print(("  " + method).c_str());
     }
     const auto within = std::count_if(peer.ratio.begin(), peer.ratio.end(),
                                       [](double r) { return r <= kFeasibleLengthSlack; });
-    std::printf(
+    std::fprintf(
+        g_out,
         "    vs RRT* (%zu queries): length ratio median %.4f, p99 %.4f; within 10%%: %.2f %%\n",
         peer.ratio.size(), Median(peer.ratio), Percentile(peer.ratio, 0.99),
         100.0 * within / std::max<size_t>(peer.ratio.size(), 1));
   }
   if (g_no_nlopt) return;
-  std::printf("trajectory optimisation (budget %.0f ms each):\n", kNloptBudget * 1e3);
+  std::fprintf(g_out, "trajectory optimisation (budget %.0f ms each):\n", kNloptBudget * 1e3);
   nlopt_alone.Print("NLopt alone (from the line)");
   both.Print("OMPL + NLopt (default)");
-  std::printf(
-      "smoothness on the %d non-direct paths (NLopt-smoothed: %d), medians over paths of "
-      "the largest joint's peak:\n",
-      smoothing_tried, smoothed_ok);
-  std::printf("  %-16s %10s %14s %16s %16s %18s\n", "", "duration", "acc [rad/s2]", "jerk [rad/s3]",
-              "acc @ common T", "jerk @ common T");
+  std::fprintf(g_out,
+               "smoothness on the %d non-direct paths (NLopt-smoothed: %d), medians over paths of "
+               "the largest joint's peak:\n",
+               smoothing_tried, smoothed_ok);
+  std::fprintf(g_out, "  %-16s %10s %14s %16s %16s %18s\n", "", "duration", "acc [rad/s2]",
+               "jerk [rad/s3]", "acc @ common T", "jerk @ common T");
   const char* names[] = {"cubic (PCHIP)", "quintic", "cubic spline C2", "NLopt-smoothed"};
   const Smooth* all[] = {&cubic, &quintic, &spline, &smoothed};
   for (int k = 0; k < 4; ++k) {
     const Smooth& s = *all[k];
-    std::printf("  %-16s %8.3f s %14.3f %16.2f %16.3f %18.2f\n", names[k], Median(s.duration),
-                Median(s.acc), Median(s.jerk), Median(s.acc_at_common), Median(s.jerk_at_common));
+    std::fprintf(g_out, "  %-16s %8.3f s %14.3f %16.2f %16.3f %18.2f\n", names[k],
+                 Median(s.duration), Median(s.acc), Median(s.jerk), Median(s.acc_at_common),
+                 Median(s.jerk_at_common));
   }
 }
 
@@ -874,9 +883,9 @@ void RunCarryStudy() {
   const std::vector<std::shared_ptr<const Roadmap>> empty = LabRoadmaps();
   std::vector<std::shared_ptr<const Roadmap>> with_held = empty;
   for (const auto& map : HeldBallRoadmaps(&summaries)) with_held.push_back(map);
-  std::printf("\nCarrying a %.0f mm ball, set-up once per process:\n", kCarriedBallRadius);
+  std::fprintf(g_out, "\nCarrying a %.0f mm ball, set-up once per process:\n", kCarriedBallRadius);
   for (const RoadmapSummary& summary : summaries) {
-    std::printf("  lab cell %s\n", summary.BriefReport().c_str());
+    std::fprintf(g_out, "  lab cell %s\n", summary.BriefReport().c_str());
   }
   Latencies alone, both;
   int skipped_direct = 0, solved_by_both = 0, longer = 0;
@@ -912,11 +921,12 @@ void RunCarryStudy() {
       longer += length[0] > kFeasibleLengthSlack * length[1];
     }
   }
-  std::printf("  %d queries (%d joined by the straight segment skipped), budget %.0f ms:\n",
-              alone.total, skipped_direct, kPlanBudget * 1e3);
+  std::fprintf(g_out, "  %d queries (%d joined by the straight segment skipped), budget %.0f ms:\n",
+               alone.total, skipped_direct, kPlanBudget * 1e3);
   alone.Print("ours, empty-handed roadmaps only");
   both.Print("ours, + roadmaps holding the ball");
-  std::printf(
+  std::fprintf(
+      g_out,
       "  solved by both: %d; path length %.1f rad without the held-ball roadmaps, %.1f with; "
       "over 10%% longer without: %d\n",
       solved_by_both, length_alone, length_both, longer);
@@ -927,6 +937,7 @@ void RunCarryStudy() {
 
 int main(int argc, char** argv) {
   using namespace pickplace::motion::bench;
+  if (BenchmarkFormat(argc, argv) != "console") g_out = stderr;
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--queries=", 10) == 0) g_queries = std::atoi(argv[i] + 10);
     if (std::strcmp(argv[i], "--plan_only") == 0) g_plan_only = true;
