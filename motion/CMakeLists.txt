@@ -3,7 +3,6 @@
 # place primitives.
 pickplace_add_library(NAME motion
   SOURCES
-    src/forward_kinematics.cc
     src/inverse_kinematics.cc
     src/jacobian.cc
     src/robot_model.cc
@@ -29,6 +28,3 @@ pickplace_add_library(NAME motion
   PRIVATE_DEPS fmt::fmt fcl pickplace::ompl NLopt::nlopt)
 # src/internal/*.h are private helpers, included as "internal/...".
 target_include_directories(pickplace_motion PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# The hot kernels are also built for x86-64-v3 (src/internal/multiversion.h); without contraction
-# into FMA both builds round identically, so results do not depend on the machine.
-target_compile_options(pickplace_motion PRIVATE -ffp-contract=off)

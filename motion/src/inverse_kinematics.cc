@@ -6,8 +6,6 @@
 #include <cmath>
 #include <numbers>
 
-#include "internal/fast_atan2.h"
-#include "internal/multiversion.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
 
@@ -22,8 +20,7 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr double kOutsideLimitsPenalty = 4.0 * kPi * kPi;
 constexpr double kNoSolutionKey = 4.0 * kOutsideLimitsPenalty;
 
-// To (-pi, pi] for a in (-3 pi, 3 pi]. Selects rather than loops: these branches would be
-// unpredictable.
+// To (-pi, pi] for a in (-3 pi, 3 pi].
 double Wrap(double a) {
   a = a > kPi ? a - kTwoPi : a;
   return a <= -kPi ? a + kTwoPi : a;
@@ -33,9 +30,9 @@ double Wrap(double a) {
 double WrapAnyAngle(double a) { return std::abs(a) <= kPi ? a : std::remainder(a, kTwoPi); }
 
 // The two-link problem in the pitch plane, the tool at (u, v) from the shoulder, up to the three
-// angles it needs: phi = atan2(v, u), psi = atan2(k2, k1) and th3 = atan2(s3, c3), evaluated
-// together with the base angle in one batch. Then th2 = phi -+ psi for th3 = +-|th3|: the
-// complex number u + i v times (k1 -+ i k2), k1 = a2 + a3 cos(th3), k2 = a3 sin(th3).
+// angles it needs: phi = atan2(v, u), psi = atan2(k2, k1) and th3 = atan2(s3, c3). Then
+// th2 = phi -+ psi for th3 = +-|th3|: the complex number u + i v times (k1 -+ i k2),
+// k1 = a2 + a3 cos(th3), k2 = a3 sin(th3).
 struct PlanarProblem {
   double u = 0.0;          // the tool's offset from the shoulder along the base direction [mm]
   double v = 0.0;          // ... along the base axis, times sigma [mm]
@@ -48,14 +45,11 @@ struct PlanarProblem {
   bool shoulder_free = false;
 };
 
-// `u2` = u^2, passed in so that the caller can compute it without waiting for a square root.
-// Always inlined, so that it is compiled with each version of SolveIk.
-[[gnu::always_inline]] inline PlanarProblem SetUpPlanar(const ArmGeometry& g, double u, double u2,
-                                                        double v, const IkOptions& options) {
+PlanarProblem SetUpPlanar(const ArmGeometry& g, double u, double v, const IkOptions& options) {
   PlanarProblem p;
   p.u = u;
   p.v = v;
-  p.distance2 = u2 + v * v;
+  p.distance2 = u * u + v * v;
   const double too_far = g.a2 + g.a3 + options.reach_tolerance_mm;
   const double too_close = std::max(0.0, std::abs(g.a2 - g.a3) - options.reach_tolerance_mm);
   if (p.distance2 > too_far * too_far || p.distance2 < too_close * too_close) {
@@ -68,9 +62,7 @@ struct PlanarProblem {
     p.count = 1;
     return p;
   }
-  // A product with the reciprocal keeps the division off the dependency chain.
-  const double inverse_2a2a3 = 0.5 / (g.a2 * g.a3);
-  p.c3 = std::clamp((p.distance2 - g.a2 * g.a2 - g.a3 * g.a3) * inverse_2a2a3, -1.0, 1.0);
+  p.c3 = std::clamp((p.distance2 - g.a2 * g.a2 - g.a3 * g.a3) / (2.0 * g.a2 * g.a3), -1.0, 1.0);
   // (1 - c)(1 + c) keeps precision near a straight or folded arm, where c3 -> +-1.
   p.s3 = std::sqrt((1.0 - p.c3) * (1.0 + p.c3));
   p.k1 = g.a2 + g.a3 * p.c3;
@@ -87,37 +79,9 @@ struct BranchAngles {
   double th3 = 0.0;
 };
 
-// Both branches' angles with four atan2 per branch, two lanes at a time.
-std::array<BranchAngles, 2> Atan2Branches(const std::array<double, 2>& base_y,
-                                          const std::array<double, 2>& base_x,
-                                          const std::array<PlanarProblem, 2>& planar) {
-  using internal::Double2;
-  using internal::FastAtan2;
-  const Double2 base = FastAtan2(Double2{base_y[0], base_y[1]}, Double2{base_x[0], base_x[1]});
-  const Double2 phi =
-      FastAtan2(Double2{planar[0].v, planar[1].v}, Double2{planar[0].u, planar[1].u});
-  const Double2 psi =
-      FastAtan2(Double2{planar[0].k2, planar[1].k2}, Double2{planar[0].k1, planar[1].k1});
-  const Double2 th3 =
-      FastAtan2(Double2{planar[0].s3, planar[1].s3}, Double2{planar[0].c3, planar[1].c3});
-  return {BranchAngles{base[0], phi[0], psi[0], th3[0]},
-          BranchAngles{base[1], phi[1], psi[1], th3[1]}};
-}
-
-// Both branches' angles from the front branch's four atan2 when the back branch mirrors it about
-// the base axis (w = 0, a1 = 0): th1 + pi, and in the pitch plane (u, v) -> (-u, v), so
-// phi -> pi - phi with psi and th3 unchanged (the elbow solutions swap roles). Results stay in
-// (-pi, pi], so joint angles wrap with one step.
-std::array<BranchAngles, 2> Atan2Mirrored(double base_y, double base_x, const PlanarProblem& p) {
-  using internal::Double2;
-  using internal::FastAtan2;
-  const Double2 first = FastAtan2(Double2{base_y, p.v}, Double2{base_x, p.u});
-  const Double2 second = FastAtan2(Double2{p.k2, p.s3}, Double2{p.k1, p.c3});
-  const BranchAngles front{first[0], first[1], second[0], second[1]};
-  BranchAngles back = front;
-  back.base = front.base > 0.0 ? front.base - kPi : front.base + kPi;
-  back.phi = front.phi >= 0.0 ? kPi - front.phi : -kPi - front.phi;
-  return {front, back};
+BranchAngles Angles(double base_y, double base_x, const PlanarProblem& p) {
+  return {std::atan2(base_y, base_x), std::atan2(p.v, p.u), std::atan2(p.k2, p.k1),
+          std::atan2(p.s3, p.c3)};
 }
 
 std::string FormatTarget(const Eigen::Vector3d& p) {
@@ -235,7 +199,6 @@ std::string IkResult::BriefReport() const {
   return text;
 }
 
-PICKPLACE_MULTIVERSIONED
 IkResult SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
                  const JointVector& q_current, const IkOptions& options) {
   assert(options.IsValid(nullptr));
@@ -253,7 +216,6 @@ IkResult SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
   // The tool's signed distance U out along the base angle's direction (front: U >= 0), and the
   // atan2 arguments of the base angle th1 = atan2(U y1 + sigma w x1, U x1 - sigma w y1).
   double radial = 0.0;
-  double radial2 = 0.0;  // radial^2, known before the square root that gives radial
   double base_y = y1;
   double base_x = x1;
   if (g.w == 0.0 &&
@@ -264,38 +226,26 @@ IkResult SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
     base_y = std::sin(th1);
     base_x = std::cos(th1);
     radial = x1 * base_x + y1 * base_y;
-    radial2 = radial * radial;
   } else if (g.w == 0.0) {
     radial = std::sqrt(axis_distance2);
-    radial2 = axis_distance2;
   } else {
     const double axis_distance = std::sqrt(axis_distance2);
     if (axis_distance < std::abs(g.w) - options.reach_tolerance_mm) {
       result.message = LateralOffsetMessage(p_base, axis_distance, g.w);
       return result;
     }
-    radial2 = std::max(0.0, axis_distance2 - g.w * g.w);
-    radial = std::sqrt(radial2);
+    radial = std::sqrt(std::max(0.0, axis_distance2 - g.w * g.w));
     base_y = radial * y1 + lateral * x1;
     base_x = radial * x1 - lateral * y1;
   }
 
-  std::array<PlanarProblem, 2> planar;
-  const double front_u = radial - g.a1;
-  planar[0] = SetUpPlanar(g, front_u, g.a1 == 0.0 ? radial2 : front_u * front_u, v, options);
-  std::array<BranchAngles, 2> angles;
-  if (g.w == 0.0 && g.a1 == 0.0 && !planar[0].shoulder_free) {
-    planar[1] = planar[0];
-    planar[1].u = -planar[0].u;
-    angles = Atan2Mirrored(base_y, base_x, planar[0]);
-  } else {
-    // General geometry: the back branch (U -> -U) has its own base angle and pitch-plane problem.
-    const double back_u = -radial - g.a1;
-    planar[1] = SetUpPlanar(g, back_u, g.a1 == 0.0 ? radial2 : back_u * back_u, v, options);
-    const double back_y = result.base_angle_free ? -base_y : -radial * y1 + lateral * x1;
-    const double back_x = result.base_angle_free ? -base_x : -radial * x1 - lateral * y1;
-    angles = Atan2Branches({base_y, back_y}, {base_x, back_x}, planar);
-  }
+  // The back branch (U -> -U) has its own base angle and pitch-plane problem.
+  const std::array<PlanarProblem, 2> planar = {SetUpPlanar(g, radial - g.a1, v, options),
+                                               SetUpPlanar(g, -radial - g.a1, v, options)};
+  const double back_y = result.base_angle_free ? -base_y : -radial * y1 + lateral * x1;
+  const double back_x = result.base_angle_free ? -base_x : -radial * x1 - lateral * y1;
+  const std::array<BranchAngles, 2> angles = {Angles(base_y, base_x, planar[0]),
+                                              Angles(back_y, back_x, planar[1])};
   result.shoulder_angle_free = planar[0].shoulder_free || planar[1].shoulder_free;
   result.num_solutions = planar[0].count + planar[1].count;
   if (result.num_solutions == 0) {
@@ -303,68 +253,46 @@ IkResult SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
     return result;
   }
 
-  // Four candidates, c = 2 * branch + elbow; per branch both elbows in the two lanes of a
-  // Double2 (th3 = +|th3| in lane 0, -|th3| in lane 1). Each gets its limit flags and a sort key:
-  // within the limits first, then nearest to the current configuration.
-  using internal::Broadcast;
-  using internal::Double2;
-  using internal::Mask2;
-  using internal::Select;
-  using internal::WrapAngle;
+  // Four candidates, c = 2 * branch + elbow (th3 = +|th3| for elbow 0, -|th3| for elbow 1), each
+  // with its limit flags and a sort key: within the limits first, then nearest to the current
+  // configuration.
   const double th2_current = WrapAnyAngle(q_current[1] + g.theta_offset[1]);
-  const std::array<double, kNumJoints> q_reference = {
-      WrapAnyAngle(q_current[0]), WrapAnyAngle(q_current[1]), WrapAnyAngle(q_current[2])};
-  const Double2 elbow_sign = {1.0, -1.0};
+  const JointVector q_reference(WrapAnyAngle(q_current[0]), WrapAnyAngle(q_current[1]),
+                                WrapAnyAngle(q_current[2]));
   std::array<IkSolution, kMaxIkSolutions> candidates;
   std::array<double, kMaxIkSolutions> key{};
   for (int b = 0; b < 2; ++b) {
     const BranchAngles& a = angles[b];
     const PlanarProblem& p = planar[b];
-    std::array<Double2, kNumJoints> q;
-    q[0] = Broadcast(Wrap(a.base - g.theta_offset[0]));
-    q[1] = p.shoulder_free ? Broadcast(th2_current) : a.phi - elbow_sign * a.psi;
-    q[2] = p.shoulder_free ? Broadcast(kPi) : elbow_sign * a.th3;
-    q[1] = WrapAngle(q[1] - g.theta_offset[1]);
-    q[2] = WrapAngle(q[2] - g.theta_offset[2]);
-    // The two-lane twin of RobotModel::LimitViolations (the tests hold them equal).
-    // Violation bits are summed as doubles: SSE2 has no 64-bit integer lane compares or moves
-    // that would keep an integer version in vector registers.
-    constexpr std::array<Double2, kNumJoints> kJointBit = {Broadcast(1.0), Broadcast(2.0),
-                                                           Broadcast(4.0)};
-    Double2 violations = Broadcast(0.0);  // sum of 2^i over joints i outside their limits
-    Double2 distance2 = Broadcast(0.0);
-    for (int i = 0; i < kNumJoints; ++i) {
-      const JointSpec& joint = model.joint(i);
-      const Mask2 within = (q[i] >= joint.min - options.limit_tolerance_rad) &
-                           (q[i] <= joint.max + options.limit_tolerance_rad);
-      violations += Select(within, Broadcast(0.0), kJointBit[i]);
-      const Double2 d = WrapAngle(q[i] - q_reference[i]);
-      distance2 += d * d;
-    }
-    const Double2 k =
-        distance2 + Select(violations > 0.0, Broadcast(kOutsideLimitsPenalty), Broadcast(0.0));
     // In the arm's plane (r, h) = (u, sigma v) the elbow is left of the shoulder-to-tool line
     // when sigma sin(th3) < 0; that side is "above" for a tool in front of the shoulder (u >= 0).
-    // Lane 0 has sin(th3) >= 0, so it is the elbow-up solution when u >= 0 and sigma < 0, or
+    // Elbow 0 has sin(th3) >= 0, so it is the elbow-up solution when u >= 0 and sigma < 0, or
     // u < 0 and sigma > 0.
-    const bool first_lane_up = (p.u >= 0.0) == (g.sigma < 0.0);
+    const bool first_up = (p.u >= 0.0) == (g.sigma < 0.0);
     for (int e = 0; e < 2; ++e) {
+      const double sign = e == 0 ? 1.0 : -1.0;
+      const double th2 = p.shoulder_free ? th2_current : a.phi - sign * a.psi;
+      const double th3 = p.shoulder_free ? kPi : sign * a.th3;
       IkSolution& s = candidates[2 * b + e];
-      s.q = JointVector(q[0][e], q[1][e], q[2][e]);
+      s.q = JointVector(Wrap(a.base - g.theta_offset[0]), Wrap(th2 - g.theta_offset[1]),
+                        Wrap(th3 - g.theta_offset[2]));
       s.base = b == 0 ? BaseBranch::kFront : BaseBranch::kBack;
-      s.elbow = (e == 0) == first_lane_up ? ElbowBranch::kUp : ElbowBranch::kDown;
-      s.limit_violations = static_cast<unsigned>(violations[e]);
-      key[2 * b + e] = e < p.count ? k[e] : kNoSolutionKey;
+      s.elbow = (e == 0) == first_up ? ElbowBranch::kUp : ElbowBranch::kDown;
+      s.limit_violations = model.LimitViolations(s.q, options.limit_tolerance_rad);
+      double distance2 = 0.0;
+      for (int i = 0; i < kNumJoints; ++i) {
+        const double d = Wrap(s.q[i] - q_reference[i]);
+        distance2 += d * d;
+      }
+      key[2 * b + e] = e >= p.count              ? kNoSolutionKey
+                       : s.limit_violations != 0 ? distance2 + kOutsideLimitsPenalty
+                                                 : distance2;
     }
   }
-  // A stable rank sort: no unpredictable branches, and candidates that do not exist rank last.
-  for (int i = 0; i < kMaxIkSolutions; ++i) {
-    int rank = 0;
-    for (int j = 0; j < kMaxIkSolutions; ++j) {
-      rank += (key[j] < key[i]) | ((key[j] == key[i]) & (j < i));
-    }
-    result.solutions[rank] = candidates[i];
-  }
+  // A stable sort by key: candidates that do not exist rank last.
+  std::array<int, kMaxIkSolutions> order = {0, 1, 2, 3};
+  std::stable_sort(order.begin(), order.end(), [&](int i, int j) { return key[i] < key[j]; });
+  for (int i = 0; i < kMaxIkSolutions; ++i) result.solutions[i] = candidates[order[i]];
 
   if (result.solutions[0].within_limits()) {
     result.status = IkStatus::kSuccess;

@@ -6,21 +6,19 @@
 #include <cassert>
 #include <cmath>
 
-#include "internal/arm_trig.h"
-#include "internal/multiversion.h"
-
 namespace pickplace::motion {
 
-PICKPLACE_MULTIVERSIONED
 Jacobian GeometricJacobian(const RobotModel& model, const JointVector& q) {
   const ArmGeometry& g = model.geometry();
-  const internal::ArmTrig t = internal::ComputeArmTrig(g, q);
-  const double c1 = t.c1;
-  const double s1 = t.s1;
-  const double c23 = t.c23;
-  const double s23 = t.s23;
-  const double u = g.a2 * t.c2 + g.a3 * c23;
-  const double v = g.a2 * t.s2 + g.a3 * s23;
+  const double th1 = q[0] + g.theta_offset[0];
+  const double th2 = q[1] + g.theta_offset[1];
+  const double th23 = th2 + q[2] + g.theta_offset[2];
+  const double c1 = std::cos(th1);
+  const double s1 = std::sin(th1);
+  const double c23 = std::cos(th23);
+  const double s23 = std::sin(th23);
+  const double u = g.a2 * std::cos(th2) + g.a3 * c23;
+  const double v = g.a2 * std::sin(th2) + g.a3 * s23;
   const double radial = u + g.a1;
   const double lateral = g.sigma * g.w;
   const double x1 = c1 * radial + s1 * lateral;
@@ -45,7 +43,6 @@ Jacobian GeometricJacobian(const RobotModel& model, const JointVector& q) {
   return jacobian;
 }
 
-PICKPLACE_MULTIVERSIONED
 Conditioning LinearConditioning(const Jacobian& jacobian) {
   const Eigen::Matrix3d jv = jacobian.topRows<3>();
   // The iterative solver: the closed-form one (computeDirect) loses ~1e-5 relative accuracy
@@ -75,7 +72,6 @@ bool IvkOptions::IsValid(std::string* why) const {
   return true;
 }
 
-PICKPLACE_MULTIVERSIONED
 IvkResult InverseVelocity(const Jacobian& jacobian, const Eigen::Vector3d& tool_velocity,
                           const IvkOptions& options) {
   assert(options.IsValid(nullptr));

@@ -6,9 +6,6 @@ pickplace_add_test(NAME forward_kinematics_test SOURCES forward_kinematics_test.
 pickplace_add_test(NAME inverse_kinematics_test SOURCES inverse_kinematics_test.cc
   DEPS pickplace::motion)
 pickplace_add_test(NAME jacobian_test SOURCES jacobian_test.cc DEPS pickplace::motion)
-# The private SIMD kernels (motion/src/internal) against the standard library.
-pickplace_add_test(NAME fast_math_test SOURCES fast_math_test.cc DEPS pickplace::motion)
-target_include_directories(fast_math_test PRIVATE ${PROJECT_SOURCE_DIR}/motion/src)
 # Collision model, planning, trajectories and the pick and place primitives.
 pickplace_add_test(NAME shapes_test SOURCES shapes_test.cc DEPS pickplace::motion)
 pickplace_add_test(NAME arm_collision_model_test SOURCES arm_collision_model_test.cc

@@ -116,12 +116,4 @@ Vector3<T> ToolPosition(const RobotModel& model, const Vector3<T>& q) {
   return ToolPositionFromCosSin<T>(g, cos(th1), sin(th1), cos(th2), sin(th2), cos(th23), sin(th23));
 }
 
-// The same for doubles, about twice as fast: sin and cos of the three angles are evaluated
-// together, two per SSE2 instruction (src/internal/fast_sincos.h). Agrees with the template to
-// rounding (1e-13 mm). Overload resolution picks it for JointVector arguments.
-Eigen::Vector3d ToolPosition(const RobotModel& model, const JointVector& q);
-// Every frame for doubles, with the same sin and cos (the motion check poses the arm at every
-// configuration it evaluates). Agrees with the template to rounding.
-LinkFrames<double> ForwardKinematics(const RobotModel& model, const JointVector& q);
-
 }  // namespace pickplace::motion

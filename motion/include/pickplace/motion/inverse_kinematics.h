@@ -13,10 +13,7 @@
 // the law of cosines gives cos(th3) = (u^2 + v^2 - a2^2 - a3^2) / (2 a2 a3), th3 = +-acos, two
 // elbow branches, and then th2 = atan2(v, u) -+ atan2(k2, k1), k1 = a2 + a3 cos(th3),
 // k2 = a3 |sin(th3)|: the direction to the target minus the angle between it and the upper arm.
-// Joint angles are q_i = th_i - theta_offset_i wrapped to (-pi, pi]. The four angles per branch
-// come from a branch-free two-lane atan2 (src/internal/fast_atan2.h, within 4.5e-16 rad of
-// std::atan2); for the RBE3001 (w = 0, a1 = 0) the back branch mirrors the front one, so four
-// atan2 give all four solutions.
+// Joint angles are q_i = th_i - theta_offset_i wrapped to (-pi, pi].
 //
 // Degenerate targets are handled deliberately: on the base axis (x1 = y1 = 0 with w = 0) the base
 // angle is free and the current one is kept; at the shoulder (possible when a2 = a3) the shoulder
