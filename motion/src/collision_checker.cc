@@ -255,13 +255,10 @@ double CollisionChecker::PairDistance(ArmBody /*body*/, const Shape& body_shape,
   return ShapeGap(body_shape, world_.objects[object].shape);
 }
 
-bool CollisionChecker::IsValid(const JointVector& q) const { return IsValid(q, kAllBodies); }
-
-bool CollisionChecker::IsValid(const JointVector& q, BodySet bodies) const {
+bool CollisionChecker::IsValid(const JointVector& q) const {
   if (!robot().WithinLimits(q, kJointLimitTolerance)) return false;
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   for (const Group& g : groups_) {
-    if (!Involves(g, bodies)) continue;
     const Shape shape = arm.Body(g.body);
     const BodyBound bound{arm.Bound(g.body), BoundingBox(shape)};
     if (g.self) {
@@ -492,32 +489,10 @@ bool CollisionChecker::IsMotionValid(const JointVector& q_a, const JointVector& 
                       [&](double, double) { return speed; }, 0.0, 1.0, last_valid);
 }
 
-bool CollisionChecker::IsMotionValid(const JointVector& q_a, const JointVector& q_b,
-                                     BodySet bodies) const {
-  const JointVector delta = q_b - q_a;
-  const JointVector speed = delta.cwiseAbs();
-  return IsCurveValid([&](double s) -> JointVector { return q_a + s * delta; },
-                      [&](double, double) { return speed; }, 0.0, 1.0, GroupsOf(bodies), nullptr);
-}
-
-CollisionChecker::GroupMask CollisionChecker::GroupsOf(BodySet bodies) const {
-  GroupMask groups = 0;
-  for (size_t g = 0; g < groups_.size(); ++g) {
-    if (Involves(groups_[g], bodies)) groups |= GroupMask{1} << g;
-  }
-  return groups;
-}
-
 bool CollisionChecker::IsCurveValid(const CurvePosition& position,
                                     const CurveSpeedBound& speed_bound, double t0, double t1,
                                     double* last_valid) const {
-  const GroupMask all = (GroupMask{1} << groups_.size()) - 1;
-  return IsCurveValid(position, speed_bound, t0, t1, all, last_valid);
-}
-
-bool CollisionChecker::IsCurveValid(const CurvePosition& position,
-                                    const CurveSpeedBound& speed_bound, double t0, double t1,
-                                    GroupMask groups, double* last_valid) const {
+  const GroupMask groups = (GroupMask{1} << groups_.size()) - 1;
   // A piece between two evaluated points, by their indices in `points`: small to queue, each
   // point evaluated once and read by the two pieces it ends.
   struct Piece {

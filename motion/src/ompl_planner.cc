@@ -242,9 +242,6 @@ void OmplPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
     if (roadmaps_[k] == nullptr) continue;
     if (roadmaps_[k]->Covers(*checker_, &why)) {
       search = std::make_unique<RoadmapSearch>(roadmaps_[k], checker_);
-      // The first roadmap a query reaches: its per-world state belongs to the set-up. The
-      // fallbacks (far larger, seldom reached) are prepared when first searched.
-      if (k == 0) search->Prepare();
     } else if (roadmap_unused_reason_.empty()) {
       roadmap_unused_reason_ =
           roadmaps_.size() == 1 ? why : fmt::format("roadmap {}: {}", k + 1, why);
@@ -425,10 +422,16 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
     if (found.ok()) {
       result.solve_time_s = total.ElapsedSeconds();
       const Stopwatch simplify;
-      // The roadmap's own shortcutting (halving, then farthest-visible: a roadmap path's many
-      // short edges go in a few checks); the start-goal segment is known to collide when the
-      // direct check ran.
-      search->Shortcut(&found.path, termination, /*ends_known_invalid=*/options_.try_direct);
+      og::PathGeometric path(impl_->si);
+      ob::ScopedState<> state(impl_->si->getStateSpace());
+      for (const JointVector& q : found.path) {
+        FromJoints(q, state.get());
+        path.append(state.get());
+      }
+      Simplify(path);
+      found.path.clear();
+      for (size_t i = 0; i < path.getStateCount(); ++i)
+        found.path.push_back(ToJoints(path.getState(i)));
       result.simplify_time_s = simplify.ElapsedSeconds();
       result.status = PlanStatus::kSuccess;
       result.path = std::move(found.path);

@@ -15,7 +15,6 @@
 #include <numeric>
 #include <optional>
 #include <random>
-#include <set>
 #include <utility>
 
 #include "motion_test_worlds.h"
@@ -76,30 +75,6 @@ std::shared_ptr<CollisionChecker> QueryChecker(int extras, std::mt19937_64& rng)
   return std::make_shared<CollisionChecker>(Model(), std::move(world));
 }
 
-bool BoxContains(const Eigen::AlignedBox3d& outer, const Eigen::AlignedBox3d& inner) {
-  constexpr double kRounding = 1e-9;  // [mm]
-  return (inner.min().array() >= outer.min().array() - kRounding).all() &&
-         (inner.max().array() <= outer.max().array() + kRounding).all();
-}
-
-Eigen::AlignedBox3d PointsBox(const Shape& shape) {
-  // The box of a posed capsule or box, from its extreme points (independent of roadmap.cc).
-  Eigen::AlignedBox3d box;
-  if (const auto* c = std::get_if<Capsule>(&shape)) {
-    for (const Eigen::Vector3d& p : {c->a, c->b}) {
-      box.extend(Eigen::Vector3d(p.array() - c->radius));
-      box.extend(Eigen::Vector3d(p.array() + c->radius));
-    }
-  } else {
-    const Box& b = std::get<Box>(shape);
-    for (int corner = 0; corner < 8; ++corner) {
-      const Eigen::Vector3d sign(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1);
-      box.extend(Eigen::Vector3d(b.frame_T_box * b.half_size.cwiseProduct(sign)));
-    }
-  }
-  return box;
-}
-
 TEST(RoadmapTest, BuildCertifiesEveryNodeAndEdge) {
   const CollisionChecker cell(Model(), testing::LabWorld());
   RoadmapSummary summary;
@@ -144,45 +119,6 @@ TEST(RoadmapTest, BuildCertifiesEveryNodeAndEdge) {
   }
 }
 
-TEST(RoadmapTest, BoxesHoldTheBodiesAtNodesAndAlongEdges) {
-  // The lab roadmap's short edges, and a sparse roadmap's long ones (over a radian a link's arc
-  // bulges out of its end boxes by more than the growth a box built from the ends alone would
-  // have).
-  RoadmapOptions sparse = TestOptions();
-  sparse.nodes = 8;
-  sparse.neighbors = 7;
-  const auto sparse_roadmap =
-      Roadmap::Build(CollisionChecker(Model(), testing::LabWorld()), sparse);
-  const ArmCollisionModel arm(Model());
-  const ArmBody bodies[] = {ArmBody::kUpperArm, ArmBody::kForearm, ArmBody::kGripper};
-  const auto check = [&](const JointVector& q, const Roadmap::BodyBoxes& boxes) {
-    const PosedArm posed = arm.Pose(q);
-    for (int b = 0; b < Roadmap::kMovingBodies; ++b) {
-      if (!BoxContains(boxes[b], PointsBox(posed.Body(bodies[b])))) return false;
-    }
-    return true;
-  };
-  double longest_edge = 0.0;
-  for (const Roadmap* roadmap : {LabRoadmap().get(), sparse_roadmap.get()}) {
-    for (int i = 0; i < roadmap->num_nodes(); ++i) {
-      EXPECT_TRUE(check(roadmap->node(i), roadmap->node_boxes(i))) << "node " << i;
-    }
-    constexpr int kSamplesPerEdge = 64;
-    for (int e = 0; e < roadmap->num_edges(); ++e) {
-      const Roadmap::Edge& edge = roadmap->edge(e);
-      longest_edge = std::max(longest_edge, edge.length);
-      for (int k = 0; k <= kSamplesPerEdge; ++k) {
-        const double s = static_cast<double>(k) / kSamplesPerEdge;
-        const JointVector q =
-            roadmap->node(edge.a) + s * (roadmap->node(edge.b) - roadmap->node(edge.a));
-        ASSERT_TRUE(check(q, roadmap->edge_boxes(e)))
-            << roadmap->num_nodes() << "-node roadmap, edge " << e << " at " << s;
-      }
-    }
-  }
-  EXPECT_GT(longest_edge, 2.0);  // the long edges are there [rad]
-}
-
 // Built holding a ball, the roadmap certifies the ball too, and covers a ball as large or
 // smaller, or none.
 TEST(RoadmapTest, AHeldBallRoadmapCertifiesTheBallAndCoversSmallerOnes) {
@@ -201,38 +137,6 @@ TEST(RoadmapTest, AHeldBallRoadmapCertifiesTheBallAndCoversSmallerOnes) {
     ASSERT_TRUE(DenselyValid(held, {roadmap.node(edge.a), roadmap.node(edge.b)},
                              PathInterpolation::kLinear, &why))
         << "edge " << e << ": " << why;
-  }
-  // The ball moves with the gripper: its box is in the gripper's, at nodes and along edges; also
-  // on a sparse roadmap holding a ball so large that its points outrun the gripper's.
-  const ArmCollisionModel arm(Model());
-  constexpr int kGripperBox = 2;
-  constexpr double kLargeBall = 40.0;  // [mm]
-  RoadmapOptions sparse = TestOptions();
-  sparse.nodes = 8;
-  sparse.neighbors = 7;
-  CollisionChecker large(Model(), testing::LabWorld());
-  large.set_grasp({-1, kLargeBall});
-  const auto large_roadmap = Roadmap::Build(large, sparse);
-  for (const Roadmap* map : {&roadmap, large_roadmap.get()}) {
-    const double r = map->held_radius();
-    const auto ball_in = [&](const JointVector& q, const Roadmap::BodyBoxes& boxes) {
-      const PosedArm posed = arm.Pose(q, r);
-      return BoxContains(boxes[kGripperBox], PointsBox(posed.Body(ArmBody::kGripper))) &&
-             BoxContains(boxes[kGripperBox], BoundingBox(posed.Body(ArmBody::kHeld)));
-    };
-    for (int i = 0; i < map->num_nodes(); ++i) {
-      EXPECT_TRUE(ball_in(map->node(i), map->node_boxes(i))) << r << " mm, node " << i;
-    }
-    constexpr int kSamplesPerEdge = 16;
-    for (int e = 0; e < map->num_edges(); ++e) {
-      const Roadmap::Edge& edge = map->edge(e);
-      for (int k = 0; k <= kSamplesPerEdge; ++k) {
-        const double s = static_cast<double>(k) / kSamplesPerEdge;
-        ASSERT_TRUE(ball_in(map->node(edge.a) + s * (map->node(edge.b) - map->node(edge.a)),
-                            map->edge_boxes(e)))
-            << r << " mm, edge " << e << " at " << s;
-      }
-    }
   }
   // Covers: no ball, a smaller one, the same; not a larger one (nor the empty-handed roadmap a
   // ball at all).
@@ -266,8 +170,7 @@ TEST(RoadmapTest, BuildIsDeterministicAndNearestIsExact) {
   std::vector<int> nearest, order(a->num_nodes());
   for (int trial = 0; trial < 60; ++trial) {
     const JointVector q = testing::RandomWithinLimits(Model(), rng);
-    // Up to the options' limit (64 neighbours) by insertion, beyond it by sorting, and more than
-    // there are nodes.
+    // Few, more than the options allow (64), and more than there are nodes.
     const int k = trial < 50 ? 1 + trial % 20 : (trial < 55 ? 65 + trial : a->num_nodes() + trial);
     a->Nearest(q, k, &nearest);
     std::iota(order.begin(), order.end(), 0);
@@ -329,7 +232,7 @@ TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
   const uint64_t seed = pickplace::testing::TestSeed();
   SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
   std::mt19937_64 rng(seed);
-  int found = 0, needed_added_checks = 0, ends_invalid = 0;
+  int found = 0, needed_added_checks = 0;
   for (int i = 0; i < kQueries; ++i) {
     const auto checker = QueryChecker(i % (kMaxExtraObstacles + 1), rng);
     const auto start = testing::RandomValidConfiguration(*checker, rng);
@@ -351,32 +254,11 @@ TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
     std::string why;
     EXPECT_TRUE(DenselyValid(*checker, r.path, PathInterpolation::kLinear, &why))
         << "query " << i << ": " << why;
-
-    std::vector<JointVector> straight = r.path;
-    const int checks = search.Shortcut(&straight, Termination(kBudget));
-    // Told that the start-goal segment collides, the shortcut skips exactly that check and keeps
-    // the same path.
-    if (!checker->IsMotionValid(*start, *goal)) {
-      ++ends_invalid;
-      std::vector<JointVector> told = r.path;
-      EXPECT_EQ(search.Shortcut(&told, Termination(kBudget), /*ends_known_invalid=*/true),
-                checks - 1)
-          << "query " << i;
-      EXPECT_EQ(told, straight) << "query " << i;
-    }
-    ASSERT_GE(straight.size(), 2u);
-    EXPECT_LE(straight.size(), r.path.size());
-    EXPECT_EQ(straight.front(), *start);
-    EXPECT_EQ(straight.back(), *goal);
-    EXPECT_LE(PathLength(straight), PathLength(r.path) + 1e-9);
-    EXPECT_TRUE(DenselyValid(*checker, straight, PathInterpolation::kLinear, &why))
-        << "query " << i << " shortcut: " << why;
   }
   RecordProperty("found", found);
   // Random obstacles can wall a start or goal off; most queries are connected.
   EXPECT_GE(found, kQueries * 3 / 4);
   EXPECT_GT(needed_added_checks, kQueries / 2);
-  EXPECT_GE(ends_invalid, 10);  // the cases the flag is for do occur
 }
 
 // Carrying motions: a roadmap built holding a ball gives paths valid with the ball the query's
@@ -417,9 +299,6 @@ TEST(RoadmapSearchTest, CarryingQueriesOnAHeldBallRoadmapGiveValidPaths) {
       std::string why;
       EXPECT_TRUE(DenselyValid(*checker, r.path, PathInterpolation::kLinear, &why))
           << "query " << i << " (ball " << radius << " mm): " << why;
-      search.Shortcut(&r.path, Termination(kBudget));
-      EXPECT_TRUE(DenselyValid(*checker, r.path, PathInterpolation::kLinear, &why))
-          << "query " << i << " (ball " << radius << " mm) shortcut: " << why;
     }
     const PlanResult p = planner.Solve({*start, {*goal}, {}}, Termination(kBudget / 10));
     if (radius > 0.0) {
@@ -544,126 +423,6 @@ TEST(RoadmapSearchTest, PathIsWithinTheSearchWeightOfTheShortest) {
       EXPECT_GE(longer, 10);  // the weight makes paths longer (25-35 of 60 over seeds 1-6)
     }
   }
-}
-
-// A roadmap path for a random query in the lab world with the most added obstacles, one the
-// straight segment does not solve and whose path has at least `min_waypoints` waypoints; none
-// when this draw gives no such query. The search is returned with it, for its Shortcut().
-struct DetourQuery {
-  std::shared_ptr<CollisionChecker> checker;
-  JointVector start, goal;
-  std::unique_ptr<RoadmapSearch> search;
-  RoadmapSearchResult found;
-};
-std::optional<DetourQuery> DrawDetourQuery(std::mt19937_64& rng, size_t min_waypoints) {
-  DetourQuery q;
-  q.checker = QueryChecker(kMaxExtraObstacles, rng);
-  const auto start = testing::RandomValidConfiguration(*q.checker, rng);
-  const auto goal = testing::RandomValidConfiguration(*q.checker, rng);
-  if (!start || !goal || q.checker->IsMotionValid(*start, *goal)) return std::nullopt;
-  q.start = *start;
-  q.goal = *goal;
-  q.search = std::make_unique<RoadmapSearch>(LabRoadmap(), q.checker);
-  q.found = q.search->FindPath(q.start, {q.goal}, Termination(kBudget));
-  if (!q.found.ok() || q.found.path.size() < min_waypoints) return std::nullopt;
-  return q;
-}
-
-// Shortcut() as documented, without its memory of the halving's verdicts: the path, and the
-// distinct segments (waypoint index pairs) it checks and how many checks it makes in all.
-std::vector<JointVector> ReferenceShortcut(const CollisionChecker& checker,
-                                           const std::vector<JointVector>& p, int reach,
-                                           std::set<std::pair<int, int>>* checked, int* checks) {
-  const auto valid = [&](int i, int j) {
-    checked->emplace(i, j);
-    ++*checks;
-    return checker.IsMotionValid(p[i], p[j]);
-  };
-  std::vector<int> kept = {0};
-  const std::function<void(int, int)> split = [&](int i, int j) {
-    if (j > i + 1 && !valid(i, j)) {
-      split(i, (i + j) / 2);
-      split((i + j) / 2, j);
-      return;
-    }
-    kept.push_back(j);
-  };
-  split(0, static_cast<int>(p.size()) - 1);
-  const int m = static_cast<int>(kept.size());
-  std::vector<JointVector> out = {p[0]};
-  for (int i = 0; i < m - 1;) {
-    int next = i + 1;
-    for (int j = std::min(m - 1, i + reach); j > i + 1; --j) {
-      if (valid(kept[i], kept[j])) {
-        next = j;
-        break;
-      }
-    }
-    out.push_back(p[kept[next]]);
-    i = next;
-  }
-  return out;
-}
-
-TEST(RoadmapSearchTest, ShortcutChecksNoSegmentTwice) {
-  // The second pass meets segments the halving found invalid (two kept waypoints whose span it
-  // split); it must skip exactly those and end with the same path.
-  const uint64_t seed = pickplace::testing::TestSeed() + 5;
-  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
-  std::mt19937_64 rng(seed);
-  int paths = 0, with_repeats = 0;  // paths whose naive shortcut checks a segment twice
-  for (int i = 0; i < kQueries && paths < 40; ++i) {
-    std::optional<DetourQuery> q = DrawDetourQuery(rng, 4);
-    if (!q) continue;
-    ++paths;
-    std::set<std::pair<int, int>> checked;
-    int naive_checks = 0;
-    const int reach = LabRoadmap()->options().shortcut_reach;
-    const std::vector<JointVector> expected =
-        ReferenceShortcut(*q->checker, q->found.path, reach, &checked, &naive_checks);
-    std::vector<JointVector> path = q->found.path;
-    const int checks = q->search->Shortcut(&path, Termination(kBudget));
-    EXPECT_EQ(path, expected) << "query " << i;
-    EXPECT_EQ(checks, static_cast<int>(checked.size())) << "query " << i;
-    with_repeats += naive_checks > static_cast<int>(checked.size());
-  }
-  EXPECT_GE(paths, 20);
-  EXPECT_GE(with_repeats, 5);  // the case is common, not hypothetical
-}
-
-TEST(RoadmapSearchTest, ShortcutOutOfTimeStillGivesAValidPath) {
-  // Stopped after every number of termination polls in turn, the shortcut must return a valid
-  // path: what it has not checked stays as it was.
-  const uint64_t seed = pickplace::testing::TestSeed() + 4;
-  SCOPED_TRACE(::testing::Message() << "PICKPLACE_SEED=" << seed);
-  std::mt19937_64 rng(seed);
-  int paths = 0, stops = 0;
-  for (int i = 0; i < 40 && paths < 8; ++i) {
-    std::optional<DetourQuery> q = DrawDetourQuery(rng, 5);
-    if (!q) continue;
-    ++paths;
-    const std::vector<JointVector>& found = q->found.path;
-    std::vector<JointVector> full = found;
-    const int all_checks = q->search->Shortcut(&full, Termination(kBudget));
-    for (int polls = 0; polls <= all_checks + 2; ++polls) {
-      int count = 0;
-      const Termination stop(kBudget, [&] { return count++ >= polls; });
-      std::vector<JointVector> cut = found;
-      q->search->Shortcut(&cut, stop);
-      ++stops;
-      ASSERT_GE(cut.size(), 2u);
-      EXPECT_EQ(cut.front(), q->start);
-      EXPECT_EQ(cut.back(), q->goal);
-      std::string why;
-      EXPECT_TRUE(DenselyValid(*q->checker, cut, PathInterpolation::kLinear, &why))
-          << "query " << i << ", stopped after " << polls << " polls: " << why;
-      if (polls == 0) {
-        EXPECT_EQ(cut, found);  // no time at all: nothing changes
-      }
-    }
-  }
-  EXPECT_GE(paths, 3);
-  RecordProperty("stops", stops);
 }
 
 // A two-node roadmap of the lab cell and a query world whose added obstacles block both nodes:
@@ -793,9 +552,6 @@ TEST(RoadmapOptionsTest, RejectsBadValuesNamingTheField) {
   o = {};
   o.search_weight = 0.5;
   expect_invalid(o, "search_weight");
-  o = {};
-  o.shortcut_reach = -1;
-  expect_invalid(o, "shortcut_reach");
   o = {};
   o.max_samples_per_node = 0;
   expect_invalid(o, "max_samples_per_node");

@@ -68,11 +68,6 @@ struct GraspState {
   double held_radius = 0.0;  // [mm] > 0: a ball of this radius is held at the tool point
 };
 
-// A set of arm bodies: bit b for ArmBody(b).
-using BodySet = uint32_t;
-inline constexpr BodySet kAllBodies = (BodySet{1} << kNumArmBodies) - 1;
-constexpr BodySet BodyBit(ArmBody body) { return BodySet{1} << static_cast<int>(body); }
-
 // Which pair decides the clearance.
 struct ClearanceReport {
   double clearance = 0.0;  // smallest (distance - margin) over all checked pairs [mm]
@@ -108,9 +103,6 @@ class CollisionChecker {
 
   // Within the joint limits and every margin.
   bool IsValid(const JointVector& q) const;
-  // The same for the pairs that involve one of `bodies` alone (a caller that has shown the other
-  // bodies clear by cheaper means: the roadmap search's bounding boxes).
-  bool IsValid(const JointVector& q, BodySet bodies) const;
   // The pair that decides the clearance at q; exact over all pairs.
   ClearanceReport Clearance(const JointVector& q) const;
   // Clearance at q and, when `gradient` is non-null, its gradient with respect to q [mm/rad]
@@ -124,8 +116,6 @@ class CollisionChecker {
   // The same, and the largest fraction s in [0, 1] such that q_a + s' (q_b - q_a) is certified
   // valid for every s' <= s (s = 1 when the whole segment is valid).
   bool IsMotionValid(const JointVector& q_a, const JointVector& q_b, double* last_valid) const;
-  // The same for the pairs that involve one of `bodies` alone (as IsValid(q, bodies)).
-  bool IsMotionValid(const JointVector& q_a, const JointVector& q_b, BodySet bodies) const;
 
   // Any continuous motion q(t), t in [t0, t1], given by its position and, for any sub-interval,
   // a bound on each joint's speed |dq_j/dt| over it [rad per unit of t]. Returns whether it is
@@ -162,15 +152,6 @@ class CollisionChecker {
   using Levers = std::array<std::array<double, 2>, kNumArmBodies>;
 
   void BuildGroups();
-  // Whether the group's body, or a self pair's other body, is in `bodies`.
-  static bool Involves(const Group& g, BodySet bodies) {
-    return (bodies & (BodyBit(g.body) | (g.self ? BodyBit(g.other) : 0))) != 0;
-  }
-  // The groups that involve one of `bodies`.
-  GroupMask GroupsOf(BodySet bodies) const;
-  // IsCurveValid for the groups in `groups` alone.
-  bool IsCurveValid(const CurvePosition& position, const CurveSpeedBound& speed_bound, double t0,
-                    double t1, GroupMask groups, double* last_valid) const;
   bool Ignored(int object) const { return object == grasp_.exempt_object || !active_[object]; }
   // A posed arm body's bounding sphere and axis-aligned box (the box is the tighter one for the
   // long links, the sphere for the tilted gripper).

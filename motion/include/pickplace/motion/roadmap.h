@@ -5,30 +5,27 @@
 //   const CollisionChecker cell_checker(model, motion::MakeCollisionWorld(cell));
 //   RoadmapSummary summary;
 //   std::shared_ptr<const Roadmap> roadmap = Roadmap::Build(cell_checker, {}, &summary);
-//   spdlog::info("{}", summary.BriefReport());     // "roadmap: 3000 nodes, 17342 edges, 0.41 s"
+//   spdlog::info("{}", summary.BriefReport());     // "roadmap: 1000 nodes, 8742 edges, 0.07 s"
 //   // Later, a query world that starts with the cell's objects and adds its own:
 //   RoadmapSearch search(roadmap, query_checker);   // query_checker: shared_ptr<const ...>
 //   const RoadmapSearchResult r = search.FindPath(q_start, {q_goal}, Termination(0.01));
 //
-// Every roadmap node and edge is certified against the cell's world at build time (configuration
-// checks and continuous motion checks, CollisionChecker). A query world covered by the roadmap
+// Every node and edge is certified against the cell's world at build time (configuration checks
+// and continuous motion checks, CollisionChecker). A query world the roadmap covers
 // (Roadmap::Covers: the same arm and margins, no larger held ball than the roadmap's, and its
-// first objects are the cell's)
-// differs only by the objects it adds, so a roadmap edge stays valid for the query when it is
-// clear of those alone: the search checks roadmap nodes and edges against a checker of the added
-// objects only, which costs a fraction of a check against the whole cell. The edges that join the
-// start and the goals to the roadmap are new and are checked against the whole query world. As in
-// Lazy PRM, edges are checked only when they lie on the shortest path found so far; an invalid
-// one is removed and the search repeated. OmplPlanner uses this after the straight segment and
-// before its detours and trees (OmplPlanner::set_roadmap).
+// first objects are the cell's) differs only by the objects it adds, so a roadmap node or edge
+// stays valid for the query when it is clear of those: the search checks them against a checker
+// of the added objects alone. The edges that join the start and the goals to the roadmap are new
+// and are checked against the whole query world. As in Lazy PRM, edges are checked only when
+// they lie on the shortest path found so far; an invalid one is removed and the search repeated.
+// OmplPlanner searches its roadmaps after the straight segment (OmplPlanner::set_roadmaps).
+// OMPL's LazyPRM on the same roadmap checks everything against the whole world and missed the
+// planner's goal (benchmarks/README.md, planning).
 #pragma once
 
-#include <Eigen/Geometry>
-#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "pickplace/motion/collision_checker.h"
@@ -39,10 +36,7 @@ namespace pickplace::motion {
 struct RoadmapOptions {
   // Valid configurations sampled uniformly in the joint-limit box (fewer when
   // max_samples_per_node runs out; RoadmapSummary says how many). The RBE3001's box holds 21
-  // rad^3: 1000 nodes are ~0.28 rad apart. planning_benchmark found 600-3000 nodes alike in
-  // speed. 10000 nodes solve 5 of the 7 study queries 1000 leave (narrow passages among many
-  // added obstacles) but make the rest 1.5x slower (the search's cost grows with the nodes it
-  // reaches): set one behind a 1000-node roadmap (OmplPlanner::set_roadmaps).
+  // rad^3: 1000 nodes are ~0.28 rad apart.
   int nodes = 1000;
   // Each node is joined to its `neighbors` nearest nodes (joint-space distance) where the
   // straight segment between them is valid.
@@ -51,15 +45,8 @@ struct RoadmapOptions {
   // (only those on a candidate path), so a generous number costs only where the near ones fail.
   int connect_neighbors = 40;
   // Weight of the distance-to-goal heuristic in the A* search (1: shortest roadmap path; w > 1:
-  // fewer nodes reached, for a path at most w times longer, which Shortcut() then straightens).
-  // 2 and 8 were alike in speed; 2 gives shorter paths.
+  // fewer nodes reached, for a path at most w times longer, which the planner then shortens).
   double search_weight = 2.0;
-  // Shortcut()'s second pass tries, from each kept waypoint, the waypoints at most this many
-  // ahead, farthest first (0: every later one). Farther candidates seldom pass once the halving
-  // has tried the long spans, and each that fails costs a motion check: over the lab study's 191
-  // roadmap paths 3 gave the same lengths as 0 (none 2 % longer, the longest 1.6 %) for 6 % less
-  // time at the 11th slowest query (paired).
-  int shortcut_reach = 3;
   // Seed of the node sampler (the roadmap is a deterministic function of it and the cell).
   uint64_t seed = 20261213;
   // Uniform samples drawn per requested node before the build gives up on filling the roadmap
@@ -79,7 +66,7 @@ struct RoadmapSummary {
   int largest_component = 0;  // nodes in the largest one
   double build_time_s = 0.0;
 
-  // "roadmap: 3000 nodes (3561 samples), 14012 of 17130 edges valid, 1 component, 0.41 s".
+  // "roadmap: 1000 nodes (1234 samples), 8742 of 8743 edges valid, 1 component, 0.07 s".
   std::string BriefReport() const;
 };
 
@@ -96,16 +83,14 @@ class Roadmap {
 
   // Whether the certification carries over to `checker`: the same arm description (DH rows,
   // limits, collision volumes and margins) and distance backend, a held ball no larger than the
-  // roadmap's (none when it was built empty-handed), and its world's
-  // first objects are this roadmap's objects, in order and with the same kinds and shapes (an
-  // object it ignores, exempt or inactive, only removes obstacles). `why` (may be null) receives
-  // the first difference.
+  // roadmap's (none when it was built empty-handed), and its world's first objects are this
+  // roadmap's objects, in order and with the same kinds and shapes (an object it ignores, exempt or
+  // inactive, only removes obstacles). `why` (may be null) receives the first difference.
   bool Covers(const CollisionChecker& checker, std::string* why = nullptr) const;
 
   const RoadmapOptions& options() const { return options_; }
   // Radius of the ball the certifying checker held [mm]; 0 when it held none.
   double held_radius() const { return held_radius_; }
-  const RobotModel& robot() const { return robot_; }
   // The world the roadmap is certified against.
   const CollisionWorld& world() const { return world_; }
   int num_nodes() const { return static_cast<int>(nodes_.size()); }
@@ -117,7 +102,7 @@ class Roadmap {
     double length = 0.0;  // joint-space length [rad]
   };
   const Edge& edge(int e) const { return edges_[e]; }
-  // Node i's incident edges: edge ids adjacency_[offsets_[i] .. offsets_[i + 1]).
+  // Node i's incident edges: adjacency_[offsets_[i] .. offsets_[i + 1]).
   struct Incidence {
     int neighbor = 0;
     int edge = 0;
@@ -125,14 +110,6 @@ class Roadmap {
   };
   const Incidence* incidence_begin(int i) const { return adjacency_.data() + offsets_[i]; }
   const Incidence* incidence_end(int i) const { return adjacency_.data() + offsets_[i + 1]; }
-  // Axis-aligned boxes around the moving bodies (upper arm, forearm, gripper and, on a roadmap
-  // built holding a ball, the ball with it) at node i, and around everything they sweep along
-  // edge e [mm]: an object outside them cannot touch the arm there, so most checks against a
-  // query's added objects end with a box test.
-  static constexpr int kMovingBodies = 3;
-  using BodyBoxes = std::array<Eigen::AlignedBox3d, kMovingBodies>;
-  const BodyBoxes& node_boxes(int i) const { return node_boxes_[i]; }
-  const BodyBoxes& edge_boxes(int e) const { return edge_boxes_[e]; }
   // The `k` nodes nearest `q` (joint-space distance), nearest first.
   void Nearest(const JointVector& q, int k, std::vector<int>* out) const;
 
@@ -147,7 +124,6 @@ class Roadmap {
   std::vector<Edge> edges_;
   std::vector<int> offsets_;  // size num_nodes() + 1
   std::vector<Incidence> adjacency_;
-  std::vector<BodyBoxes> node_boxes_, edge_boxes_;
 };
 
 enum class RoadmapSearchStatus {
@@ -172,8 +148,7 @@ struct RoadmapSearchResult {
 };
 
 // Lazy search of one roadmap for queries against one checker. Holds the checker of the added
-// objects and the per-query scratch (marks, queue), so a search allocates little; not thread-safe
-// (one per planner).
+// objects and the per-query marks; not thread-safe (one per planner).
 class RoadmapSearch {
  public:
   // `checker` must be covered by the roadmap (Roadmap::Covers); throws pickplace::Error otherwise.
@@ -186,71 +161,42 @@ class RoadmapSearch {
   RoadmapSearchResult FindPath(const JointVector& start, const std::vector<JointVector>& goals,
                                const Termination& termination);
 
-  // Straightens a path (valid straight segments, e.g. FindPath's) in place: halving (the whole
-  // path, else each half, and so on), then from each kept waypoint to the farthest of the next
-  // RoadmapOptions::shortcut_reach ones it reaches with a valid straight segment. Returns the
-  // segments checked. `ends_known_invalid`: the caller has already found the straight segment
-  // from the path's first to its last waypoint invalid (OmplPlanner's direct check), so it is
-  // not checked again.
-  int Shortcut(std::vector<JointVector>* path, const Termination& termination,
-               bool ends_known_invalid = false);
-
-  // Builds the checker of the added objects and the per-query scratch now (a copy of the added
-  // objects, their hierarchy and the per-node and per-edge marks: ~18 us for the lab cell's
-  // 1,000-node roadmap) rather than in the first FindPath: per-world work, for the set-up
-  // (OmplPlanner::Setup prepares its first roadmap's search). Without it a search that is never
-  // used costs nothing, not even in cache (the fallback roadmaps). Idempotent.
-  void Prepare();
-
   const Roadmap& roadmap() const { return *roadmap_; }
 
  private:
   // Mirrors the query checker's held ball and exempt and inactive added objects into the added
-  // objects' checker and collects the boxes of those in force, grown by the clearance.
+  // objects' checker (built on the first search: a fallback roadmap that is never searched costs
+  // nothing).
   void SyncAddedObjects();
-  // The bodies whose box in `boxes` meets an added object's box (only they need an exact check;
-  // the held ball goes with the gripper).
-  BodySet NearBodies(const Roadmap::BodyBoxes& boxes) const;
-  // The halving stage of Shortcut() on path[i..j]: the segment i -> j (unless known invalid),
-  // else each half; appends the indices of the kept waypoints after i to `kept`, and the
-  // segments found invalid (index pairs) to `invalid`.
-  void ShortcutSplit(const std::vector<JointVector>& path, int i, int j, bool known_invalid,
-                     int* checks, const Termination& termination, std::vector<int>* kept,
-                     std::vector<std::pair<int, int>>* invalid) const;
+
   std::shared_ptr<const Roadmap> roadmap_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<CollisionChecker> added_;  // the query world's objects beyond the roadmap's
   int first_added_ = 0;                      // index of the first added object in checker_'s world
-  // Per node, in one 48-byte struct rather than seven arrays, so that the search's visit of a
-  // neighbour touches one or two cache lines instead of seven: the
-  // query that last checked it and the verdict, its heuristic and the query that computed it,
-  // whether it has goal connections, the search's cost and parents (valid when visit ==
-  // search_) and whether the search has expanded it (closed == search_). Stamps instead of
-  // clearing.
+  bool nothing_added_ = true;  // no added object in force: every roadmap node and edge is valid
+  // Per node, the search's state: its cost, parents and heuristic, valid in the search (visit,
+  // closed) or query (heuristic_query, check_query, near_goal_query) whose stamp they carry, and
+  // the verdict of its check against the added objects. Stamps instead of clearing.
   struct NodeState {
     double cost = 0.0;
     double heuristic = 0.0;
+    int parent = -1;
+    int parent_edge = -1;
     uint32_t visit = 0;
     uint32_t closed = 0;
     uint32_t heuristic_query = 0;
-    uint32_t checked_query = 0;
+    uint32_t check_query = 0;
     uint32_t near_goal_query = 0;
-    int parent = -1;
-    int parent_edge = -1;
-    uint8_t valid = 0;
+    bool valid = false;
   };
-  // Per edge: the query that last checked it and the verdict.
   struct EdgeState {
-    uint32_t checked_query = 0;
-    uint8_t valid = 0;
+    uint32_t check_query = 0;
+    bool valid = false;
   };
   std::vector<NodeState> node_;
   std::vector<EdgeState> edge_;
   uint32_t query_ = 0;
   uint32_t search_ = 0;
-  std::vector<int> near_;
-  std::vector<std::pair<double, int>> open_;      // the search's priority queue
-  std::vector<Eigen::AlignedBox3d> added_boxes_;  // of the added objects in force, grown
 };
 
 }  // namespace pickplace::motion
