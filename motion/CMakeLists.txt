@@ -11,7 +11,6 @@ pickplace_add_library(NAME motion
     src/arm_collision_model.cc
     src/collision_world.cc
     src/collision_checker.cc
-    src/internal/fcl_backend.cc
     # planning
     src/planner.cc
     src/ompl_planner.cc
@@ -25,6 +24,6 @@ pickplace_add_library(NAME motion
     src/motion_plan.cc
     src/pick_place.cc
   DEPS pickplace::cell pickplace::core Eigen3::Eigen
-  PRIVATE_DEPS fmt::fmt fcl pickplace::ompl NLopt::nlopt)
+  PRIVATE_DEPS fmt::fmt pickplace::ompl NLopt::nlopt)
 # src/internal/*.h are private helpers, included as "internal/...".
 target_include_directories(pickplace_motion PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -16,5 +16,5 @@ if(orocos_kdl_FOUND)
 endif()
 # Planning in the lab cell against OMPL's defaults, RRT*, NLopt; see benchmarks/README.md.
 pickplace_add_benchmark(NAME planning_benchmark SOURCES planning_benchmark.cc
-  DEPS pickplace::motion pickplace::ompl benchmark::benchmark)
+  DEPS pickplace::motion pickplace::ompl benchmark::benchmark fcl)
 target_include_directories(planning_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests/motion)

@@ -1,5 +1,5 @@
-// Kernels: exact distances, validity, clearance and motion checks with this library's
-// primitives and with FCL; trajectory generation per segment and sampling per sample.
+// Kernels: exact distances (this library's and, for comparison, FCL's), validity, clearance and
+// motion checks; trajectory generation per segment and sampling per sample.
 //
 // Planning in the lab cell: this project's OMPL planner (the direct segment, then the lab cell's
 // roadmaps, coarse then fine, with per-query obstacles checked lazily, then fixed detours, then
@@ -48,6 +48,7 @@
 #include <vector>
 
 #include "benchmark_format.h"
+#include "fcl_oracle.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/motion/motion_plan.h"
@@ -283,7 +284,7 @@ void BM_SortMoves(benchmark::State& state) {
 }
 BENCHMARK(BM_SortMoves)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
-// ---- Distance queries: FCL against this library's primitives (CollisionOptions::backend) ----
+// ---- Distance queries: this library's closed forms and GJK, FCL's GJK for comparison ----
 
 // Random configurations within the limits, valid or not (the checker's cost depends on both).
 std::vector<JointVector> RandomConfigurations(int count) {
@@ -294,21 +295,22 @@ std::vector<JointVector> RandomConfigurations(int count) {
 }
 constexpr int kConfigurations = 1024;  // a power of two: the kernels cycle with a mask
 
-CollisionChecker LabChecker(DistanceBackend backend) {
-  CollisionOptions options;
-  options.backend = backend;
-  return CollisionChecker(Rbe3001Model(), testing::LabWorld(), options);
-}
+CollisionChecker LabChecker() { return CollisionChecker(Rbe3001Model(), testing::LabWorld()); }
 
-// One exact distance between a posed moving body and a bounded world object (boxes, cylinders:
-// where the backends differ; half-spaces use the closed form in both).
+// One exact distance between a posed moving body and a bounded world object (boxes, cylinders;
+// FCL has no half-spaces): Arg 0 the library's ShapeGap, 1 FCL's GJK (fcl_oracle.h, the tests'
+// oracle; the world's FCL geometries made once, the body's per pair).
 void BM_PairDistance(benchmark::State& state) {
-  const auto backend = static_cast<DistanceBackend>(state.range(0));
-  const CollisionChecker checker = LabChecker(backend);
+  const bool fcl = state.range(0) == 1;
+  const CollisionChecker checker = LabChecker();
   const std::vector<JointVector> qs = RandomConfigurations(kConfigurations);
   std::vector<int> objects;
+  std::vector<testing::FclShape> fcl_objects;
   for (int o = 0; o < checker.world().size(); ++o) {
-    if (!std::holds_alternative<HalfSpace>(checker.world().objects[o].shape)) objects.push_back(o);
+    const Shape& shape = checker.world().objects[o].shape;
+    if (std::holds_alternative<HalfSpace>(shape)) continue;
+    objects.push_back(o);
+    fcl_objects.push_back(testing::ToFcl(shape));
   }
   const ArmBody bodies[] = {ArmBody::kUpperArm, ArmBody::kForearm, ArmBody::kGripper};
   size_t i = 0;
@@ -316,10 +318,13 @@ void BM_PairDistance(benchmark::State& state) {
     const PosedArm arm = checker.arm().Pose(qs[i++ & (kConfigurations - 1)]);
     for (ArmBody body : bodies) {
       const Shape shape = arm.Body(body);
-      for (int o : objects) benchmark::DoNotOptimize(checker.PairDistance(body, shape, o));
+      for (size_t k = 0; k < objects.size(); ++k) {
+        benchmark::DoNotOptimize(fcl ? testing::FclDistance(testing::ToFcl(shape), fcl_objects[k])
+                                     : ShapeGap(shape, checker.world().objects[objects[k]].shape));
+      }
     }
   }
-  state.SetLabel(ToString(backend));
+  state.SetLabel(fcl ? "fcl" : "library");
   state.counters["per_pair"] = benchmark::Counter(
       static_cast<double>(objects.size() * 3),
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
@@ -328,29 +333,24 @@ BENCHMARK(BM_PairDistance)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // The whole-arm queries the planners make.
 void BM_IsValid(benchmark::State& state) {
-  const auto backend = static_cast<DistanceBackend>(state.range(0));
-  const CollisionChecker checker = LabChecker(backend);
+  const CollisionChecker checker = LabChecker();
   const std::vector<JointVector> qs = RandomConfigurations(kConfigurations);
   size_t i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(checker.IsValid(qs[i++ & (kConfigurations - 1)]));
-  state.SetLabel(ToString(backend));
 }
-BENCHMARK(BM_IsValid)->Arg(0)->Arg(1)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_IsValid)->Unit(benchmark::kNanosecond);
 
 void BM_Clearance(benchmark::State& state) {
-  const auto backend = static_cast<DistanceBackend>(state.range(0));
-  const CollisionChecker checker = LabChecker(backend);
+  const CollisionChecker checker = LabChecker();
   const std::vector<JointVector> qs = RandomConfigurations(kConfigurations);
   size_t i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(checker.Clearance(qs[i++ & (kConfigurations - 1)]));
-  state.SetLabel(ToString(backend));
 }
-BENCHMARK(BM_Clearance)->Arg(0)->Arg(1)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_Clearance)->Unit(benchmark::kNanosecond);
 
 // The continuous check of a straight joint segment between two valid configurations.
 void BM_MotionCheck(benchmark::State& state) {
-  const auto backend = static_cast<DistanceBackend>(state.range(0));
-  const CollisionChecker checker = LabChecker(backend);
+  const CollisionChecker checker = LabChecker();
   std::vector<JointVector> valid;
   for (const JointVector& q : RandomConfigurations(4 * kConfigurations)) {
     if (checker.IsValid(q)) valid.push_back(q);
@@ -360,9 +360,8 @@ void BM_MotionCheck(benchmark::State& state) {
     const size_t k = i++ % (valid.size() - 1);
     benchmark::DoNotOptimize(checker.IsMotionValid(valid[k], valid[k + 1]));
   }
-  state.SetLabel(ToString(backend));
 }
-BENCHMARK(BM_MotionCheck)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MotionCheck)->Unit(benchmark::kMicrosecond);
 
 // ---- Trajectories: generation per segment, sampling per sample ----
 

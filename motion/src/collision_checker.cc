@@ -7,7 +7,6 @@
 #include <limits>
 #include <vector>
 
-#include "internal/fcl_backend.h"
 #include "pickplace/core/error.h"
 
 namespace pickplace::motion {
@@ -90,10 +89,6 @@ double AxisDistance(const Vector3d& p, const Vector3d& o, const Vector3d& z) {
 
 }  // namespace
 
-const char* ToString(DistanceBackend backend) {
-  return backend == DistanceBackend::kFcl ? "fcl" : "primitives";
-}
-
 bool CollisionOptions::IsValid(std::string* why) const {
   if (max_bisection_depth < 1 || max_bisection_depth > kMaxDepthLimit) {
     *why = fmt::format("max_bisection_depth must be in [1, {}], got {}", kMaxDepthLimit,
@@ -119,7 +114,6 @@ CollisionChecker::CollisionChecker(const RobotModel& model, CollisionWorld world
     (object_unbounded_[i] ? unbounded_objects_ : bvh_objects_).push_back(i);
   }
   if (!bvh_objects_.empty()) BuildBvh(0, static_cast<int>(bvh_objects_.size()));
-  if (options_.backend == DistanceBackend::kFcl) fcl_ = std::make_unique<FclBackend>(world_);
   BuildGroups();
 }
 
@@ -177,26 +171,6 @@ bool CollisionChecker::VisitNear(const BodyBound& bound, const Threshold& thresh
   return true;
 }
 
-CollisionChecker::CollisionChecker(const CollisionChecker& other)
-    : arm_(other.arm_),
-      world_(other.world_),
-      options_(other.options_),
-      grasp_(other.grasp_),
-      object_bounds_(other.object_bounds_),
-      object_boxes_(other.object_boxes_),
-      object_unbounded_(other.object_unbounded_),
-      unbounded_objects_(other.unbounded_objects_),
-      bvh_objects_(other.bvh_objects_),
-      bvh_(other.bvh_),
-      active_(other.active_),
-      groups_(other.groups_),
-      body_rate_(other.body_rate_),
-      body_offset_(other.body_offset_) {
-  if (options_.backend == DistanceBackend::kFcl) fcl_ = std::make_unique<FclBackend>(world_);
-}
-
-CollisionChecker::~CollisionChecker() = default;
-
 void CollisionChecker::set_grasp(const GraspState& grasp) {
   if (grasp.exempt_object < -1 || grasp.exempt_object >= world_.size()) {
     throw Error(fmt::format("grasp: exempt object {} is not in the world ({} objects)",
@@ -250,11 +224,6 @@ void CollisionChecker::BuildGroups() {
   }
 }
 
-double CollisionChecker::PairDistance(ArmBody /*body*/, const Shape& body_shape, int object) const {
-  if (fcl_ != nullptr && !object_unbounded_[object]) return fcl_->Distance(body_shape, object);
-  return ShapeGap(body_shape, world_.objects[object].shape);
-}
-
 bool CollisionChecker::IsValid(const JointVector& q) const {
   if (!robot().WithinLimits(q, kJointLimitTolerance)) return false;
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
@@ -270,7 +239,7 @@ bool CollisionChecker::IsValid(const JointVector& q) const {
         bound, [&] { return g.margin; },
         [&](int o) {
           if (Ignored(o) || BoundBeyond(bound, o, g.margin)) return true;
-          return PairDistance(g.body, shape, o) > g.margin;
+          return ShapeGap(shape, world_.objects[o].shape) > g.margin;
         });
     if (!free) return false;
   }
@@ -339,7 +308,7 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
         if (refine_bound && ShapeGap(bound.sphere, world_.objects[o].shape) - g.margin >= best) {
           return;
         }
-        const double clearance = PairDistance(g.body, shape, o) - g.margin;
+        const double clearance = ShapeGap(shape, world_.objects[o].shape) - g.margin;
         if (clearance < best) {
           best = clearance;
           decider = o;
@@ -444,9 +413,7 @@ ClearanceReport CollisionChecker::Clearance(const JointVector& q) const {
         [&](int o) {
           // A pair whose bounding volumes are farther apart than the best so far cannot decide.
           if (Ignored(o) || BoundBeyond(bound, o, report.clearance + g.margin)) return true;
-          ShapeDistanceResult r = ShapeDistance(shape, world_.objects[o].shape);
-          if (fcl_ != nullptr && !object_unbounded_[o]) r.distance = fcl_->Distance(shape, o);
-          consider(g, o, r);
+          consider(g, o, ShapeDistance(shape, world_.objects[o].shape));
           return true;
         });
   }

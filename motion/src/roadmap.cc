@@ -152,7 +152,6 @@ std::shared_ptr<const Roadmap> Roadmap::Build(const CollisionChecker& checker,
   }
   const Stopwatch clock;
   std::shared_ptr<Roadmap> map(new Roadmap(checker.robot(), checker.world(), options));
-  map->backend_ = checker.options().backend;
   map->held_radius_ = checker.grasp().held_radius;
   RoadmapSummary s;
 
@@ -241,11 +240,6 @@ bool Roadmap::Covers(const CollisionChecker& checker, std::string* why) const {
                                   "roadmap's {} mm",
                                   checker.grasp().held_radius, held_radius_)
                     : "the arm holds a ball (the roadmap was built empty-handed)");
-  }
-  // Backends may differ slightly where they are close (FCL's box-box GJK can overestimate).
-  if (checker.options().backend != backend_) {
-    return fail(fmt::format("the distance backend is {}, the roadmap's {}",
-                            ToString(checker.options().backend), ToString(backend_)));
   }
   if (checker.world().size() < world_.size()) {
     return fail(fmt::format("the world has {} objects, fewer than the roadmap's {}",

@@ -1,4 +1,4 @@
-// The collision checker: both distance backends agree, the clearance gradient matches central
+// The collision checker: its distances agree with FCL's, the clearance gradient matches central
 // differences, the continuous motion check agrees with dense sampling, and grasp states exempt
 // and carry balls as documented.
 #include "pickplace/motion/collision_checker.h"
@@ -10,8 +10,11 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
+#include <variant>
 #include <vector>
 
+#include "fcl_oracle.h"
 #include "motion_test_models.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
@@ -49,35 +52,55 @@ CollisionWorld TestWorld() {
   return world;
 }
 
-CollisionChecker Checker(DistanceBackend backend = DistanceBackend::kPrimitives) {
-  CollisionOptions options;
-  options.backend = backend;
-  return CollisionChecker(Model(), TestWorld(), options);
+CollisionChecker Checker() { return CollisionChecker(Model(), TestWorld()); }
+
+// The clearance at q as CollisionChecker defines it (nothing held), with FCL's distances to the
+// world's bounded objects; half-spaces (which FCL cannot measure) and the arm-arm pairs by the
+// library's closed forms.
+double FclClearance(const CollisionChecker& checker, const JointVector& q) {
+  const PosedArm arm = checker.arm().Pose(q);
+  const ArmCollisionSpec& spec = Model().collision();
+  double clearance = std::numeric_limits<double>::infinity();
+  for (ArmBody body : {ArmBody::kUpperArm, ArmBody::kForearm, ArmBody::kGripper}) {
+    const testing::FclShape fcl_body = testing::ToFcl(arm.Body(body));
+    for (const CollisionObject& object : checker.world().objects) {
+      const double d = std::holds_alternative<HalfSpace>(object.shape)
+                           ? ShapeDistance(arm.Body(body), object.shape).distance
+                           : testing::FclDistance(fcl_body, testing::ToFcl(object.shape));
+      clearance = std::min(clearance, d - spec.clearance);
+    }
+  }
+  for (const auto& [a, b] : {std::pair{ArmBody::kGripper, ArmBody::kColumn},
+                             std::pair{ArmBody::kGripper, ArmBody::kUpperArm},
+                             std::pair{ArmBody::kForearm, ArmBody::kColumn}}) {
+    clearance =
+        std::min(clearance, ShapeDistance(arm.Body(a), arm.Body(b)).distance - spec.self_clearance);
+  }
+  return clearance;
 }
 
 TEST(CollisionCheckerTest, FclAndPrimitivesAgree) {
-  const CollisionChecker ours = Checker(DistanceBackend::kPrimitives);
-  const CollisionChecker fcl = Checker(DistanceBackend::kFcl);
+  const CollisionChecker ours = Checker();
   std::mt19937_64 rng(pickplace::testing::TestSeed());
   int separated = 0, agree = 0;
   for (int i = 0; i < 2000; ++i) {
     const JointVector q = testing::RandomWithinLimits(Model(), rng);
     const ClearanceReport a = ours.Clearance(q);
-    const ClearanceReport b = fcl.Clearance(q);
+    const double fcl = FclClearance(ours, q);
     if (a.distance > 1e-3) {
       // GJK's estimate never lies below the true distance, and FCL's box-box GJK sometimes stops
       // early: at PICKPLACE_SEED=99 it gives 7.95 mm for the gripper against the tilted box at
       // q = (-1.0742, 1.2785, -1.5351) rad, where ours gives 5.8634 mm and the smallest point-box
       // distance over a 201 x 201 grid on each of the gripper's faces is 5.8645 mm. So ours may
       // lie below FCL's, never above, and the two agree to FCL's tolerance nearly always.
-      EXPECT_LE(a.clearance, b.clearance + 1e-3)
-          << q.transpose() << ": " << ours.Describe(a) << " / fcl: " << fcl.Describe(b);
-      if (std::abs(a.clearance - b.clearance) <= 1e-3) ++agree;
+      EXPECT_LE(a.clearance, fcl + 1e-3)
+          << q.transpose() << ": " << ours.Describe(a) << " / fcl: clearance " << fcl << " mm";
+      if (std::abs(a.clearance - fcl) <= 1e-3) ++agree;
       ++separated;
     }
-    // Away from the boundary both make the same call.
+    // Away from the boundary both make the same call (q is within the limits).
     if (std::abs(a.clearance) > 1e-2) {
-      EXPECT_EQ(ours.IsValid(q), fcl.IsValid(q)) << q.transpose();
+      EXPECT_EQ(ours.IsValid(q), fcl > 0.0) << q.transpose();
     }
   }
   EXPECT_GT(separated, 500);

@@ -217,10 +217,6 @@ TEST(RoadmapTest, CoversOnlyTheSameArmAndWorldsThatStartWithItsObjects) {
   wider.collision.clearance += 1.0;
   EXPECT_FALSE(roadmap.Covers(CollisionChecker(RobotModel(wider), testing::LabWorld()), &why));
   EXPECT_NE(why.find("arm"), std::string::npos) << why;
-  CollisionOptions fcl;
-  fcl.backend = DistanceBackend::kFcl;
-  EXPECT_FALSE(roadmap.Covers(CollisionChecker(Model(), testing::LabWorld(), fcl), &why));
-  EXPECT_NE(why.find("backend"), std::string::npos) << why;
   auto holding = QueryChecker(2, rng);
   holding->set_grasp({-1, 10.0});
   EXPECT_FALSE(roadmap.Covers(*holding, &why));

@@ -42,14 +42,7 @@
 
 namespace pickplace::motion {
 
-// Who computes the exact distance of a pair of shapes: this library's closed forms and GJK, or
-// FCL (libfcl, the library MoveIt uses; half-spaces, which FCL's distance query lacks, use the
-// closed form in both). benchmarks/motion/collision_benchmark.cc compares them.
-enum class DistanceBackend { kPrimitives, kFcl };
-const char* ToString(DistanceBackend backend);  // "primitives", "fcl"
-
 struct CollisionOptions {
-  DistanceBackend backend = DistanceBackend::kPrimitives;
   // Deepest bisection of a motion check: a piece 2^-depth of the motion that still cannot be
   // certified counts as in collision (it then passes within ~1e-10 mm of an obstacle).
   int max_bisection_depth = 40;
@@ -87,8 +80,7 @@ class CollisionChecker {
  public:
   CollisionChecker(const RobotModel& model, CollisionWorld world,
                    const CollisionOptions& options = CollisionOptions());
-  ~CollisionChecker();
-  CollisionChecker(const CollisionChecker&);
+  CollisionChecker(const CollisionChecker&) = default;
   CollisionChecker& operator=(const CollisionChecker&) = delete;
 
   const RobotModel& robot() const { return arm_.robot(); }
@@ -128,11 +120,7 @@ class CollisionChecker {
   // World object `object`'s axis-aligned bounding box [mm] (infinite for a half-space).
   const Eigen::AlignedBox3d& object_box(int object) const { return object_boxes_[object]; }
 
-  // Exact distance between one posed arm body and world object `object`, by the backend [mm].
-  double PairDistance(ArmBody body, const Shape& body_shape, int object) const;
-
  private:
-  class FclBackend;
   // A body against the world, or a pair of arm bodies: the unit the motion check certifies.
   struct Group {
     ArmBody body = ArmBody::kGripper;
@@ -211,7 +199,6 @@ class CollisionChecker {
   std::vector<Group> groups_;
   std::array<JointVector, kNumArmBodies> body_rate_{};  // ArmCollisionModel::SweepRate per body
   std::array<double, kNumArmBodies> body_offset_{};     // ArmCollisionModel::PlaneOffset [mm]
-  std::unique_ptr<FclBackend> fcl_;
 };
 
 }  // namespace pickplace::motion

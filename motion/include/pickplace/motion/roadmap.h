@@ -82,7 +82,7 @@ class Roadmap {
                                               RoadmapSummary* summary = nullptr);
 
   // Whether the certification carries over to `checker`: the same arm description (DH rows,
-  // limits, collision volumes and margins) and distance backend, a held ball no larger than the
+  // limits, collision volumes and margins), a held ball no larger than the
   // roadmap's (none when it was built empty-handed), and its world's first objects are this
   // roadmap's objects, in order and with the same kinds and shapes (an object it ignores, exempt or
   // inactive, only removes obstacles). `why` (may be null) receives the first difference.
@@ -118,8 +118,7 @@ class Roadmap {
   RobotModel robot_;
   CollisionWorld world_;
   RoadmapOptions options_;
-  DistanceBackend backend_ = DistanceBackend::kPrimitives;  // of the certifying checker
-  double held_radius_ = 0.0;                                // [mm], of the certifying checker
+  double held_radius_ = 0.0;  // [mm], of the certifying checker
   std::vector<JointVector> nodes_;
   std::vector<Edge> edges_;
   std::vector<int> offsets_;  // size num_nodes() + 1
