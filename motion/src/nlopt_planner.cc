@@ -266,24 +266,6 @@ void NloptPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
   checker_ = std::move(checker);
 }
 
-std::vector<PlannerParameter> NloptPlanner::Parameters() {
-  std::vector<PlannerParameter> params;
-  params.push_back({"interior_knots", "free spline knots", 1.0, kMaxInteriorKnots,
-                    [this] { return double(options_.interior_knots); },
-                    [this](double v) { options_.interior_knots = static_cast<int>(v); }});
-  params.push_back({"samples_per_interval", "constraint samples per knot interval", 1.0,
-                    kMaxSamplesPerInterval,
-                    [this] { return double(options_.samples_per_interval); },
-                    [this](double v) { options_.samples_per_interval = static_cast<int>(v); }});
-  params.push_back({"clearance_target_mm", "clearance asked at the samples [mm]", 0.0, 50.0,
-                    [this] { return options_.clearance_target_mm; },
-                    [this](double v) { options_.clearance_target_mm = v; }});
-  params.push_back({"cost", "0 acceleration, 1 jerk", 0.0, 1.0,
-                    [this] { return double(options_.cost); },
-                    [this](double v) { options_.cost = static_cast<SmoothnessCost>(v); }});
-  return params;
-}
-
 PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination& termination) {
   if (checker_ == nullptr) throw Error("NloptPlanner::Solve: Setup() was not called");
   const Stopwatch total;
@@ -293,10 +275,6 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
     failure->total_time_s = total.ElapsedSeconds();
     return *failure;
   }
-  std::sort(valid_goals.begin(), valid_goals.end(), [&](int a, int b) {
-    return (request.goals[a] - request.start).squaredNorm() <
-           (request.goals[b] - request.start).squaredNorm();
-  });
   PlanResult result;
   result.planner = name();
   result.interpolation = PathInterpolation::kUniformCubicSpline;

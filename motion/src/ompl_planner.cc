@@ -12,16 +12,10 @@
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/est/BiEST.h>
-#include <ompl/geometric/planners/est/EST.h>
-#include <ompl/geometric/planners/kpiece/BKPIECE1.h>
 #include <ompl/geometric/planners/kpiece/KPIECE1.h>
-#include <ompl/geometric/planners/kpiece/LBKPIECE1.h>
 #include <ompl/geometric/planners/prm/PRM.h>
-#include <ompl/geometric/planners/rrt/InformedRRTstar.h>
-#include <ompl/geometric/planners/rrt/RRT.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/geometric/planners/rrt/RRTstar.h>
-#include <ompl/geometric/planners/sbl/SBL.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
@@ -41,18 +35,12 @@ namespace og = ompl::geometric;
 namespace pickplace::motion {
 namespace {
 
-constexpr std::array<std::pair<OmplAlgorithm, const char*>, 11> kAlgorithmNames = {{
+constexpr std::array<std::pair<OmplAlgorithm, const char*>, 5> kAlgorithmNames = {{
     {OmplAlgorithm::kRRTConnect, "RRTConnect"},
-    {OmplAlgorithm::kRRT, "RRT"},
     {OmplAlgorithm::kRRTstar, "RRTstar"},
-    {OmplAlgorithm::kInformedRRTstar, "InformedRRTstar"},
     {OmplAlgorithm::kPRM, "PRM"},
     {OmplAlgorithm::kKPIECE1, "KPIECE1"},
-    {OmplAlgorithm::kBKPIECE1, "BKPIECE1"},
-    {OmplAlgorithm::kLBKPIECE1, "LBKPIECE1"},
-    {OmplAlgorithm::kEST, "EST"},
     {OmplAlgorithm::kBiEST, "BiEST"},
-    {OmplAlgorithm::kSBL, "SBL"},
 }};
 
 // Largest range a user may set [rad]: the diagonal of any joint box within [-pi, pi]^3.
@@ -282,14 +270,8 @@ void OmplPlanner::Rebuild() {
     case OmplAlgorithm::kRRTConnect:
       impl->planner = std::make_shared<og::RRTConnect>(impl->si);
       break;
-    case OmplAlgorithm::kRRT:
-      impl->planner = std::make_shared<og::RRT>(impl->si);
-      break;
     case OmplAlgorithm::kRRTstar:
       impl->planner = std::make_shared<og::RRTstar>(impl->si);
-      break;
-    case OmplAlgorithm::kInformedRRTstar:
-      impl->planner = std::make_shared<og::InformedRRTstar>(impl->si);
       break;
     case OmplAlgorithm::kPRM:
       impl->planner = std::make_shared<og::PRM>(impl->si);
@@ -297,20 +279,8 @@ void OmplPlanner::Rebuild() {
     case OmplAlgorithm::kKPIECE1:
       impl->planner = std::make_shared<og::KPIECE1>(impl->si);
       break;
-    case OmplAlgorithm::kBKPIECE1:
-      impl->planner = std::make_shared<og::BKPIECE1>(impl->si);
-      break;
-    case OmplAlgorithm::kLBKPIECE1:
-      impl->planner = std::make_shared<og::LBKPIECE1>(impl->si);
-      break;
-    case OmplAlgorithm::kEST:
-      impl->planner = std::make_shared<og::EST>(impl->si);
-      break;
     case OmplAlgorithm::kBiEST:
       impl->planner = std::make_shared<og::BiEST>(impl->si);
-      break;
-    case OmplAlgorithm::kSBL:
-      impl->planner = std::make_shared<og::SBL>(impl->si);
       break;
   }
   if (options_.range > 0.0 && impl->planner->params().hasParam("range")) {
@@ -338,37 +308,6 @@ void OmplPlanner::Clear() {
   if (impl_ != nullptr) impl_->planner->clear();
 }
 
-std::vector<PlannerParameter> OmplPlanner::Parameters() {
-  std::vector<PlannerParameter> params;
-  params.push_back({"range", "longest tree edge [rad]; 0: OMPL's default", 0.0, kMaxRange,
-                    [this] { return options_.range; },
-                    [this](double v) {
-                      options_.range = v;
-                      Rebuild();
-                    }});
-  params.push_back({"try_direct", "try the straight segment first (0 or 1)", 0.0, 1.0,
-                    [this] { return options_.try_direct ? 1.0 : 0.0; },
-                    [this](double v) { options_.try_direct = v != 0.0; }});
-  params.push_back({"try_detours", "try the fixed detours next (0 or 1)", 0.0, 1.0,
-                    [this] { return options_.try_detours ? 1.0 : 0.0; },
-                    [this](double v) { options_.try_detours = v != 0.0; }});
-  params.push_back({"try_roadmap", "search the roadmap, when one is set (0 or 1)", 0.0, 1.0,
-                    [this] { return options_.try_roadmap ? 1.0 : 0.0; },
-                    [this](double v) { options_.try_roadmap = v != 0.0; }});
-  params.push_back(
-      {"simplification", "0 none, 1 shortcut, 2 full (simplifyMax)", 0.0, 2.0,
-       [this] { return static_cast<double>(options_.simplification); },
-       [this](double v) { options_.simplification = static_cast<Simplification>(v); }});
-  params.push_back({"discrete_resolution",
-                    "state spacing of the discrete motion check [fraction of the extent]", 1e-4,
-                    1.0, [this] { return options_.discrete_resolution; },
-                    [this](double v) {
-                      options_.discrete_resolution = v;
-                      Rebuild();
-                    }});
-  return params;
-}
-
 PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination& termination) {
   if (impl_ == nullptr) throw Error("OmplPlanner::Solve: Setup() was not called");
   const Stopwatch total;
@@ -386,11 +325,6 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
     return r;
   };
 
-  // Nearest goal first (joint-space distance).
-  std::sort(valid_goals.begin(), valid_goals.end(), [&](int a, int b) {
-    return (request.goals[a] - request.start).squaredNorm() <
-           (request.goals[b] - request.start).squaredNorm();
-  });
   const auto succeed = [&](std::vector<JointVector> path, int g, const char* how) {
     result.status = PlanStatus::kSuccess;
     result.path = std::move(path);

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "pickplace/core/error.h"
@@ -87,23 +88,6 @@ std::string PlanResult::BriefReport() const {
                      message.empty() ? "" : "; " + message);
 }
 
-void SetPlannerParameter(Planner& planner, const std::string& name, double value) {
-  std::string known;
-  for (const PlannerParameter& p : planner.Parameters()) {
-    if (p.name == name) {
-      if (!(value >= p.min && value <= p.max)) {
-        throw Error(fmt::format("planner {}: parameter '{}' must be in [{}, {}], got {}",
-                                planner.name(), name, p.min, p.max, value));
-      }
-      p.set(value);
-      return;
-    }
-    known += (known.empty() ? "" : ", ") + p.name;
-  }
-  throw Error(
-      fmt::format("planner {}: no parameter '{}' (known: {})", planner.name(), name, known));
-}
-
 std::optional<PlanResult> ValidateRequest(const CollisionChecker& checker,
                                           const PlanningRequest& request,
                                           std::vector<int>* valid_goals) {
@@ -133,7 +117,13 @@ std::optional<PlanResult> ValidateRequest(const CollisionChecker& checker,
     if (first_in_limits < 0) first_in_limits = i;
     if (checker.IsValid(goal)) valid_goals->push_back(i);
   }
-  if (!valid_goals->empty()) return std::nullopt;
+  if (!valid_goals->empty()) {
+    std::sort(valid_goals->begin(), valid_goals->end(), [&](int a, int b) {
+      return (request.goals[a] - request.start).squaredNorm() <
+             (request.goals[b] - request.start).squaredNorm();
+    });
+    return std::nullopt;
+  }
   if (first_in_limits < 0) {
     const JointVector& goal = request.goals.front();
     return Failure(PlanStatus::kGoalOutsideLimits,

@@ -19,19 +19,6 @@ void SmoothPlanner::Clear() {
   nlopt_.Clear();
 }
 
-std::vector<PlannerParameter> SmoothPlanner::Parameters() {
-  std::vector<PlannerParameter> params;
-  for (PlannerParameter p : ompl_.Parameters()) {
-    p.name = "ompl." + p.name;
-    params.push_back(std::move(p));
-  }
-  for (PlannerParameter p : nlopt_.Parameters()) {
-    p.name = "nlopt." + p.name;
-    params.push_back(std::move(p));
-  }
-  return params;
-}
-
 PlanResult SmoothPlanner::Solve(const PlanningRequest& request, const Termination& termination) {
   const Stopwatch total;
   PlanResult feasible = ompl_.Solve(request, termination);

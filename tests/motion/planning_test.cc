@@ -432,23 +432,8 @@ TEST(PlanningGoalsTest, PositionGoalsSayWhy) {
   }
 }
 
-TEST(PlannerParametersTest, DeclaredParametersAreSetAndChecked) {
+TEST(PlannerKindTest, NamesAndMalformedRequests) {
   std::unique_ptr<Planner> planner = MakePlanner(PlannerKind::kBoth);
-  bool has_range = false;
-  for (const PlannerParameter& p : planner->Parameters()) {
-    EXPECT_FALSE(p.description.empty()) << p.name;
-    EXPECT_LE(p.min, p.max) << p.name;
-    has_range |= p.name == "ompl.range";
-  }
-  EXPECT_TRUE(has_range);
-  SetPlannerParameter(*planner, "nlopt.interior_knots", 3);
-  for (const PlannerParameter& p : planner->Parameters()) {
-    if (p.name == "nlopt.interior_knots") {
-      EXPECT_EQ(p.get(), 3.0);
-    }
-  }
-  EXPECT_THROW(SetPlannerParameter(*planner, "ompl.no_such", 1.0), Error);
-  EXPECT_THROW(SetPlannerParameter(*planner, "ompl.range", -1.0), Error);
   EXPECT_TRUE(PlannerKindFromString("nlopt"));
   EXPECT_FALSE(PlannerKindFromString("rrt"));
   // Malformed requests throw rather than fail.

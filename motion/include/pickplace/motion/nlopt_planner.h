@@ -63,7 +63,6 @@ class NloptPlanner : public Planner {
   void Setup(std::shared_ptr<const CollisionChecker> checker) override;
   PlanResult Solve(const PlanningRequest& request, const Termination& termination) override;
   void Clear() override {}
-  std::vector<PlannerParameter> Parameters() override;
 
   const NloptPlannerOptions& options() const { return options_; }
 

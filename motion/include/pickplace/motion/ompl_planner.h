@@ -33,16 +33,10 @@ namespace pickplace::motion {
 
 enum class OmplAlgorithm {
   kRRTConnect,  // bidirectional RRT (Kuffner & LaValle 2000): fast, not optimal
-  kRRT,
-  kRRTstar,          // asymptotically optimal; uses the whole budget when `optimize`
-  kInformedRRTstar,  // RRT* sampling only where a shorter path can be
+  kRRTstar,     // asymptotically optimal; uses the whole budget when `optimize`
   kPRM,
   kKPIECE1,
-  kBKPIECE1,
-  kLBKPIECE1,
-  kEST,
   kBiEST,
-  kSBL,
 };
 const char* ToString(OmplAlgorithm algorithm);  // OMPL's class name, e.g. "RRTConnect"
 // By OMPL's class name, case-insensitive; nullopt when unknown.
@@ -116,7 +110,6 @@ class OmplPlanner : public Planner {
   void Setup(std::shared_ptr<const CollisionChecker> checker) override;
   PlanResult Solve(const PlanningRequest& request, const Termination& termination) override;
   void Clear() override;
-  std::vector<PlannerParameter> Parameters() override;
 
   const OmplPlannerOptions& options() const { return options_; }
 

@@ -1,6 +1,5 @@
 // The planner interface (after OMPL's ompl::base::Planner): set up on a collision checker, solve
-// a request under a termination condition, clear between unrelated queries. Parameters are
-// declared by name so a benchmark can list and sweep them.
+// a request under a termination condition, clear between unrelated queries.
 //
 //   std::unique_ptr<Planner> planner = MakePlanner(PlannerKind::kOmpl);
 //   planner->Setup(checker);                                // shared_ptr<const CollisionChecker>
@@ -85,16 +84,6 @@ struct PlanResult {
   std::string BriefReport() const;
 };
 
-// A tunable parameter, by name: what a benchmark sweeps.
-struct PlannerParameter {
-  std::string name;         // e.g. "range"
-  std::string description;  // with its unit
-  double min = 0.0;         // valid range of values
-  double max = 0.0;
-  std::function<double()> get;
-  std::function<void(double)> set;
-};
-
 class Planner {
  public:
   virtual ~Planner() = default;
@@ -106,16 +95,11 @@ class Planner {
   virtual PlanResult Solve(const PlanningRequest& request, const Termination& termination) = 0;
   // Forgets what earlier queries built (trees, roadmaps).
   virtual void Clear() = 0;
-  virtual std::vector<PlannerParameter> Parameters() = 0;
 };
-
-// Sets parameter `name` of `planner`; throws pickplace::Error naming it when it is unknown or
-// `value` is outside its range.
-void SetPlannerParameter(Planner& planner, const std::string& name, double value);
 
 // Checks the start and goals of a request against the checker: nullopt when the start is valid
 // and at least one goal is; otherwise the failure, with the reason. `valid_goals` receives the
-// indices of the valid goals.
+// indices of the valid goals, nearest the start (joint-space distance) first.
 std::optional<PlanResult> ValidateRequest(const CollisionChecker& checker,
                                           const PlanningRequest& request,
                                           std::vector<int>* valid_goals);

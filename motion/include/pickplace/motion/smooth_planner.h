@@ -34,8 +34,6 @@ class SmoothPlanner : public Planner {
   void Setup(std::shared_ptr<const CollisionChecker> checker) override;
   PlanResult Solve(const PlanningRequest& request, const Termination& termination) override;
   void Clear() override;
-  // The OMPL planner's parameters prefixed "ompl.", the optimiser's "nlopt.".
-  std::vector<PlannerParameter> Parameters() override;
   // A roadmap of the static cell for the OMPL stage (OmplPlanner::set_roadmap); call before
   // Setup(), or Setup() again after.
   void set_roadmap(std::shared_ptr<const Roadmap> roadmap) {
