@@ -93,7 +93,7 @@ void BM_SolveIk(benchmark::State& state) {
   const JointVector q_current = JointVector::Zero();
   size_t i = 0;
   for (auto _ : state) {
-    IkResult ik = SolveIk(model, targets[i++ & (kNumCases - 1)], q_current);
+    IkSummary ik = SolveIk(model, targets[i++ & (kNumCases - 1)], q_current);
     benchmark::DoNotOptimize(ik);
   }
 }
@@ -147,7 +147,7 @@ const SuccessStats& AnalyticStats() {
     SuccessStats s;
     const IkComparisonSet& set = ComparisonSet();
     for (const Eigen::Vector3d& target : set.targets) {
-      const IkResult ik = SolveIk(Rbe3001(), target, set.q_seed);
+      const IkSummary ik = SolveIk(Rbe3001(), target, set.q_seed);
       const IkSolution* best = ik.Best();
       if (best == nullptr) continue;
       if ((ToolPosition(Rbe3001(), best->q) - target).norm() <= kAnalyticSuccessTolerance) {
@@ -165,7 +165,7 @@ void BM_IkComparison_Analytic(benchmark::State& state) {
   const IkComparisonSet& set = ComparisonSet();
   size_t i = 0;
   for (auto _ : state) {
-    IkResult ik = SolveIk(model, set.targets[i], set.q_seed);
+    IkSummary ik = SolveIk(model, set.targets[i], set.q_seed);
     benchmark::DoNotOptimize(ik);
     if (++i == set.targets.size()) i = 0;
   }

@@ -168,7 +168,7 @@ struct OmplDefault {
 
   // Plans and simplifies; the path (empty on failure).
   std::vector<JointVector> Solve(const JointVector& a, const JointVector& b,
-                                 const Termination& termination) {
+                                 const Deadline& deadline) {
     setup->clear();
     ob::ScopedState<> start(setup->getStateSpace()), goal(setup->getStateSpace());
     for (int i = 0; i < kNumJoints; ++i) {
@@ -178,7 +178,7 @@ struct OmplDefault {
     setup->setStartAndGoalStates(start, goal);
     // A non-threaded deadline (solve(double) would start a thread for >= 1 s budgets).
     const ob::PlannerStatus status =
-        setup->solve(ob::PlannerTerminationCondition([&termination] { return termination(); }));
+        setup->solve(ob::PlannerTerminationCondition([&deadline] { return deadline(); }));
     std::vector<JointVector> path;
     if (status != ob::PlannerStatus::EXACT_SOLUTION) return path;
     setup->simplifySolution();
@@ -202,8 +202,8 @@ void BM_PlanSimplify_Ours(benchmark::State& state) {
   size_t i = 0, solved = 0, n = 0;
   for (auto _ : state) {
     const size_t k = i++ % queries.size();
-    const PlanResult r =
-        planners[k]->Solve({queries[k].start, {queries[k].goal}, {}}, Termination(kPlanBudget));
+    const PlanSummary r =
+        planners[k]->Solve({queries[k].start, {queries[k].goal}, {}}, Deadline(kPlanBudget));
     solved += r.ok();
     ++n;
     benchmark::DoNotOptimize(r);
@@ -220,7 +220,7 @@ void BM_PlanSimplify_OmplDefault(benchmark::State& state) {
   for (auto _ : state) {
     const size_t k = i++ % queries.size();
     const std::vector<JointVector> path =
-        setups[k]->Solve(queries[k].start, queries[k].goal, Termination(kPlanBudget));
+        setups[k]->Solve(queries[k].start, queries[k].goal, Deadline(kPlanBudget));
     solved += !path.empty();
     ++n;
     benchmark::DoNotOptimize(path);
@@ -268,9 +268,9 @@ void BM_SortMoves(benchmark::State& state) {
     JointVector q = primitives.options().camera_clear_q;
     for (int i = 0; i < kSortedBalls; ++i) {
       ++tried;
-      const PrimitiveResult pick = primitives.Pick(q, balls[i], kCarriedBallRadius);
+      const PrimitiveSummary pick = primitives.Pick(q, balls[i], kCarriedBallRadius);
       if (!pick.ok()) continue;
-      const PrimitiveResult place =
+      const PrimitiveSummary place =
           primitives.Place(pick.program.final_q,
                            cell::BinDropPoint(lab, lab.bins[i], kCarriedBallRadius, kDropHeight));
       if (!place.ok()) break;  // the ball is still held: the next pick would throw
@@ -378,14 +378,14 @@ std::vector<std::vector<JointVector>> RandomPaths(int count, int waypoints) {
 // MakeTrajectory through `waypoints` random waypoints (range(1)), mode range(0).
 void BM_TrajectoryGeneration(benchmark::State& state) {
   TrajectoryOptions options;
-  options.interpolation = static_cast<Interpolation>(state.range(0));
+  options.profile = static_cast<TrajectoryProfile>(state.range(0));
   const int waypoints = static_cast<int>(state.range(1));
   const auto paths = RandomPaths(256, waypoints);
   size_t i = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(MakeTrajectory(Rbe3001Model(), paths[i++ & 255], options));
   }
-  state.SetLabel(ToString(options.interpolation));
+  state.SetLabel(ToString(options.profile));
   state.counters["per_segment"] = benchmark::Counter(
       waypoints - 1, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
@@ -394,7 +394,7 @@ BENCHMARK(BM_TrajectoryGeneration)->ArgsProduct({{0, 1, 2}, {2, 6}})->Unit(bench
 // TrajectorySampler::Next over a whole trajectory at 1 kHz (no allocation per sample).
 void BM_Sampling(benchmark::State& state) {
   TrajectoryOptions options;
-  options.interpolation = static_cast<Interpolation>(state.range(0));
+  options.profile = static_cast<TrajectoryProfile>(state.range(0));
   const JointTrajectory trajectory =
       MakeTrajectory(Rbe3001Model(), RandomPaths(1, 8).front(), options).trajectory;
   constexpr double kRateHz = 1000.0;
@@ -407,7 +407,7 @@ void BM_Sampling(benchmark::State& state) {
       ++samples;
     }
   }
-  state.SetLabel(ToString(options.interpolation));
+  state.SetLabel(ToString(options.profile));
   state.counters["per_sample"] = benchmark::Counter(
       static_cast<double>(samples), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
@@ -443,13 +443,13 @@ struct Timer {
 };
 
 // A planning budget of `budget_s`: wall clock, or with --cpu_budget this thread's CPU time.
-Termination Budget(double budget_s) {
-  if (!g_cpu_budget) return Termination(budget_s);
+Deadline Budget(double budget_s) {
+  if (!g_cpu_budget) return Deadline(budget_s);
   // The wall-clock bound only guards against a thread that never gets a core.
   constexpr double kWallGuard = 100.0;
   const double cpu0 = ThreadCpuSeconds();
-  return Termination(budget_s * kWallGuard,
-                     [cpu0, budget_s] { return ThreadCpuSeconds() - cpu0 >= budget_s; });
+  return Deadline(budget_s * kWallGuard,
+                  [cpu0, budget_s] { return ThreadCpuSeconds() - cpu0 >= budget_s; });
 }
 
 // The elapsed time that counts against a budget [us]: wall or CPU (--cpu_budget).
@@ -540,7 +540,7 @@ class LazyPrmPeer {
 
   // The path (empty on failure) and how it was found: "direct", "lazy roadmap" or the fallback's.
   std::vector<JointVector> Solve(const JointVector& a, const JointVector& b,
-                                 const Termination& termination, std::string* how) {
+                                 const Deadline& deadline, std::string* how) {
     if (checker_->IsMotionValid(a, b)) {
       *how = "direct";
       return {a, b};
@@ -559,7 +559,7 @@ class LazyPrmPeer {
     prm_->setup();
     const unsigned long cap = prm_->milestoneCount() + kMaxNewMilestones;
     const ob::PlannerStatus status = prm_->solve(ob::PlannerTerminationCondition(
-        [&] { return termination() || prm_->milestoneCount() > cap; }));
+        [&] { return deadline() || prm_->milestoneCount() > cap; }));
     if (status == ob::PlannerStatus::EXACT_SOLUTION) {
       og::PathGeometric& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
       simplifier_->reduceVertices(path);
@@ -569,8 +569,8 @@ class LazyPrmPeer {
       *how = "lazy roadmap";
       return out;
     }
-    const PlanResult r = fallback_->Solve({a, {b}, {}}, termination);
-    *how = r.ok() ? (r.message.empty() ? "sampling" : r.message) : "failed";
+    const PlanSummary r = fallback_->Solve({a, {b}, {}}, deadline);
+    *how = r.ok() ? r.StageName() : "failed";
     return r.ok() ? r.path : std::vector<JointVector>();
   }
 
@@ -675,14 +675,14 @@ void RunStudy() {
     planner.set_roadmaps(roadmaps);
     planner.Setup(q.checker);
     Timer clock;
-    const PlanResult r = planner.Solve(request, Budget(kPlanBudget));
+    const PlanSummary r = planner.Solve(request, Budget(kPlanBudget));
     ours.Add(clock);
     // "Success within 10 ms": a path found after the budget (the simplification that follows the
     // trees can overrun it) counts as a failure in the overall rate.
     const bool in_time = ours.Count(r.ok(), kPlanBudget);
     ours_late += r.ok() && !in_time;
     // Per way of solving: "direct", a detour's name, "roadmap", or the sampling planner's.
-    record(&by_method, ours, r.message.empty() ? "sampling" : r.message, r.ok());
+    record(&by_method, ours, r.StageName(), r.ok());
     if (r.ok()) {
       ours_length.push_back(r.length);
       direct += r.path.size() == 2;
@@ -697,9 +697,9 @@ void RunStudy() {
         coarse.Setup(q.checker);
         peer.setup.Add(clock);
         clock.Restart();
-        const PlanResult c = coarse.Solve(request, Budget(kPlanBudget));
+        const PlanSummary c = coarse.Solve(request, Budget(kPlanBudget));
         peer.all.Add(clock);
-        peer.how = c.message.empty() ? "sampling" : c.message;
+        peer.how = c.StageName();
         path = c.path;
       } else {
         clock.Restart();
@@ -741,7 +741,7 @@ void RunStudy() {
       star.simplification = Simplification::kNone;
       OmplPlanner reference(star);
       reference.Setup(q.checker);
-      const PlanResult ref = reference.Solve(request, Budget(kRrtStarBudget));
+      const PlanSummary ref = reference.Solve(request, Budget(kRrtStarBudget));
       for (Peer& peer : peers) {
         if (ref.ok() && peer.length > 0.0) {
           peer.ratio.push_back(peer.length / ref.length);
@@ -751,8 +751,7 @@ void RunStudy() {
       if (ref.ok()) {
         ++reference_count;
         ratio_vs_rrtstar.push_back(r.length / ref.length);
-        ratio_by_method[r.message.empty() ? "sampling" : r.message].push_back(r.length /
-                                                                              ref.length);
+        ratio_by_method[r.StageName()].push_back(r.length / ref.length);
         within_slack += r.length <= kFeasibleLengthSlack * ref.length;
       }
     }
@@ -761,7 +760,7 @@ void RunStudy() {
     NloptPlanner optimiser;
     optimiser.Setup(q.checker);
     clock.Restart();
-    const PlanResult n = optimiser.Solve(request, Budget(kNloptBudget));
+    const PlanSummary n = optimiser.Solve(request, Budget(kNloptBudget));
     nlopt_alone.Add(clock);
     ++nlopt_alone.total;
     nlopt_alone.solved += n.ok();
@@ -770,7 +769,7 @@ void RunStudy() {
     combined.set_roadmaps(roadmaps);
     combined.Setup(q.checker);
     clock.Restart();
-    const PlanResult c = combined.Solve(request, Budget(kNloptBudget));
+    const PlanSummary c = combined.Solve(request, Budget(kNloptBudget));
     both.Add(clock);
     ++both.total;
     both.solved += c.ok();
@@ -778,13 +777,13 @@ void RunStudy() {
     if (r.ok() && r.path.size() > 2) {
       ++smoothing_tried;
       std::vector<JointTrajectory> trajs;
-      for (Interpolation mode :
-           {Interpolation::kCubic, Interpolation::kQuintic, Interpolation::kCubicSpline}) {
+      for (TrajectoryProfile mode : {TrajectoryProfile::kCubic, TrajectoryProfile::kQuintic,
+                                     TrajectoryProfile::kCubicSpline}) {
         TrajectoryOptions options;
-        options.interpolation = mode;
+        options.profile = mode;
         trajs.push_back(MakeTrajectory(q.checker->robot(), r.path, options).trajectory);
       }
-      if (c.ok() && c.interpolation == PathInterpolation::kUniformCubicSpline) {
+      if (c.ok() && c.curve == PathCurve::kUniformCubicSpline) {
         ++smoothed_ok;
         trajs.push_back(MakeUniformSplineTrajectory(q.checker->robot(), c.path, {}).trajectory);
       }
@@ -907,7 +906,7 @@ void RunCarryStudy() {
       planner.set_roadmaps(variant == 0 ? empty : with_held);
       planner.Setup(checker);
       Timer clock;
-      const PlanResult r = planner.Solve({*start, {*goal}, {}}, Budget(kPlanBudget));
+      const PlanSummary r = planner.Solve({*start, {*goal}, {}}, Budget(kPlanBudget));
       Latencies& l = variant == 0 ? alone : both;
       l.Add(clock);
       ok[variant] = l.Count(r.ok(), kPlanBudget);

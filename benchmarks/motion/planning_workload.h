@@ -55,7 +55,7 @@ inline std::vector<PlanningQuery> MakePlanningQueries(int count, uint64_t seed =
       if (!start || !goal) break;
       q.start = *start;
       q.goal = *goal;
-      if (certifier.Solve({q.start, {q.goal}, {}}, Termination(kFeasibilityBudget)).ok()) {
+      if (certifier.Solve({q.start, {q.goal}, {}}, Deadline(kFeasibilityBudget)).ok()) {
         q.checker = checker;
         break;
       }

@@ -32,26 +32,26 @@ struct Knots {
   std::vector<JointVector> q, qd;
 };
 
-LineResult Fail(LineStatus status, std::string message) {
-  LineResult r;
-  r.status = status;
+LineSummary Fail(LineTermination termination, std::string message) {
+  LineSummary r;
+  r.termination = termination;
   r.message = std::move(message);
   return r;
 }
 
 }  // namespace
 
-const char* ToString(LineStatus status) {
-  switch (status) {
-    case LineStatus::kSuccess:
+const char* ToString(LineTermination termination) {
+  switch (termination) {
+    case LineTermination::kSuccess:
       return "success";
-    case LineStatus::kUnreachable:
+    case LineTermination::kUnreachable:
       return "unreachable";
-    case LineStatus::kOutsideLimits:
+    case LineTermination::kOutsideLimits:
       return "outside limits";
-    case LineStatus::kBranchChange:
+    case LineTermination::kBranchChange:
       return "branch change";
-    case LineStatus::kToleranceNotMet:
+    case LineTermination::kToleranceNotMet:
       return "tolerance not met";
   }
   return "?";
@@ -83,8 +83,8 @@ bool LineOptions::IsValid(std::string* why) const {
   return ivk.IsValid(why);
 }
 
-LineResult StraightLine(const RobotModel& model, const JointVector& q_start, const Vector3d& p_end,
-                        const LineOptions& options) {
+LineSummary StraightLine(const RobotModel& model, const JointVector& q_start, const Vector3d& p_end,
+                         const LineOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("LineOptions: " + why);
   if (!q_start.allFinite() || !model.WithinLimits(q_start)) {
@@ -96,14 +96,14 @@ LineResult StraightLine(const RobotModel& model, const JointVector& q_start, con
   if (!p_end.allFinite()) throw Error("straight line: the end point is not finite");
   const Vector3d p_start = ToolPosition(model, q_start);
   const Vector3d delta = p_end - p_start;
-  LineResult result;
+  LineSummary result;
   result.q_end = q_start;
   if (delta.norm() < kMinLength) return result;
 
   // The branch q_start is on.
-  const IkResult start_ik = SolveIk(model, p_start, q_start);
+  const IkSummary start_ik = SolveIk(model, p_start, q_start);
   if (start_ik.num_solutions == 0) {
-    return Fail(LineStatus::kUnreachable, "the start's own tool position has no IK solution");
+    return Fail(LineTermination::kUnreachable, "the start's own tool position has no IK solution");
   }
   const IkSolution* own = &start_ik.solutions[0];
   for (const IkSolution& s : start_ik.Solutions()) {
@@ -111,8 +111,8 @@ LineResult StraightLine(const RobotModel& model, const JointVector& q_start, con
   }
   // An end out of reach says so directly (coarse knots would first see the joints jump near the
   // boundary of the workspace).
-  if (const IkResult end_ik = SolveIk(model, p_end, q_start); end_ik.num_solutions == 0) {
-    return Fail(LineStatus::kUnreachable,
+  if (const IkSummary end_ik = SolveIk(model, p_end, q_start); end_ik.num_solutions == 0) {
+    return Fail(LineTermination::kUnreachable,
                 fmt::format("the end ({:.1f}, {:.1f}, {:.1f}) mm: {}", p_end.x(), p_end.y(),
                             p_end.z(), end_ik.message));
   }
@@ -124,14 +124,14 @@ LineResult StraightLine(const RobotModel& model, const JointVector& q_start, con
     return p_start + s * delta;
   };
   // Builds the knots for `n` intervals; fails with a reason when the line leaves the branch.
-  const auto make_knots = [&](int n, Knots* k, LineResult* failure) {
+  const auto make_knots = [&](int n, Knots* k, LineSummary* failure) {
     k->q.assign(n + 1, JointVector::Zero());
     k->qd.assign(n + 1, JointVector::Zero());
     k->q[0] = q_start;
     for (int i = 1; i <= n; ++i) {
       const double tau = static_cast<double>(i) / n;
       const Vector3d p = i == n ? p_end : tool_at(tau);
-      const IkResult ik = SolveIk(model, p, k->q[i - 1]);
+      const IkSummary ik = SolveIk(model, p, k->q[i - 1]);
       const IkSolution* pick = nullptr;
       bool on_branch_outside_limits = false;
       for (const IkSolution& s : ik.Solutions()) {
@@ -146,16 +146,17 @@ LineResult StraightLine(const RobotModel& model, const JointVector& q_start, con
       const std::string where = fmt::format("at ({:.1f}, {:.1f}, {:.1f}) mm", p.x(), p.y(), p.z());
       if (pick == nullptr) {
         *failure =
-            ik.num_solutions == 0 ? Fail(LineStatus::kUnreachable, where + ": " + ik.message)
+            ik.num_solutions == 0 ? Fail(LineTermination::kUnreachable, where + ": " + ik.message)
             : on_branch_outside_limits
-                ? Fail(LineStatus::kOutsideLimits,
+                ? Fail(LineTermination::kOutsideLimits,
                        where + ": the start's IK branch needs joint angles outside the limits")
-                : Fail(LineStatus::kBranchChange,
+                : Fail(LineTermination::kBranchChange,
                        where + ": the start's IK branch does not reach this point");
         return false;
       }
       if ((pick->q - k->q[i - 1]).cwiseAbs().maxCoeff() > options.max_knot_step_rad) {
-        *failure = Fail(LineStatus::kBranchChange, where + ": the joints would jump (singularity)");
+        *failure =
+            Fail(LineTermination::kBranchChange, where + ": the joints would jump (singularity)");
         return false;
       }
       k->q[i] = pick->q;
@@ -192,7 +193,7 @@ LineResult StraightLine(const RobotModel& model, const JointVector& q_start, con
 
   for (int n = options.initial_intervals; n <= options.max_intervals; n *= 2) {
     Knots knots;
-    LineResult failure;
+    LineSummary failure;
     if (!make_knots(n, &knots, &failure)) return failure;
     const JointTrajectory unit = build(knots, 1.0);
     // Deviation from the line (independent of the duration).
@@ -222,12 +223,12 @@ LineResult StraightLine(const RobotModel& model, const JointVector& q_start, con
     result.trajectory.PositionRange(&lo, &hi);
     if (!model.WithinLimits(lo, kJointLimitTolerance) ||
         !model.WithinLimits(hi, kJointLimitTolerance)) {
-      return Fail(LineStatus::kOutsideLimits,
+      return Fail(LineTermination::kOutsideLimits,
                   "the joint path between knots passes a joint limit on this branch");
     }
     return result;
   }
-  result.status = LineStatus::kToleranceNotMet;
+  result.termination = LineTermination::kToleranceNotMet;
   result.message = fmt::format("{} knot intervals still leave the line by {:.3f} mm (> {:.3f})",
                                result.intervals, result.max_deviation_mm, options.tolerance_mm);
   return result;

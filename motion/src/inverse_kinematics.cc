@@ -116,7 +116,7 @@ std::string FormatTarget(const Eigen::Vector3d& p) {
 
 [[gnu::cold, gnu::noinline]] std::string OutsideLimitsMessage(const RobotModel& model,
                                                               const Eigen::Vector3d& p_base,
-                                                              const IkResult& result) {
+                                                              const IkSummary& result) {
   std::string text = fmt::format("{} needs joint angles outside the limits:", FormatTarget(p_base));
   const char* solution_separator = " ";
   for (const IkSolution& s : result.Solutions()) {
@@ -145,13 +145,13 @@ std::string FormatTarget(const Eigen::Vector3d& p) {
 
 }  // namespace
 
-const char* ToString(IkStatus status) {
-  switch (status) {
-    case IkStatus::kSuccess:
+const char* ToString(IkTermination termination) {
+  switch (termination) {
+    case IkTermination::kSuccess:
       return "success";
-    case IkStatus::kOutOfReach:
+    case IkTermination::kOutOfReach:
       return "out_of_reach";
-    case IkStatus::kOutsideJointLimits:
+    case IkTermination::kOutsideJointLimits:
       return "outside_joint_limits";
   }
   return "unknown";
@@ -180,31 +180,31 @@ bool IkOptions::IsValid(std::string* why) const {
   return true;
 }
 
-int IkResult::NumWithinLimits() const {
+int IkSummary::NumWithinLimits() const {
   int n = 0;
   for (const IkSolution& s : Solutions()) n += s.within_limits() ? 1 : 0;
   return n;
 }
 
-const IkSolution* IkResult::Best() const {
+const IkSolution* IkSummary::Best() const {
   return num_solutions > 0 && solutions[0].within_limits() ? &solutions[0] : nullptr;
 }
 
-std::string IkResult::BriefReport() const {
-  std::string text = fmt::format("{}: {} of {} solutions within the joint limits", ToString(status),
-                                 NumWithinLimits(), num_solutions);
+std::string IkSummary::BriefReport() const {
+  std::string text = fmt::format("{}: {} of {} solutions within the joint limits",
+                                 ToString(termination), NumWithinLimits(), num_solutions);
   if (base_angle_free) text += ", base angle kept (target on the base axis)";
   if (shoulder_angle_free) text += ", shoulder angle kept (target at the shoulder)";
   if (!message.empty()) text += "; " + message;
   return text;
 }
 
-IkResult SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
-                 const JointVector& q_current, const IkOptions& options) {
+IkSummary SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
+                  const JointVector& q_current, const IkOptions& options) {
   assert(options.IsValid(nullptr));
   if (!p_base.allFinite() || !q_current.allFinite()) ThrowNotFinite(p_base, q_current);
   const ArmGeometry& g = model.geometry();
-  IkResult result;
+  IkSummary result;
 
   const Eigen::Vector3d p_1 = g.base_R_1.transpose() * (p_base - g.base_t_1);
   const double x1 = p_1.x();
@@ -295,9 +295,9 @@ IkResult SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
   for (int i = 0; i < kMaxIkSolutions; ++i) result.solutions[i] = candidates[order[i]];
 
   if (result.solutions[0].within_limits()) {
-    result.status = IkStatus::kSuccess;
+    result.termination = IkTermination::kSuccess;
   } else {
-    result.status = IkStatus::kOutsideJointLimits;
+    result.termination = IkTermination::kOutsideJointLimits;
     result.message = OutsideLimitsMessage(model, p_base, result);
   }
   return result;

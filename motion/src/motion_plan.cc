@@ -18,15 +18,15 @@ constexpr int kMaxDescribeSamples = 100000;
 
 }  // namespace
 
-const char* ToString(MotionStatus status) {
-  switch (status) {
-    case MotionStatus::kSuccess:
+const char* ToString(MotionTermination termination) {
+  switch (termination) {
+    case MotionTermination::kSuccess:
       return "success";
-    case MotionStatus::kPlanningFailed:
+    case MotionTermination::kPlanningFailed:
       return "planning failed";
-    case MotionStatus::kTimingFailed:
+    case MotionTermination::kTimingFailed:
       return "timing failed";
-    case MotionStatus::kFinalCheckFailed:
+    case MotionTermination::kFinalCheckFailed:
       return "final check failed";
   }
   return "?";
@@ -78,43 +78,43 @@ std::string DescribeFirstCollision(const CollisionChecker& checker,
   return fmt::format("closest {} at t = {:.3f} s", checker.Describe(closest), closest_t);
 }
 
-MotionResult TimePath(const CollisionChecker& checker, const PlanResult& plan,
-                      const TrajectoryOptions& options) {
+MotionSummary TimePath(const CollisionChecker& checker, const PlanSummary& plan,
+                       const TrajectoryOptions& options) {
   const Stopwatch clock;
-  MotionResult result;
+  MotionSummary result;
   result.plan = plan;
-  const auto done = [&](MotionStatus status, std::string message) {
-    result.status = status;
+  const auto done = [&](MotionTermination termination, std::string message) {
+    result.termination = termination;
     result.message = std::move(message);
     result.timing_time_s = clock.ElapsedSeconds();
     return result;
   };
-  if (!plan.ok()) return done(MotionStatus::kPlanningFailed, plan.message);
+  if (!plan.ok()) return done(MotionTermination::kPlanningFailed, plan.message);
   const RobotModel& model = checker.robot();
 
-  if (plan.interpolation == PathInterpolation::kUniformCubicSpline) {
+  if (plan.curve == PathCurve::kUniformCubicSpline) {
     // The optimiser checked this very curve; timing scales it uniformly, the check confirms.
-    TrajectoryResult timed = MakeUniformSplineTrajectory(model, plan.path, options);
-    if (!timed.ok()) return done(MotionStatus::kTimingFailed, timed.message);
+    TrajectorySummary timed = MakeUniformSplineTrajectory(model, plan.path, options);
+    if (!timed.ok()) return done(MotionTermination::kTimingFailed, timed.message);
     result.trajectory = std::move(timed.trajectory);
     double last_valid = 0.0;
     if (!IsTrajectoryValid(checker, result.trajectory, &last_valid)) {
-      return done(MotionStatus::kFinalCheckFailed,
+      return done(MotionTermination::kFinalCheckFailed,
                   fmt::format("the smoothed trajectory fails the final check: {}",
                               DescribeFirstCollision(checker, result.trajectory, last_valid)));
     }
-    return done(MotionStatus::kSuccess, "");
+    return done(MotionTermination::kSuccess, "");
   }
 
   std::vector<JointVector> waypoints = plan.path;
   std::vector<bool> stops;
   for (;;) {
-    TrajectoryResult timed = MakeTrajectory(model, waypoints, options, stops);
-    if (!timed.ok()) return done(MotionStatus::kTimingFailed, timed.message);
+    TrajectorySummary timed = MakeTrajectory(model, waypoints, options, stops);
+    if (!timed.ok()) return done(MotionTermination::kTimingFailed, timed.message);
     double last_valid = 0.0;
     if (IsTrajectoryValid(checker, timed.trajectory, &last_valid)) {
       result.trajectory = std::move(timed.trajectory);
-      return done(MotionStatus::kSuccess, "");
+      return done(MotionTermination::kSuccess, "");
     }
     // The segment just past the certified prefix: run it along its straight line.
     waypoints = timed.waypoints;
@@ -131,7 +131,7 @@ MotionResult TimePath(const CollisionChecker& checker, const PlanResult& plan,
       }
     }
     if (!added) {
-      return done(MotionStatus::kFinalCheckFailed,
+      return done(MotionTermination::kFinalCheckFailed,
                   fmt::format("the timed trajectory fails the final check even along the "
                               "planned segment {}: {}",
                               k, DescribeFirstCollision(checker, t, last_valid)));
@@ -139,10 +139,10 @@ MotionResult TimePath(const CollisionChecker& checker, const PlanResult& plan,
   }
 }
 
-MotionResult PlanMotion(Planner& planner, const CollisionChecker& checker,
-                        const PlanningRequest& request, const TrajectoryOptions& options,
-                        const Termination& termination) {
-  return TimePath(checker, planner.Solve(request, termination), options);
+MotionSummary PlanMotion(Planner& planner, const CollisionChecker& checker,
+                         const PlanningRequest& request, const TrajectoryOptions& options,
+                         const Deadline& deadline) {
+  return TimePath(checker, planner.Solve(request, deadline), options);
 }
 
 }  // namespace pickplace::motion

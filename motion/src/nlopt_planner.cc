@@ -96,7 +96,7 @@ struct Problem {
   const CollisionChecker* checker;
   double target;
   MatrixXd Q;  // knots x joints; rows 0 and n fixed
-  const Termination* termination;
+  const Deadline* deadline;
   nlopt_opt opt;
   JointVector lo, hi;
 };
@@ -109,7 +109,7 @@ void SetKnots(Problem* p, const double* x) {
 
 double Objective(unsigned n, const double* x, double* grad, void* data) {
   auto* p = static_cast<Problem*>(data);
-  if ((*p->termination)()) nlopt_force_stop(p->opt);
+  if ((*p->deadline)()) nlopt_force_stop(p->opt);
   SetKnots(p, x);
   const MatrixXd HQ = p->maps->H * p->Q;
   if (grad != nullptr) {
@@ -266,18 +266,18 @@ void NloptPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
   checker_ = std::move(checker);
 }
 
-PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination& termination) {
+PlanSummary NloptPlanner::Solve(const PlanningRequest& request, const Deadline& deadline) {
   if (checker_ == nullptr) throw Error("NloptPlanner::Solve: Setup() was not called");
   const Stopwatch total;
   std::vector<int> valid_goals;
-  if (std::optional<PlanResult> failure = ValidateRequest(*checker_, request, &valid_goals)) {
+  if (std::optional<PlanSummary> failure = ValidateRequest(*checker_, request, &valid_goals)) {
     failure->planner = name();
     failure->total_time_s = total.ElapsedSeconds();
     return *failure;
   }
-  PlanResult result;
+  PlanSummary result;
   result.planner = name();
-  result.interpolation = PathInterpolation::kUniformCubicSpline;
+  result.curve = PathCurve::kUniformCubicSpline;
   const RobotModel& model = checker_->robot();
   const int n = options_.interior_knots + 1;
   std::mt19937_64 rng(options_.seed);
@@ -295,14 +295,14 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
       guess = ResamplePath({request.start, goal}, n);
     }
     int samples_per_interval = options_.samples_per_interval;
-    for (int attempt = 0; attempt < options_.max_attempts && !termination(); ++attempt) {
+    for (int attempt = 0; attempt < options_.max_attempts && !deadline(); ++attempt) {
       ++attempts;
       const SplineMaps maps = MakeMaps(n, samples_per_interval, options_.cost);
       Problem problem{&maps,
                       checker_.get(),
                       options_.clearance_target_mm,
                       MatrixXd::Zero(n + 1, kNumJoints),
-                      &termination,
+                      &deadline,
                       nullptr,
                       model.LowerLimits(),
                       model.UpperLimits()};
@@ -334,7 +334,7 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
                                        tol_l.data());
       nlopt_set_xtol_rel(opt, options_.relative_tolerance);
       nlopt_set_maxeval(opt, options_.max_evaluations);
-      nlopt_set_maxtime(opt, termination.RemainingSeconds());
+      nlopt_set_maxtime(opt, deadline.RemainingSeconds());
       double cost = 0.0;
       const nlopt_result code = nlopt_optimize(opt, x.data(), &cost);
       nlopt_destroy(opt);
@@ -348,11 +348,10 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
         continue;
       }
       if (SplineValid(*checker_, knots)) {
-        result.status = PlanStatus::kSuccess;
+        result.termination = PlanTermination::kSuccess;
+        result.stage = PlanStage::kOptimization;
         result.path = std::move(knots);
         result.goal_index = g;
-        result.message = fmt::format("{} attempt(s), cost {:.4g} ({})", attempts, cost,
-                                     nlopt_result_to_string(code));
         result.solve_time_s = total.ElapsedSeconds();
         result.length = PathLength(result.path);
         result.total_time_s = total.ElapsedSeconds();
@@ -364,7 +363,7 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
       samples_per_interval = std::min(2 * samples_per_interval, kMaxSamplesPerInterval);
     }
   }
-  result.status = PlanStatus::kNoPathWithinBudget;
+  result.termination = PlanTermination::kNoPathWithinBudget;
   result.message = fmt::format("no valid spline after {} attempt(s) in {:.1f} ms: {}", attempts,
                                total.ElapsedSeconds() * 1e3, last_reason);
   result.total_time_s = total.ElapsedSeconds();

@@ -153,11 +153,11 @@ std::vector<Detour> DetourPaths(const RobotModel& model, const JointVector& star
   const Eigen::Vector2d start_pitch = start.tail<2>();
   const Eigen::Vector2d goal_pitch = goal.tail<2>();
   std::vector<Detour> detours = {
-      {"yaw first", {start, with(goal[0], start_pitch), goal}},
-      {"yaw last", {start, with(start[0], goal_pitch), goal}},
-      {"lift, then turn and descend", {start, with(start[0], lift), goal}},
-      {"turn and lift, then descend", {start, with(goal[0], lift), goal}},
-      {"lift, turn, descend", {start, with(start[0], lift), with(goal[0], lift), goal}},
+      {DetourKind::kYawFirst, {start, with(goal[0], start_pitch), goal}},
+      {DetourKind::kYawLast, {start, with(start[0], goal_pitch), goal}},
+      {DetourKind::kLiftThenTurn, {start, with(start[0], lift), goal}},
+      {DetourKind::kTurnAndLift, {start, with(goal[0], lift), goal}},
+      {DetourKind::kLiftTurnDescend, {start, with(start[0], lift), with(goal[0], lift), goal}},
   };
   std::stable_sort(detours.begin(), detours.end(), [](const Detour& a, const Detour& b) {
     return PathLength(a.path) < PathLength(b.path);
@@ -290,98 +290,93 @@ void OmplPlanner::Rebuild() {
   impl_ = std::move(impl);
 }
 
-void OmplPlanner::Simplify(og::PathGeometric& path) const {
-  switch (options_.simplification) {
-    case Simplification::kNone:
-      break;
-    case Simplification::kShortcut:
-      impl_->simplifier->reduceVertices(path);
-      impl_->simplifier->shortcutPath(path);
-      break;
-    case Simplification::kFull:
-      impl_->simplifier->simplifyMax(path);
-      break;
+void OmplPlanner::Simplify(std::vector<JointVector>* waypoints) const {
+  if (options_.simplification == Simplification::kNone) return;
+  og::PathGeometric path(impl_->si);
+  ob::ScopedState<> state(impl_->si->getStateSpace());
+  for (const JointVector& q : *waypoints) {
+    FromJoints(q, state.get());
+    path.append(state.get());
   }
+  if (options_.simplification == Simplification::kShortcut) {
+    impl_->simplifier->reduceVertices(path);
+    impl_->simplifier->shortcutPath(path);
+  } else {
+    impl_->simplifier->simplifyMax(path);
+  }
+  waypoints->clear();
+  for (size_t i = 0; i < path.getStateCount(); ++i)
+    waypoints->push_back(ToJoints(path.getState(i)));
 }
 
 void OmplPlanner::Clear() {
   if (impl_ != nullptr) impl_->planner->clear();
 }
 
-PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination& termination) {
+PlanSummary OmplPlanner::Solve(const PlanningRequest& request, const Deadline& deadline) {
   if (impl_ == nullptr) throw Error("OmplPlanner::Solve: Setup() was not called");
   const Stopwatch total;
   std::vector<int> valid_goals;
-  if (std::optional<PlanResult> failure = ValidateRequest(*checker_, request, &valid_goals)) {
+  if (std::optional<PlanSummary> failure = ValidateRequest(*checker_, request, &valid_goals)) {
     failure->planner = name();
     failure->total_time_s = total.ElapsedSeconds();
     return *failure;
   }
-  PlanResult result;
+  PlanSummary result;
   result.planner = name();
-  const auto finish = [&](PlanResult& r) {
+  const auto finish = [&](PlanSummary& r) {
     r.length = PathLength(r.path);
     r.total_time_s = total.ElapsedSeconds();
     return r;
   };
 
-  const auto succeed = [&](std::vector<JointVector> path, int g, const char* how) {
-    result.status = PlanStatus::kSuccess;
+  const auto succeed = [&](PlanStage stage, std::vector<JointVector> path, int g) {
+    result.termination = PlanTermination::kSuccess;
+    result.stage = stage;
     result.path = std::move(path);
     result.goal_index = g;
-    result.message = how;
-    result.solve_time_s = total.ElapsedSeconds();
+    if (result.solve_time_s == 0.0) result.solve_time_s = total.ElapsedSeconds();
     return finish(result);
   };
   if (options_.try_direct) {
     for (int g : valid_goals) {
       if (checker_->IsMotionValid(request.start, request.goals[g])) {
-        return succeed({request.start, request.goals[g]}, g, "direct");
+        return succeed(PlanStage::kDirect, {request.start, request.goals[g]}, g);
       }
     }
   }
-  // With a roadmap, before the detours: its shortcut paths come closer to the shortest paths
-  // (within 10 % of RRT*'s for 87-94 % of the queries it solves, the detours' for 9-19 %).
+  // With a roadmap, before the detours: its simplified paths come closer to the shortest paths.
   // Several: the next where the ones before hold no path or no longer cover the checker (it
   // picked a ball up since Setup(): a roadmap built holding one may), not when time ran out.
   std::vector<JointVector> roadmap_goals;  // the valid goals, nearest first
   for (size_t k = 0; options_.try_roadmap && k < roadmap_searches_.size(); ++k) {
     RoadmapSearch* search = roadmap_searches_[k].get();
     if (search == nullptr) continue;
-    if (termination()) break;
+    if (deadline()) break;
     if (roadmap_goals.empty()) {
       for (int g : valid_goals) roadmap_goals.push_back(request.goals[g]);
     }
-    RoadmapSearchResult found = search->FindPath(request.start, roadmap_goals, termination);
+    RoadmapSearchSummary found = search->FindPath(request.start, roadmap_goals, deadline);
     if (found.ok()) {
       result.solve_time_s = total.ElapsedSeconds();
       const Stopwatch simplify;
-      og::PathGeometric path(impl_->si);
-      ob::ScopedState<> state(impl_->si->getStateSpace());
-      for (const JointVector& q : found.path) {
-        FromJoints(q, state.get());
-        path.append(state.get());
-      }
-      Simplify(path);
-      found.path.clear();
-      for (size_t i = 0; i < path.getStateCount(); ++i)
-        found.path.push_back(ToJoints(path.getState(i)));
+      Simplify(&found.path);
       result.simplify_time_s = simplify.ElapsedSeconds();
-      result.status = PlanStatus::kSuccess;
-      result.path = std::move(found.path);
-      result.goal_index = valid_goals[found.goal_index];
-      result.message = k == 0 ? "roadmap" : fmt::format("roadmap {}", k + 1);
-      return finish(result);
+      result.roadmap = static_cast<int>(k);
+      return succeed(PlanStage::kRoadmap, std::move(found.path), valid_goals[found.goal_index]);
     }
-    if (found.status == RoadmapSearchStatus::kTerminated) break;
+    if (found.termination == RoadmapSearchTermination::kTerminated) break;
   }
   if (options_.try_detours) {
     for (int g : valid_goals) {
       SegmentCache segments(*checker_);
       for (Detour& detour :
            DetourPaths(checker_->robot(), request.start, request.goals[g], options_.lift_pitch)) {
-        if (termination()) break;
-        if (segments.PathValid(detour.path)) return succeed(std::move(detour.path), g, detour.name);
+        if (deadline()) break;
+        if (segments.PathValid(detour.path)) {
+          result.detour = detour.kind;
+          return succeed(PlanStage::kDetour, std::move(detour.path), g);
+        }
       }
     }
   }
@@ -409,48 +404,44 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
   planner.clear();
   planner.setProblemDefinition(pdef);
   planner.setup();
-  const ob::PlannerTerminationCondition ptc([&termination] { return termination(); });
+  const ob::PlannerTerminationCondition ptc([&deadline] { return deadline(); });
   const Stopwatch solve;
   const ob::PlannerStatus status = planner.solve(ptc);
   result.solve_time_s = solve.ElapsedSeconds();
   if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
-    result.status = PlanStatus::kNoPathWithinBudget;
+    result.termination = PlanTermination::kNoPathWithinBudget;
     result.message = fmt::format("{} found no path in {:.1f} ms ({})", ToString(options_.algorithm),
                                  result.solve_time_s * 1e3, status.asString());
     return finish(result);
   }
-  og::PathGeometric& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
-
+  const og::PathGeometric& solution = *pdef->getSolutionPath()->as<og::PathGeometric>();
+  std::vector<JointVector> path;
+  for (size_t i = 0; i < solution.getStateCount(); ++i) {
+    path.push_back(ToJoints(solution.getState(i)));
+  }
   const Stopwatch simplify;
-  Simplify(path);
+  Simplify(&path);
   result.simplify_time_s = simplify.ElapsedSeconds();
-
-  for (size_t i = 0; i < path.getStateCount(); ++i)
-    result.path.push_back(ToJoints(path.getState(i)));
   if (options_.motion_check == MotionCheck::kDiscrete) {
     // Discrete checks can step over a thin obstacle: every path leaves here certified.
-    for (size_t i = 1; i < result.path.size(); ++i) {
-      if (!checker_->IsMotionValid(result.path[i - 1], result.path[i])) {
-        result.status = PlanStatus::kNoPathWithinBudget;
+    for (size_t i = 1; i < path.size(); ++i) {
+      if (!checker_->IsMotionValid(path[i - 1], path[i])) {
         result.message = fmt::format(
             "{} found a path whose segment {} collides between its discretely checked states",
             ToString(options_.algorithm), i - 1);
-        result.path.clear();
         return finish(result);
       }
     }
   }
-  result.status = PlanStatus::kSuccess;
   // Which goal the path ends at: the nearest one.
-  double best = std::numeric_limits<double>::infinity();
+  int reached = valid_goals.front();
   for (int g : valid_goals) {
-    const double d = (request.goals[g] - result.path.back()).squaredNorm();
-    if (d < best) {
-      best = d;
-      result.goal_index = g;
+    if ((request.goals[g] - path.back()).squaredNorm() <
+        (request.goals[reached] - path.back()).squaredNorm()) {
+      reached = g;
     }
   }
-  return finish(result);
+  return succeed(PlanStage::kSampling, std::move(path), reached);
 }
 
 }  // namespace pickplace::motion

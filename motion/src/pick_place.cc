@@ -50,13 +50,13 @@ bool PickPlaceOptions::IsValid(std::string* why) const {
   return trajectory.IsValid(why) && line.IsValid(why);
 }
 
-const char* ToString(PrimitiveStatus status) {
-  switch (status) {
-    case PrimitiveStatus::kSuccess:
+const char* ToString(PrimitiveTermination termination) {
+  switch (termination) {
+    case PrimitiveTermination::kSuccess:
       return "success";
-    case PrimitiveStatus::kNoApproach:
+    case PrimitiveTermination::kNoApproach:
       return "no approach";
-    case PrimitiveStatus::kPlanningFailed:
+    case PrimitiveTermination::kPlanningFailed:
       return "planning failed";
   }
   return "?";
@@ -102,10 +102,10 @@ bool PickPlacePlanner::FreeMotion(const JointVector& q, const std::vector<JointV
   PlanningRequest request;
   request.start = q;
   request.goals = goals;
-  const MotionResult motion = PlanMotion(*planner_, *checker_, request, options_.trajectory,
-                                         Termination(options_.plan_budget_s));
+  const MotionSummary motion = PlanMotion(*planner_, *checker_, request, options_.trajectory,
+                                          Deadline(options_.plan_budget_s));
   if (!motion.ok()) {
-    *why = fmt::format("{}: {} ({})", label, ToString(motion.plan.status), motion.message);
+    *why = fmt::format("{}: {} ({})", label, ToString(motion.plan.termination), motion.message);
     return false;
   }
   MotionStep step;
@@ -118,12 +118,12 @@ bool PickPlacePlanner::FreeMotion(const JointVector& q, const std::vector<JointV
 
 bool PickPlacePlanner::FindApproach(const JointVector& q, const Vector3d& p,
                                     const GraspState& free_grasp, const GraspState& descent_grasp,
-                                    JointVector* q_above, LineResult* descent, std::string* why) {
+                                    JointVector* q_above, LineSummary* descent, std::string* why) {
   const RobotModel& model = checker_->robot();
   const Vector3d p_above = p + Vector3d(0.0, 0.0, options_.approach_height_mm);
   const PositionGoals above = GoalsForPosition(model, p_above, q);
-  if (above.status != PlanStatus::kSuccess) {
-    *why = fmt::format("above the target: {} ({})", ToString(above.status), above.message);
+  if (above.termination != PlanTermination::kSuccess) {
+    *why = fmt::format("above the target: {} ({})", ToString(above.termination), above.message);
     return false;
   }
   std::string reasons;
@@ -135,9 +135,9 @@ bool PickPlacePlanner::FindApproach(const JointVector& q, const Vector3d& p,
         continue;
       }
     }
-    LineResult line = StraightLine(model, candidate, p, options_.line);
+    LineSummary line = StraightLine(model, candidate, p, options_.line);
     if (!line.ok()) {
-      reasons += fmt::format("; descent: {} ({})", ToString(line.status), line.message);
+      reasons += fmt::format("; descent: {} ({})", ToString(line.termination), line.message);
       continue;
     }
     ScopedGrasp grasp(checker_.get(), descent_grasp);
@@ -156,18 +156,18 @@ bool PickPlacePlanner::FindApproach(const JointVector& q, const Vector3d& p,
   return false;
 }
 
-PrimitiveResult PickPlacePlanner::MoveToCameraClear(const JointVector& q) {
-  PrimitiveResult result;
+PrimitiveSummary PickPlacePlanner::MoveToCameraClear(const JointVector& q) {
+  PrimitiveSummary result;
   std::string why;
   if (!FreeMotion(q, {options_.camera_clear_q}, "move to the camera-clear pose", &result.program,
                   &why)) {
-    result.status = PrimitiveStatus::kPlanningFailed;
+    result.termination = PrimitiveTermination::kPlanningFailed;
     result.message = why;
   }
   return result;
 }
 
-PrimitiveResult PickPlacePlanner::Pick(const JointVector& q, int ball, double ball_radius_mm) {
+PrimitiveSummary PickPlacePlanner::Pick(const JointVector& q, int ball, double ball_radius_mm) {
   if (held_object_ >= 0) throw Error("Pick: a ball is already held; place it first");
   const CollisionWorld& world = checker_->world();
   if (ball < 0 || ball >= world.size() ||
@@ -178,20 +178,20 @@ PrimitiveResult PickPlacePlanner::Pick(const JointVector& q, int ball, double ba
   const Vector3d p = std::get<Sphere>(world.objects[ball].shape).center;
   const std::string& name = world.objects[ball].name;
 
-  PrimitiveResult result;
+  PrimitiveSummary result;
   const GraspState free = checker_->grasp();
   const GraspState descent{ball, 0.0};
   JointVector q_above;
-  LineResult down;
+  LineSummary down;
   std::string why;
   if (!FindApproach(q, p, free, descent, &q_above, &down, &why)) {
-    result.status = PrimitiveStatus::kNoApproach;
+    result.termination = PrimitiveTermination::kNoApproach;
     result.message = fmt::format("pick {}: {}", name, why);
     return result;
   }
   MotionProgram& program = result.program;
   if (!FreeMotion(q, {q_above}, "move above " + name, &program, &why)) {
-    result.status = PrimitiveStatus::kPlanningFailed;
+    result.termination = PrimitiveTermination::kPlanningFailed;
     result.message = fmt::format("pick {}: {}", name, why);
     return result;
   }
@@ -210,21 +210,21 @@ PrimitiveResult PickPlacePlanner::Pick(const JointVector& q, int ball, double ba
   return result;
 }
 
-PrimitiveResult PickPlacePlanner::Place(const JointVector& q, const Vector3d& drop_point) {
+PrimitiveSummary PickPlacePlanner::Place(const JointVector& q, const Vector3d& drop_point) {
   if (held_object_ < 0) throw Error("Place: no ball is held");
-  PrimitiveResult result;
+  PrimitiveSummary result;
   const GraspState carry{held_object_, held_radius_};
   JointVector q_above;
-  LineResult down;
+  LineSummary down;
   std::string why;
   if (!FindApproach(q, drop_point, carry, carry, &q_above, &down, &why)) {
-    result.status = PrimitiveStatus::kNoApproach;
+    result.termination = PrimitiveTermination::kNoApproach;
     result.message = "place: " + why;
     return result;
   }
   MotionProgram& program = result.program;
   if (!FreeMotion(q, {q_above}, "move above the drop point", &program, &why)) {
-    result.status = PrimitiveStatus::kPlanningFailed;
+    result.termination = PrimitiveTermination::kPlanningFailed;
     result.message = "place: " + why;
     return result;
   }

@@ -30,67 +30,112 @@ std::string ViolatedJoints(const RobotModel& model, const JointVector& q) {
   return text;
 }
 
-PlanResult Failure(PlanStatus status, std::string message) {
-  PlanResult r;
-  r.status = status;
+PlanSummary Failure(PlanTermination termination, std::string message) {
+  PlanSummary r;
+  r.termination = termination;
   r.message = std::move(message);
   return r;
 }
 
 }  // namespace
 
-const char* ToString(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::kSuccess:
+const char* ToString(PlanTermination termination) {
+  switch (termination) {
+    case PlanTermination::kSuccess:
       return "success";
-    case PlanStatus::kStartOutsideLimits:
+    case PlanTermination::kStartOutsideLimits:
       return "start outside limits";
-    case PlanStatus::kStartInCollision:
+    case PlanTermination::kStartInCollision:
       return "start in collision";
-    case PlanStatus::kGoalUnreachable:
+    case PlanTermination::kGoalUnreachable:
       return "goal unreachable";
-    case PlanStatus::kGoalOutsideLimits:
+    case PlanTermination::kGoalOutsideLimits:
       return "goal outside limits";
-    case PlanStatus::kGoalInCollision:
+    case PlanTermination::kGoalInCollision:
       return "goal in collision";
-    case PlanStatus::kNoPathWithinBudget:
+    case PlanTermination::kNoPathWithinBudget:
       return "no path within budget";
   }
   return "?";
 }
 
-const char* ToString(PathInterpolation interpolation) {
-  return interpolation == PathInterpolation::kLinear ? "linear" : "uniform cubic spline";
+const char* ToString(PlanStage stage) {
+  switch (stage) {
+    case PlanStage::kNone:
+      return "none";
+    case PlanStage::kDirect:
+      return "direct";
+    case PlanStage::kRoadmap:
+      return "roadmap";
+    case PlanStage::kDetour:
+      return "detour";
+    case PlanStage::kSampling:
+      return "sampling";
+    case PlanStage::kOptimization:
+      return "optimization";
+  }
+  return "?";
 }
 
-Termination::Termination(double budget_s, std::function<bool()> stop)
+const char* ToString(DetourKind kind) {
+  switch (kind) {
+    case DetourKind::kYawFirst:
+      return "yaw first";
+    case DetourKind::kYawLast:
+      return "yaw last";
+    case DetourKind::kLiftThenTurn:
+      return "lift, then turn and descend";
+    case DetourKind::kTurnAndLift:
+      return "turn and lift, then descend";
+    case DetourKind::kLiftTurnDescend:
+      return "lift, turn, descend";
+  }
+  return "?";
+}
+
+const char* ToString(PathCurve curve) {
+  return curve == PathCurve::kLinear ? "linear" : "uniform cubic spline";
+}
+
+Deadline::Deadline(double budget_s, std::function<bool()> stop)
     : budget_s_(budget_s), stop_(std::move(stop)) {
   if (!(budget_s >= 0.0) || !std::isfinite(budget_s)) {
     throw Error(
-        fmt::format("termination: the time budget must be finite and >= 0 s, got {}", budget_s));
+        fmt::format("deadline: the time budget must be finite and >= 0 s, got {}", budget_s));
   }
   deadline_ = Clock::now() +
               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(budget_s));
 }
 
-bool Termination::operator()() const {
+bool Deadline::operator()() const {
   return Clock::now() >= deadline_ || (stop_ != nullptr && stop_());
 }
 
-double Termination::RemainingSeconds() const {
+double Deadline::RemainingSeconds() const {
   return std::max(0.0, std::chrono::duration<double>(deadline_ - Clock::now()).count());
 }
 
-std::string PlanResult::BriefReport() const {
-  if (!ok()) return fmt::format("{} ({}): {}", ToString(status), planner, message);
-  return fmt::format("success ({}): {} waypoints ({}), {:.3f} rad, {:.0f} us{}", planner,
-                     path.size(), ToString(interpolation), length, total_time_s * 1e6,
+std::string PlanSummary::StageName() const {
+  switch (stage) {
+    case PlanStage::kRoadmap:
+      return fmt::format("roadmap {}", roadmap + 1);
+    case PlanStage::kDetour:
+      return fmt::format("detour {}", ToString(detour));
+    default:
+      return ToString(stage);
+  }
+}
+
+std::string PlanSummary::BriefReport() const {
+  if (!ok()) return fmt::format("{} ({}): {}", ToString(termination), planner, message);
+  return fmt::format("success ({}, {}): {} waypoints ({}), {:.3f} rad, {:.0f} us{}", planner,
+                     StageName(), path.size(), ToString(curve), length, total_time_s * 1e6,
                      message.empty() ? "" : "; " + message);
 }
 
-std::optional<PlanResult> ValidateRequest(const CollisionChecker& checker,
-                                          const PlanningRequest& request,
-                                          std::vector<int>* valid_goals) {
+std::optional<PlanSummary> ValidateRequest(const CollisionChecker& checker,
+                                           const PlanningRequest& request,
+                                           std::vector<int>* valid_goals) {
   const RobotModel& model = checker.robot();
   if (request.goals.empty()) throw Error("planning request: no goal configurations");
   if (!request.start.allFinite()) throw Error("planning request: the start is not finite");
@@ -101,11 +146,11 @@ std::optional<PlanResult> ValidateRequest(const CollisionChecker& checker,
   }
   if (!model.WithinLimits(request.start)) {
     return Failure(
-        PlanStatus::kStartOutsideLimits,
+        PlanTermination::kStartOutsideLimits,
         fmt::format("start {}: {}", DegText(request.start), ViolatedJoints(model, request.start)));
   }
   if (!checker.IsValid(request.start)) {
-    return Failure(PlanStatus::kStartInCollision,
+    return Failure(PlanTermination::kStartInCollision,
                    fmt::format("start {}: {}", DegText(request.start),
                                checker.Describe(checker.Clearance(request.start))));
   }
@@ -126,11 +171,11 @@ std::optional<PlanResult> ValidateRequest(const CollisionChecker& checker,
   }
   if (first_in_limits < 0) {
     const JointVector& goal = request.goals.front();
-    return Failure(PlanStatus::kGoalOutsideLimits,
+    return Failure(PlanTermination::kGoalOutsideLimits,
                    fmt::format("goal {}: {}", DegText(goal), ViolatedJoints(model, goal)));
   }
   const JointVector& goal = request.goals[first_in_limits];
-  return Failure(PlanStatus::kGoalInCollision,
+  return Failure(PlanTermination::kGoalInCollision,
                  fmt::format("goal {}{}: {}", DegText(goal),
                              request.goals.size() > 1 ? " (and every other goal)" : "",
                              checker.Describe(checker.Clearance(goal))));
@@ -140,16 +185,16 @@ PositionGoals GoalsForPosition(const RobotModel& model, const Eigen::Vector3d& p
                                const JointVector& q_near) {
   PositionGoals goals;
   if (!p_base.allFinite()) throw Error("goal position is not finite");
-  const IkResult ik = SolveIk(model, p_base, q_near);
+  const IkSummary ik = SolveIk(model, p_base, q_near);
   const std::string where =
       fmt::format("tool at ({:.1f}, {:.1f}, {:.1f}) mm", p_base.x(), p_base.y(), p_base.z());
-  if (ik.status == IkStatus::kOutOfReach) {
-    goals.status = PlanStatus::kGoalUnreachable;
+  if (ik.termination == IkTermination::kOutOfReach) {
+    goals.termination = PlanTermination::kGoalUnreachable;
     goals.message = fmt::format("{}: {}", where, ik.message);
     return goals;
   }
-  if (ik.status == IkStatus::kOutsideJointLimits) {
-    goals.status = PlanStatus::kGoalOutsideLimits;
+  if (ik.termination == IkTermination::kOutsideJointLimits) {
+    goals.termination = PlanTermination::kGoalOutsideLimits;
     goals.message = fmt::format("{}: {}", where, ik.message);
     return goals;
   }

@@ -118,15 +118,15 @@ std::string RoadmapSummary::BriefReport() const {
       largest_component, build_time_s);
 }
 
-const char* ToString(RoadmapSearchStatus status) {
-  switch (status) {
-    case RoadmapSearchStatus::kFound:
+const char* ToString(RoadmapSearchTermination termination) {
+  switch (termination) {
+    case RoadmapSearchTermination::kFound:
       return "found";
-    case RoadmapSearchStatus::kNoPath:
+    case RoadmapSearchTermination::kNoPath:
       return "no path";
-    case RoadmapSearchStatus::kTerminated:
+    case RoadmapSearchTermination::kTerminated:
       return "terminated";
-    case RoadmapSearchStatus::kNotCovered:
+    case RoadmapSearchTermination::kNotCovered:
       return "not covered";
   }
   return "?";
@@ -291,14 +291,14 @@ void RoadmapSearch::SyncAddedObjects() {
   }
 }
 
-RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
-                                            const std::vector<JointVector>& goals,
-                                            const Termination& termination) {
-  RoadmapSearchResult result;
+RoadmapSearchSummary RoadmapSearch::FindPath(const JointVector& start,
+                                             const std::vector<JointVector>& goals,
+                                             const Deadline& deadline) {
+  RoadmapSearchSummary result;
   // The one way a checker can change after set-up so that the roadmap's certification no longer
   // holds: a larger ball in the gripper (arm and world prefix are fixed at construction).
   if (checker_->grasp().held_radius > roadmap_->held_radius()) {
-    result.status = RoadmapSearchStatus::kNotCovered;
+    result.termination = RoadmapSearchTermination::kNotCovered;
     return result;
   }
   SyncAddedObjects();
@@ -370,8 +370,8 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
   };
   std::vector<int> chain;  // roadmap nodes of the path, from the goal side back to the start side
   while (true) {
-    if (termination()) {
-      result.status = RoadmapSearchStatus::kTerminated;
+    if (deadline()) {
+      result.termination = RoadmapSearchTermination::kTerminated;
       return result;
     }
     ++result.searches;
@@ -397,8 +397,8 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     double best_goal_cost = kInf;
     int pops = 0;
     while (!open.empty()) {
-      if (++pops % kPopsPerTerminationCheck == 0 && termination()) {
-        result.status = RoadmapSearchStatus::kTerminated;
+      if (++pops % kPopsPerTerminationCheck == 0 && deadline()) {
+        result.termination = RoadmapSearchTermination::kTerminated;
         return result;
       }
       std::pop_heap(open.begin(), open.end(), std::greater<>());
@@ -427,7 +427,7 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
       }
     }
     if (best_goal < 0) {
-      result.status = RoadmapSearchStatus::kNoPath;
+      result.termination = RoadmapSearchTermination::kNoPath;
       return result;
     }
 
@@ -455,7 +455,7 @@ RoadmapSearchResult RoadmapSearch::FindPath(const JointVector& start,
     }
     if (!valid) continue;
 
-    result.status = RoadmapSearchStatus::kFound;
+    result.termination = RoadmapSearchTermination::kFound;
     result.goal_index = goal_con.goal;
     result.path.push_back(start);
     for (auto it = chain.rbegin(); it != chain.rend(); ++it) result.path.push_back(map.node(*it));

@@ -19,9 +19,9 @@ void SmoothPlanner::Clear() {
   nlopt_.Clear();
 }
 
-PlanResult SmoothPlanner::Solve(const PlanningRequest& request, const Termination& termination) {
+PlanSummary SmoothPlanner::Solve(const PlanningRequest& request, const Deadline& deadline) {
   const Stopwatch total;
-  PlanResult feasible = ompl_.Solve(request, termination);
+  PlanSummary feasible = ompl_.Solve(request, deadline);
   feasible.planner = name();
   if (!feasible.ok() || feasible.path.size() <= 2) {
     // A failure, or the straight segment: nothing to smooth.
@@ -32,22 +32,20 @@ PlanResult SmoothPlanner::Solve(const PlanningRequest& request, const Terminatio
   refine.start = request.start;
   refine.goals = {feasible.path.back()};
   refine.initial_path = feasible.path;
-  PlanResult smooth = nlopt_.Solve(refine, termination);
+  PlanSummary smooth = nlopt_.Solve(refine, deadline);
   if (!smooth.ok()) {
     feasible.message =
         fmt::format("NLopt smoothing failed ({}); the OMPL path is kept", smooth.message);
     feasible.total_time_s = total.ElapsedSeconds();
     return feasible;
   }
-  smooth.planner = name();
-  smooth.goal_index = feasible.goal_index;
-  smooth.solve_time_s = feasible.solve_time_s;
-  smooth.simplify_time_s = feasible.simplify_time_s + smooth.total_time_s;
-  smooth.message = fmt::format("OMPL path ({}) of {} waypoints smoothed: {}",
-                               feasible.message.empty() ? "sampling" : feasible.message,
-                               feasible.path.size(), smooth.message);
-  smooth.total_time_s = total.ElapsedSeconds();
-  return smooth;
+  // The smoothed spline, credited to the stage that found the feasible path.
+  feasible.path = std::move(smooth.path);
+  feasible.curve = smooth.curve;
+  feasible.length = smooth.length;
+  feasible.simplify_time_s += smooth.total_time_s;
+  feasible.total_time_s = total.ElapsedSeconds();
+  return feasible;
 }
 
 const char* ToString(PlannerKind kind) {

@@ -41,7 +41,7 @@ struct Limits {
 
 struct Problem {
   const RobotModel* model;
-  Interpolation mode;
+  TrajectoryProfile mode;
   Limits limits;
   std::vector<JointVector> q;  // waypoints
   std::vector<bool> stop;      // per waypoint; the two ends are always "boundary" points
@@ -150,13 +150,13 @@ TrajectorySegment QuinticSegment(const JointVector& q0, const JointVector& q1,
 
 // max over joints of max(peak |qd| / v_max, sqrt(peak |qdd| / a_max)): the factor by which the
 // segment's duration must grow to respect both limits (when velocities scale with it).
-double SegmentRatio(const TrajectorySegment& s, const Limits& limits, Interpolation mode) {
+double SegmentRatio(const TrajectorySegment& s, const Limits& limits, TrajectoryProfile mode) {
   double ratio = 0.0;
   const double T = s.duration;
   for (int j = 0; j < kNumJoints; ++j) {
     const auto& c = s.c[j];
     double v_peak = 0.0, a_peak = 0.0;
-    if (mode != Interpolation::kQuintic) {
+    if (mode != TrajectoryProfile::kQuintic) {
       // qd = c1 + 2 c2 t + 3 c3 t^2 (extremum at its vertex), qdd linear (extremes at the ends).
       v_peak = std::max(std::abs(c[1]), std::abs(c[1] + 2.0 * c[2] * T + 3.0 * c[3] * T * T));
       if (c[3] != 0.0) {
@@ -188,7 +188,7 @@ void SegmentRange(const TrajectorySegment& s, JointVector* lo, JointVector* hi) 
 
 std::vector<TrajectorySegment> Build(const Problem& p, const std::vector<double>& T) {
   std::vector<JointVector> v;
-  if (p.mode == Interpolation::kCubicSpline) {
+  if (p.mode == TrajectoryProfile::kCubicSpline) {
     SplineVelocities(p, T, &v);
   } else {
     PchipVelocities(p, T, &v);
@@ -196,7 +196,7 @@ std::vector<TrajectorySegment> Build(const Problem& p, const std::vector<double>
   std::vector<TrajectorySegment> segments(T.size());
   double t0 = 0.0;
   for (size_t k = 0; k < T.size(); ++k) {
-    segments[k] = p.mode == Interpolation::kQuintic
+    segments[k] = p.mode == TrajectoryProfile::kQuintic
                       ? QuinticSegment(p.q[k], p.q[k + 1], v[k], v[k + 1], T[k])
                       : CubicSegment(p.q[k], p.q[k + 1], v[k], v[k + 1], T[k]);
     segments[k].t0 = t0;
@@ -206,7 +206,7 @@ std::vector<TrajectorySegment> Build(const Problem& p, const std::vector<double>
 }
 
 std::vector<double> RestToRestDurations(const Problem& p) {
-  const bool quintic = p.mode == Interpolation::kQuintic;
+  const bool quintic = p.mode == TrajectoryProfile::kQuintic;
   const double kv = quintic ? kQuinticPeakVelocity : kCubicPeakVelocity;
   const double ka = quintic ? kQuinticPeakAcceleration : kCubicPeakAcceleration;
   std::vector<double> T(p.q.size() - 1, 0.0);
@@ -295,25 +295,25 @@ void ValidateOptions(const TrajectoryOptions& options) {
 
 }  // namespace
 
-const char* ToString(Interpolation interpolation) {
-  switch (interpolation) {
-    case Interpolation::kCubic:
+const char* ToString(TrajectoryProfile profile) {
+  switch (profile) {
+    case TrajectoryProfile::kCubic:
       return "cubic";
-    case Interpolation::kCubicSpline:
+    case TrajectoryProfile::kCubicSpline:
       return "spline";
-    case Interpolation::kQuintic:
+    case TrajectoryProfile::kQuintic:
       return "quintic";
   }
   return "?";
 }
 
-const char* ToString(TrajectoryStatus status) {
-  switch (status) {
-    case TrajectoryStatus::kSuccess:
+const char* ToString(TrajectoryTermination termination) {
+  switch (termination) {
+    case TrajectoryTermination::kSuccess:
       return "success";
-    case TrajectoryStatus::kLeavesJointLimits:
+    case TrajectoryTermination::kLeavesJointLimits:
       return "leaves joint limits";
-    case TrajectoryStatus::kTimingFailed:
+    case TrajectoryTermination::kTimingFailed:
       return "timing failed";
   }
   return "?";
@@ -339,8 +339,8 @@ bool TrajectoryOptions::IsValid(std::string* why) const {
   return true;
 }
 
-TrajectoryResult MakeTrajectory(const RobotModel& model, const std::vector<JointVector>& waypoints,
-                                const TrajectoryOptions& options, const std::vector<bool>& stops) {
+TrajectorySummary MakeTrajectory(const RobotModel& model, const std::vector<JointVector>& waypoints,
+                                 const TrajectoryOptions& options, const std::vector<bool>& stops) {
   ValidateOptions(options);
   if (waypoints.empty()) throw Error("trajectory: no waypoints");
   if (!stops.empty() && stops.size() != waypoints.size()) {
@@ -349,7 +349,7 @@ TrajectoryResult MakeTrajectory(const RobotModel& model, const std::vector<Joint
   }
   Problem p;
   p.model = &model;
-  p.mode = options.interpolation;
+  p.mode = options.profile;
   p.limits = ScaledLimits(model, options);
   p.v_start = options.start_velocity;
   p.v_end = options.end_velocity;
@@ -374,7 +374,7 @@ TrajectoryResult MakeTrajectory(const RobotModel& model, const std::vector<Joint
     p.q.push_back(waypoints[i]);
     p.stop.push_back(!stops.empty() && stops[i]);
   }
-  TrajectoryResult result;
+  TrajectorySummary result;
   if (p.q.size() < 2) {
     // No motion: an empty trajectory at the waypoint.
     result.waypoints = p.q;
@@ -387,7 +387,7 @@ TrajectoryResult MakeTrajectory(const RobotModel& model, const std::vector<Joint
     std::vector<double> T;
     std::vector<TrajectorySegment> segments;
     if (!Time(p, options.max_timing_iterations, &T, &segments, &result.timing_iterations)) {
-      result.status = TrajectoryStatus::kTimingFailed;
+      result.termination = TrajectoryTermination::kTimingFailed;
       result.message = "no segment durations honour the boundary velocities within the limits";
       return result;
     }
@@ -415,7 +415,7 @@ TrajectoryResult MakeTrajectory(const RobotModel& model, const std::vector<Joint
     }
     if (!added) {
       if (boundary_failure) {
-        result.status = TrajectoryStatus::kLeavesJointLimits;
+        result.termination = TrajectoryTermination::kLeavesJointLimits;
         result.message = "the start or end velocity carries a joint past its position limit";
         return result;
       }
@@ -430,7 +430,7 @@ TrajectoryResult MakeTrajectory(const RobotModel& model, const std::vector<Joint
 JointTrajectory UniformSplineCurve(const std::vector<JointVector>& knots) {
   if (knots.size() < 2) return JointTrajectory();
   Problem p;
-  p.mode = Interpolation::kCubicSpline;
+  p.mode = TrajectoryProfile::kCubicSpline;
   p.q = knots;
   p.stop.assign(knots.size(), false);
   p.v_start.setZero();
@@ -438,22 +438,22 @@ JointTrajectory UniformSplineCurve(const std::vector<JointVector>& knots) {
   return JointTrajectory(Build(p, std::vector<double>(knots.size() - 1, 1.0)));
 }
 
-TrajectoryResult MakeUniformSplineTrajectory(const RobotModel& model,
-                                             const std::vector<JointVector>& knots,
-                                             const TrajectoryOptions& options) {
+TrajectorySummary MakeUniformSplineTrajectory(const RobotModel& model,
+                                              const std::vector<JointVector>& knots,
+                                              const TrajectoryOptions& options) {
   ValidateOptions(options);
   if (knots.empty()) throw Error("trajectory: no knots");
   for (size_t i = 0; i < knots.size(); ++i) {
     if (!knots[i].allFinite()) throw Error(fmt::format("trajectory: knot {} is not finite", i));
     CheckLimits(model, knots[i], fmt::format("knot {}", i));
   }
-  TrajectoryResult result;
+  TrajectorySummary result;
   result.waypoints = knots;
   result.stops.assign(knots.size(), false);
   if (knots.size() < 2) return result;
   Problem p;
   p.model = &model;
-  p.mode = Interpolation::kCubicSpline;
+  p.mode = TrajectoryProfile::kCubicSpline;
   p.limits = ScaledLimits(model, options);
   p.q = knots;
   p.stop.assign(knots.size(), false);
@@ -472,7 +472,7 @@ TrajectoryResult MakeUniformSplineTrajectory(const RobotModel& model,
   JointVector lo, hi;
   result.trajectory.PositionRange(&lo, &hi);
   if (!model.WithinLimits(lo, kPositionTolerance) || !model.WithinLimits(hi, kPositionTolerance)) {
-    result.status = TrajectoryStatus::kLeavesJointLimits;
+    result.termination = TrajectoryTermination::kLeavesJointLimits;
     result.message = "the spline through the knots overshoots a joint limit";
   }
   return result;

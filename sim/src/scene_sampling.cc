@@ -431,7 +431,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
           target.p_base +
           Eigen::Vector3d(lateral * std::cos(phi), lateral * std::sin(phi),
                           target.radius_mm + rng.Uniform(kHoverMinAboveMm, kHoverMaxAboveMm));
-      const motion::IkResult ik = motion::SolveIk(twin.robot(), tool, twin.RestJointAngles());
+      const motion::IkSummary ik = motion::SolveIk(twin.robot(), tool, twin.RestJointAngles());
       if (const motion::IkSolution* best = ik.Best()) twin.PoseArm(&scene, best->q);
     }
   }

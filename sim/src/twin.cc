@@ -18,7 +18,7 @@ Twin::Twin(cell::WorkCell cell, motion::RobotModel robot, datasets::LensResidual
 Twin::Twin(cell::WorkCell cell, motion::RobotModel robot, datasets::TrueLens lens)
     : cell_(std::move(cell)), robot_(std::move(robot)), arm_(robot_), renderer_(std::move(lens)) {
   cell_.camera = renderer_.lens().camera();
-  const motion::IkResult ik = motion::SolveIk(robot_, kRestToolPosition);
+  const motion::IkSummary ik = motion::SolveIk(robot_, kRestToolPosition);
   if (const motion::IkSolution* best = ik.Best()) rest_q_ = best->q;
 }
 

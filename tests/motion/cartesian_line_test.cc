@@ -35,7 +35,7 @@ double DistanceToSegment(const Vector3d& p, const Vector3d& a, const Vector3d& b
 }
 
 // Checks a successful line from q_start to p_end densely.
-void ExpectOnTheLine(const LineResult& r, const JointVector& q_start, const Vector3d& p_end) {
+void ExpectOnTheLine(const LineSummary& r, const JointVector& q_start, const Vector3d& p_end) {
   const RobotModel& m = Model();
   const Vector3d p_start = ToolPosition(m, q_start);
   const JointTrajectory& t = r.trajectory;
@@ -64,7 +64,7 @@ void ExpectOnTheLine(const LineResult& r, const JointVector& q_start, const Vect
 
 // A configuration within the limits with the tool at p, or nullopt.
 std::optional<JointVector> InLimitIk(const Vector3d& p) {
-  const IkResult ik = SolveIk(Model(), p, JointVector::Zero());
+  const IkSummary ik = SolveIk(Model(), p, JointVector::Zero());
   for (const IkSolution& s : ik.Solutions()) {
     if (s.within_limits()) return s.q;
   }
@@ -82,10 +82,10 @@ TEST(CartesianLineTest, VerticalApproachesOverTheBoardStayOnTheLine) {
     const Vector3d p_end(x(rng), y(rng), z(rng));
     const std::optional<JointVector> q_start = InLimitIk(p_end + Vector3d(0, 0, h(rng)));
     if (!q_start) continue;
-    const LineResult r = StraightLine(Model(), *q_start, p_end);
+    const LineSummary r = StraightLine(Model(), *q_start, p_end);
     if (!r.ok()) {
       // The only acceptable reason over the board: the line needs angles outside the limits.
-      EXPECT_EQ(r.status, LineStatus::kOutsideLimits) << r.message;
+      EXPECT_EQ(r.termination, LineTermination::kOutsideLimits) << r.message;
       continue;
     }
     ++ok;
@@ -104,7 +104,7 @@ TEST(CartesianLineTest, LinesInAnyDirectionStayOnTheLine) {
     const Vector3d p_end = p_start + Vector3d(d(rng), d(rng), d(rng));
     const std::optional<JointVector> q_start = InLimitIk(p_start);
     if (!q_start) continue;
-    const LineResult r = StraightLine(Model(), *q_start, p_end);
+    const LineSummary r = StraightLine(Model(), *q_start, p_end);
     if (!r.ok()) continue;  // out of reach, limits or a singularity on the way
     ++ok;
     ExpectOnTheLine(r, *q_start, p_end);
@@ -120,8 +120,8 @@ TEST(CartesianLineTest, TighterToleranceUsesMoreKnots) {
   loose.tolerance_mm = 0.1;
   LineOptions tight;
   tight.tolerance_mm = 0.001;
-  const LineResult a = StraightLine(Model(), *q_start, p_end, loose);
-  const LineResult b = StraightLine(Model(), *q_start, p_end, tight);
+  const LineSummary a = StraightLine(Model(), *q_start, p_end, loose);
+  const LineSummary b = StraightLine(Model(), *q_start, p_end, tight);
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_LE(a.max_deviation_mm, 0.1);
   EXPECT_LE(b.max_deviation_mm, 0.001);
@@ -132,11 +132,11 @@ TEST(CartesianLineTest, FailuresSayWhy) {
   const RobotModel& m = Model();
   const JointVector q = testing::Deg(0, 30, 0);
   // Out of reach (the arm reaches about 295 mm from the base).
-  const LineResult far = StraightLine(m, q, Vector3d(400.0, 0.0, 50.0));
-  EXPECT_EQ(far.status, LineStatus::kUnreachable) << far.message;
+  const LineSummary far = StraightLine(m, q, Vector3d(400.0, 0.0, 50.0));
+  EXPECT_EQ(far.termination, LineTermination::kUnreachable) << far.message;
   EXPECT_FALSE(far.message.empty());
   // No motion: an empty trajectory at the start.
-  const LineResult none = StraightLine(m, q, ToolPosition(m, q));
+  const LineSummary none = StraightLine(m, q, ToolPosition(m, q));
   EXPECT_TRUE(none.ok());
   EXPECT_TRUE(none.trajectory.empty());
   EXPECT_LE((none.q_end - q).norm(), 0.0);

@@ -150,7 +150,8 @@ TEST(WorkCellCollisionTest, BinsLieOffTheSheetAndApartWithDropsInReach) {
     for (const double above : {0.0, motion::PickPlaceOptions().approach_height_mm}) {
       const motion::PositionGoals goals =
           motion::GoalsForPosition(Model(), drop + Vector3d(0, 0, above), JointVector::Zero());
-      ASSERT_EQ(goals.status, motion::PlanStatus::kSuccess) << bin.color << ": " << goals.message;
+      ASSERT_EQ(goals.termination, motion::PlanTermination::kSuccess)
+          << bin.color << ": " << goals.message;
       bool inside = false;
       for (const JointVector& q : goals.goals) {
         inside |= (q - Model().LowerLimits()).minCoeff() >= kJointMargin &&
@@ -183,7 +184,7 @@ TEST(WorkCellCollisionTest, MostOfTheBoardCanBePicked) {
       const int ball = world.AddBall("ball", p, kBallRadius);
       auto checker = std::make_shared<motion::CollisionChecker>(Model(), std::move(world));
       motion::PickPlacePlanner primitives(checker, motion::MakePlanner(motion::PlannerKind::kOmpl));
-      const motion::PrimitiveResult pick =
+      const motion::PrimitiveSummary pick =
           primitives.Pick(motion::PickPlaceOptions().camera_clear_q, ball, kBallRadius);
       ++total;
       pickable += pick.ok();
@@ -191,7 +192,7 @@ TEST(WorkCellCollisionTest, MostOfTheBoardCanBePicked) {
         EXPECT_TRUE(pick.ok()) << "row " << row << " col " << col << ": " << pick.message;
       }
       if (!pick.ok()) {
-        EXPECT_EQ(pick.status, motion::PrimitiveStatus::kNoApproach) << pick.message;
+        EXPECT_EQ(pick.termination, motion::PrimitiveTermination::kNoApproach) << pick.message;
       }
     }
   }

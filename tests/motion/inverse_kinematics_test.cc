@@ -40,7 +40,7 @@ double JointDistance(const JointVector& a, const JointVector& b) {
 }
 
 // Every solution reaches the target, carries the model's own limit flags and lies in (-pi, pi].
-void ExpectSolutionsReach(const RobotModel& model, const IkResult& ik, const Eigen::Vector3d& p) {
+void ExpectSolutionsReach(const RobotModel& model, const IkSummary& ik, const Eigen::Vector3d& p) {
   for (const IkSolution& s : ik.Solutions()) {
     EXPECT_LT((ToolPosition(model, s.q) - p).norm(), kFkOfIkTolerance)
         << model.name() << " target " << p.transpose() << " q " << s.q.transpose();
@@ -70,7 +70,7 @@ TEST_P(IkRoundTripTest, RecoversEveryInLimitConfiguration) {
     const JointVector q = testing::RandomWithinLimits(model, rng);
     const JointVector q_current = testing::RandomWithinLimits(model, rng);
     const Eigen::Vector3d p = ToolPosition(model, q);
-    const IkResult ik = SolveIk(model, p, q_current);
+    const IkSummary ik = SolveIk(model, p, q_current);
     double best = std::numeric_limits<double>::infinity();
     for (const IkSolution& s : ik.Solutions()) {
       worst_position = std::max(worst_position, (ToolPosition(model, s.q) - p).norm());
@@ -79,10 +79,10 @@ TEST_P(IkRoundTripTest, RecoversEveryInLimitConfiguration) {
     // On the base axis the base angle is free; q1 then comes from q_current by design.
     if (ik.base_angle_free) continue;
     worst_joint = std::max(worst_joint, best);
-    if (ik.status != IkStatus::kSuccess || !(best <= kJointTolerance)) {
+    if (ik.termination != IkTermination::kSuccess || !(best <= kJointTolerance)) {
       if (++failures <= 5) {
         ADD_FAILURE() << "q " << q.transpose() << " target " << p.transpose() << ": "
-                      << ToString(ik.status) << " " << ik.message << " best error " << best;
+                      << ToString(ik.termination) << " " << ik.message << " best error " << best;
       }
     }
   }
@@ -103,11 +103,11 @@ TEST_P(IkRoundTripTest, FkOfIkReachesRandomTargets) {
   int reachable = 0;
   for (int n = 0; n < 20000; ++n) {
     const Eigen::Vector3d p(coordinate(rng), coordinate(rng), coordinate(rng));
-    const IkResult ik = SolveIk(model, p);
+    const IkSummary ik = SolveIk(model, p);
     ExpectSolutionsReach(model, ik, p);
-    EXPECT_EQ(ik.num_solutions == 0, ik.status == IkStatus::kOutOfReach);
-    EXPECT_EQ(ik.status == IkStatus::kSuccess, ik.NumWithinLimits() > 0);
-    EXPECT_EQ(ik.message.empty(), ik.status == IkStatus::kSuccess);
+    EXPECT_EQ(ik.num_solutions == 0, ik.termination == IkTermination::kOutOfReach);
+    EXPECT_EQ(ik.termination == IkTermination::kSuccess, ik.NumWithinLimits() > 0);
+    EXPECT_EQ(ik.message.empty(), ik.termination == IkTermination::kSuccess);
     reachable += ik.num_solutions > 0 ? 1 : 0;
   }
   EXPECT_GT(reachable, 1000);
@@ -130,16 +130,16 @@ TEST(InverseKinematicsTest, ReachMatchesTheShoulderSphere) {
         shoulder + Eigen::Vector3d(coordinate(rng), coordinate(rng), coordinate(rng));
     const double distance = (p - shoulder).norm();
     if (std::abs(distance - 200.0) < 1e-6) continue;
-    const IkResult ik = SolveIk(model, p);
-    EXPECT_EQ(ik.status == IkStatus::kOutOfReach, distance > 200.0) << p.transpose();
+    const IkSummary ik = SolveIk(model, p);
+    EXPECT_EQ(ik.termination == IkTermination::kOutOfReach, distance > 200.0) << p.transpose();
   }
 }
 
 TEST(InverseKinematicsTest, KnownAnswers) {
   const RobotModel model = RobotModel::Load();
   {
-    const IkResult ik = SolveIk(model, {100, 0, 195});
-    ASSERT_EQ(ik.status, IkStatus::kSuccess);
+    const IkSummary ik = SolveIk(model, {100, 0, 195});
+    ASSERT_EQ(ik.termination, IkTermination::kSuccess);
     ASSERT_NE(ik.Best(), nullptr);
     EXPECT_LT(JointError(ik.Best()->q, JointVector::Zero()), 1e-12);
     EXPECT_EQ(ik.Best()->base, BaseBranch::kFront);
@@ -150,7 +150,7 @@ TEST(InverseKinematicsTest, KnownAnswers) {
   }
   {
     // Stretched forward at shoulder height: one elbow solution per base branch.
-    const IkResult ik = SolveIk(model, {200, 0, 95});
+    const IkSummary ik = SolveIk(model, {200, 0, 95});
     ASSERT_NE(ik.Best(), nullptr);
     EXPECT_LT(JointError(ik.Best()->q, Deg(0, 90, -90)), 1e-7);
     EXPECT_EQ(ik.num_solutions, 2);
@@ -158,7 +158,7 @@ TEST(InverseKinematicsTest, KnownAnswers) {
   {
     // Turned left, reaching forward and down.
     const JointVector q = Deg(60, 70, 20);
-    const IkResult ik = SolveIk(model, ToolPosition(model, q));
+    const IkSummary ik = SolveIk(model, ToolPosition(model, q));
     ASSERT_NE(ik.Best(), nullptr);
     EXPECT_LT(JointError(ik.Best()->q, q), 1e-12);
   }
@@ -172,7 +172,7 @@ TEST(InverseKinematicsTest, SolutionsWithinLimitsComeFirstNearestCurrentFirst) {
   for (int n = 0; n < 2000; ++n) {
     const JointVector q_current = testing::RandomWithinLimits(model, rng);
     const Eigen::Vector3d p = ToolPosition(model, testing::RandomWithinLimits(model, rng));
-    const IkResult ik = SolveIk(model, p, q_current);
+    const IkSummary ik = SolveIk(model, p, q_current);
     for (int i = 1; i < ik.num_solutions; ++i) {
       const IkSolution& a = ik.solutions[i - 1];
       const IkSolution& b = ik.solutions[i];
@@ -193,7 +193,7 @@ TEST(InverseKinematicsTest, ElbowUpMeansTheElbowIsAboveTheShoulderToolLine) {
     int checked = 0;
     for (int n = 0; n < 2000; ++n) {
       const Eigen::Vector3d p = ToolPosition(model, testing::RandomAngles(rng));
-      const IkResult ik = SolveIk(model, p);
+      const IkSummary ik = SolveIk(model, p);
       for (const IkSolution& s : ik.Solutions()) {
         // Everything projected into the pitch plane (the skewed arm's links sit off it by d2, d3);
         // "up" is the base axis direction, T1's z, which lies in that plane.
@@ -225,8 +225,8 @@ TEST(InverseKinematicsTest, TargetBehindTheBaseUsesTheBackBranch) {
   const JointVector q = Deg(0, -40, -40);  // leaning back: the tool is behind the base axis
   const Eigen::Vector3d p = ToolPosition(model, q);
   ASSERT_LT(p.x(), 0.0);
-  const IkResult ik = SolveIk(model, p);
-  ASSERT_EQ(ik.status, IkStatus::kSuccess);
+  const IkSummary ik = SolveIk(model, p);
+  ASSERT_EQ(ik.termination, IkTermination::kSuccess);
   EXPECT_LT(JointError(ik.Best()->q, q), 1e-12);
   EXPECT_EQ(ik.Best()->base, BaseBranch::kBack);
   // The front branch turns the base to 180 deg, outside J1.
@@ -243,20 +243,20 @@ TEST(InverseKinematicsTest, BaseAxisKeepsTheCurrentBaseAngle) {
     for (const Eigen::Vector3d& p :
          {Eigen::Vector3d(0, 0, 295), Eigen::Vector3d(0, 0, 250), Eigen::Vector3d(0, 0, 120)}) {
       const JointVector q_current = Deg(q1_deg, 10, 10);
-      const IkResult ik = SolveIk(model, p, q_current);
+      const IkSummary ik = SolveIk(model, p, q_current);
       EXPECT_TRUE(ik.base_angle_free);
       ASSERT_GT(ik.num_solutions, 0);
       ExpectSolutionsReach(model, ik, p);
       EXPECT_NEAR(ik.solutions[0].q[0], q_current[0], 1e-15) << p.transpose();
       if (p.z() == 295) {  // straight up: J3 at its lower limit
-        ASSERT_EQ(ik.status, IkStatus::kSuccess);
+        ASSERT_EQ(ik.termination, IkTermination::kSuccess);
         EXPECT_LT(JointError(ik.Best()->q, Deg(q1_deg, 0, -90)), 1e-7);
       }
     }
   }
   // A hair off the axis the base angle is no longer free, and the answer is still exact.
   const Eigen::Vector3d near_axis(1e-7, -1e-7, 250);
-  const IkResult ik = SolveIk(model, near_axis, Deg(30, 0, 0));
+  const IkSummary ik = SolveIk(model, near_axis, Deg(30, 0, 0));
   EXPECT_FALSE(ik.base_angle_free);
   ExpectSolutionsReach(model, ik, near_axis);
 }
@@ -264,12 +264,12 @@ TEST(InverseKinematicsTest, BaseAxisKeepsTheCurrentBaseAngle) {
 TEST(InverseKinematicsTest, ShoulderKeepsTheCurrentShoulderAngle) {
   const RobotModel model = RobotModel::Load();
   const Eigen::Vector3d shoulder(0, 0, 95);
-  const IkResult ik = SolveIk(model, shoulder, Deg(10, 20, 0));
+  const IkSummary ik = SolveIk(model, shoulder, Deg(10, 20, 0));
   EXPECT_TRUE(ik.base_angle_free);
   EXPECT_TRUE(ik.shoulder_angle_free);
   ExpectSolutionsReach(model, ik, shoulder);
   // Folding onto the shoulder needs q3 = 90 deg, beyond J3's 63 deg.
-  EXPECT_EQ(ik.status, IkStatus::kOutsideJointLimits);
+  EXPECT_EQ(ik.termination, IkTermination::kOutsideJointLimits);
   EXPECT_NEAR(ik.solutions[0].q[1], DegToRad(20.0), 1e-15);
   EXPECT_NEAR(ik.solutions[0].q[2], DegToRad(90.0), 1e-15);
   EXPECT_THAT(ik.message, HasSubstr("J3 = 90.00 deg outside [-90, 63]"));
@@ -279,8 +279,8 @@ TEST(InverseKinematicsTest, UnreachableTargetsSayWhy) {
   const RobotModel model = RobotModel::Load();
   for (const Eigen::Vector3d& p :
        {Eigen::Vector3d(0, 0, 400), Eigen::Vector3d(300, 0, 95), Eigen::Vector3d(150, -150, 0)}) {
-    const IkResult ik = SolveIk(model, p);
-    EXPECT_EQ(ik.status, IkStatus::kOutOfReach) << p.transpose();
+    const IkSummary ik = SolveIk(model, p);
+    EXPECT_EQ(ik.termination, IkTermination::kOutOfReach) << p.transpose();
     EXPECT_EQ(ik.num_solutions, 0);
     EXPECT_EQ(ik.Best(), nullptr);
     EXPECT_THAT(ik.message, HasSubstr("out of reach"));
@@ -288,18 +288,18 @@ TEST(InverseKinematicsTest, UnreachableTargetsSayWhy) {
     EXPECT_THAT(ik.BriefReport(), HasSubstr("out_of_reach: 0 of 0 solutions"));
   }
   // Just outside the stretched arm, beyond the rounding tolerance.
-  EXPECT_EQ(SolveIk(model, {200 + 1e-6, 0, 95}).status, IkStatus::kOutOfReach);
-  EXPECT_EQ(SolveIk(model, {200 + 1e-12, 0, 95}).status, IkStatus::kSuccess);
+  EXPECT_EQ(SolveIk(model, {200 + 1e-6, 0, 95}).termination, IkTermination::kOutOfReach);
+  EXPECT_EQ(SolveIk(model, {200 + 1e-12, 0, 95}).termination, IkTermination::kSuccess);
 
   const RobotModel skewed = testing::SkewedArm();
   // Too close to the shoulder for unequal links, and inside the lateral offset around the axis.
-  const IkResult too_close =
+  const IkSummary too_close =
       SolveIk(skewed, ForwardKinematics(skewed, JointVector::Zero().eval())[2].translation());
-  EXPECT_EQ(too_close.status, IkStatus::kOutOfReach);
+  EXPECT_EQ(too_close.termination, IkTermination::kOutOfReach);
   EXPECT_THAT(too_close.message, HasSubstr("reaches 40.000 to 200.000 mm"));
   const Eigen::Isometry3d base_T_1 = ForwardKinematics(skewed, JointVector::Zero().eval())[1];
-  const IkResult on_axis = SolveIk(skewed, base_T_1 * Eigen::Vector3d(0, 0, 100));
-  EXPECT_EQ(on_axis.status, IkStatus::kOutOfReach);
+  const IkSummary on_axis = SolveIk(skewed, base_T_1 * Eigen::Vector3d(0, 0, 100));
+  EXPECT_EQ(on_axis.termination, IkTermination::kOutOfReach);
   EXPECT_THAT(on_axis.message, HasSubstr("lateral offset of 5.000 mm"));
 }
 
@@ -308,8 +308,8 @@ TEST(InverseKinematicsTest, OutOfLimitTargetsNameTheJoints) {
   // Behind the base at shoulder height: the base would turn 180 deg, or the shoulder lean back
   // further than J2's -45 deg.
   const Eigen::Vector3d p(-150, 0, 95);
-  const IkResult ik = SolveIk(model, p);
-  EXPECT_EQ(ik.status, IkStatus::kOutsideJointLimits);
+  const IkSummary ik = SolveIk(model, p);
+  EXPECT_EQ(ik.termination, IkTermination::kOutsideJointLimits);
   EXPECT_EQ(ik.num_solutions, 4);
   EXPECT_EQ(ik.NumWithinLimits(), 0);
   EXPECT_EQ(ik.Best(), nullptr);
@@ -318,8 +318,8 @@ TEST(InverseKinematicsTest, OutOfLimitTargetsNameTheJoints) {
   EXPECT_THAT(ik.message, HasSubstr("J1 = 180.00 deg outside [-90, 90]"));
   EXPECT_THAT(ik.message, HasSubstr("J2 = "));
   // Below the table, in front: J2 would pass 100 deg.
-  const IkResult below = SolveIk(model, {60, 0, -80});
-  EXPECT_EQ(below.status, IkStatus::kOutsideJointLimits);
+  const IkSummary below = SolveIk(model, {60, 0, -80});
+  EXPECT_EQ(below.termination, IkTermination::kOutsideJointLimits);
   ExpectSolutionsReach(model, below, {60, 0, -80});
 }
 
@@ -333,7 +333,7 @@ TEST(InverseKinematicsTest, BadInputThrowsAndOptionsValidate) {
   bad.reach_tolerance_mm = -1;
   EXPECT_FALSE(bad.IsValid(&why));
   EXPECT_THAT(why, HasSubstr("reach_tolerance_mm"));
-  EXPECT_STREQ(ToString(IkStatus::kOutsideJointLimits), "outside_joint_limits");
+  EXPECT_STREQ(ToString(IkTermination::kOutsideJointLimits), "outside_joint_limits");
   EXPECT_STREQ(ToString(ElbowBranch::kDown), "elbow_down");
 }
 

@@ -93,7 +93,7 @@ TEST_F(PickPlaceTest, CameraClearPickPlaceSequence) {
   const int ball = ball_index_[0];
   const JointVector home = Deg(0, 0, 0);
 
-  const PrimitiveResult clear = primitives_->MoveToCameraClear(home);
+  const PrimitiveSummary clear = primitives_->MoveToCameraClear(home);
   ASSERT_TRUE(clear.ok()) << clear.message;
   ASSERT_EQ(clear.program.steps.size(), 1u);
   EXPECT_EQ(clear.program.steps[0].kind, StepKind::kMove);
@@ -102,7 +102,7 @@ TEST_F(PickPlaceTest, CameraClearPickPlaceSequence) {
   ExpectDenselyValid(*checker_, GraspState{}, clear.program.steps[0]);
 
   const JointVector q0 = clear.program.final_q;
-  const PrimitiveResult pick = primitives_->Pick(q0, ball, kBallRadius);
+  const PrimitiveSummary pick = primitives_->Pick(q0, ball, kBallRadius);
   ASSERT_TRUE(pick.ok()) << pick.message;
   const MotionProgram& p = pick.program;
   EXPECT_EQ(Labels(p),
@@ -131,7 +131,7 @@ TEST_F(PickPlaceTest, CameraClearPickPlaceSequence) {
   EXPECT_EQ(checker_->grasp().exempt_object, ball);
   EXPECT_EQ(checker_->grasp().held_radius, kBallRadius);
 
-  const PrimitiveResult place = primitives_->Place(p.final_q, Drop("yellow"));
+  const PrimitiveSummary place = primitives_->Place(p.final_q, Drop("yellow"));
   ASSERT_TRUE(place.ok()) << place.message;
   const MotionProgram& d = place.program;
   EXPECT_EQ(Labels(d),
@@ -153,7 +153,7 @@ TEST_F(PickPlaceTest, CameraClearPickPlaceSequence) {
   EXPECT_FALSE(checker_->object_active(ball));
 
   // The next ball can be picked from where the place ended.
-  const PrimitiveResult next = primitives_->Pick(d.final_q, ball_index_[1], kBallRadius);
+  const PrimitiveSummary next = primitives_->Pick(d.final_q, ball_index_[1], kBallRadius);
   ASSERT_TRUE(next.ok()) << next.message;
   ExpectDenselyValid(*checker_, GraspState{}, next.program.steps[0]);
 }
@@ -170,10 +170,10 @@ TEST_F(PickPlaceTest, EveryLabBinTakesABall) {
   JointVector q = primitives_->options().camera_clear_q;
   int i = 0;
   for (const cell::Bin& bin : testing::LabCell().bins) {
-    const PrimitiveResult pick = primitives_->Pick(q, ball_index_[i], kBallRadius);
+    const PrimitiveSummary pick = primitives_->Pick(q, ball_index_[i], kBallRadius);
     ASSERT_TRUE(pick.ok()) << pick.message;
     const Vector3d drop = Drop(bin.color.c_str());
-    const PrimitiveResult place = primitives_->Place(pick.program.final_q, drop);
+    const PrimitiveSummary place = primitives_->Place(pick.program.final_q, drop);
     ASSERT_TRUE(place.ok()) << bin.color << ": " << place.message;
     const GraspState carrying{ball_index_[i], kBallRadius};
     ExpectDenselyValid(*checker_, carrying, place.program.steps[0]);
@@ -197,15 +197,15 @@ TEST_F(PickPlaceTest, DropBehindTheBaseSaysWhy) {
   // Behind the base (|atan2(y, x)| > 90 deg) is outside J1's range: the reason says so and the
   // ball stays held, to be placed elsewhere.
   MakeCell({{100, 75}});
-  const PrimitiveResult pick =
+  const PrimitiveSummary pick =
       primitives_->Pick(primitives_->options().camera_clear_q, ball_index_[0], kBallRadius);
   ASSERT_TRUE(pick.ok()) << pick.message;
   const Vector3d behind(-60.0, -170.0, Drop("red").z());
-  const PrimitiveResult place = primitives_->Place(pick.program.final_q, behind);
-  EXPECT_EQ(place.status, PrimitiveStatus::kNoApproach);
+  const PrimitiveSummary place = primitives_->Place(pick.program.final_q, behind);
+  EXPECT_EQ(place.termination, PrimitiveTermination::kNoApproach);
   EXPECT_NE(place.message.find("outside limits"), std::string::npos) << place.message;
   EXPECT_EQ(checker_->grasp().held_radius, kBallRadius);
-  const PrimitiveResult fallback = primitives_->Place(pick.program.final_q, Drop("orange"));
+  const PrimitiveSummary fallback = primitives_->Place(pick.program.final_q, Drop("orange"));
   EXPECT_TRUE(fallback.ok()) << fallback.message;
 }
 
@@ -214,8 +214,8 @@ TEST_F(PickPlaceTest, FailuresSayWhy) {
   // the base, under the shoulder: no configuration within the limits is above it.
   MakeCell({{100, 0}, {100, 100}});
   const JointVector q = primitives_->options().camera_clear_q;
-  const PrimitiveResult under = primitives_->Pick(q, ball_index_[0], kBallRadius);
-  EXPECT_EQ(under.status, PrimitiveStatus::kNoApproach);
+  const PrimitiveSummary under = primitives_->Pick(q, ball_index_[0], kBallRadius);
+  EXPECT_EQ(under.termination, PrimitiveTermination::kNoApproach);
   EXPECT_NE(under.message.find("ball 0"), std::string::npos) << under.message;
 
   EXPECT_THROW(primitives_->Place(q, Drop("red")), Error);    // nothing held
@@ -231,8 +231,8 @@ TEST_F(PickPlaceTest, FailuresSayWhy) {
   world.Add("shelf", ObjectKind::kObstacle, Box{shelf, Vector3d(40, 40, 2)});
   auto checker = std::make_shared<CollisionChecker>(Model(), std::move(world));
   PickPlacePlanner primitives(checker, MakePlanner(PlannerKind::kOmpl));
-  const PrimitiveResult shelved = primitives.Pick(q, ball, kBallRadius);
-  EXPECT_EQ(shelved.status, PrimitiveStatus::kNoApproach);
+  const PrimitiveSummary shelved = primitives.Pick(q, ball, kBallRadius);
+  EXPECT_EQ(shelved.termination, PrimitiveTermination::kNoApproach);
   EXPECT_NE(shelved.message.find("shelf"), std::string::npos) << shelved.message;
   EXPECT_EQ(checker->grasp().held_radius, 0.0);  // a failed pick holds nothing
 

@@ -20,10 +20,10 @@ namespace pickplace::motion::testing {
 // Largest joint motion between two dense samples [rad] (a quarter degree).
 inline const double kDenseStep = DegToRad(0.25);
 
-// Whether every sample of the path, as the result says it is interpolated, is valid; on failure
+// Whether every sample of the path, joined as `curve` says, is valid; on failure
 // `why` names the sample.
 inline bool DenselyValid(const CollisionChecker& checker, const std::vector<JointVector>& path,
-                         PathInterpolation interpolation, std::string* why) {
+                         PathCurve curve, std::string* why) {
   const auto check = [&](const JointVector& q, double at) {
     if (checker.IsValid(q)) return true;
     *why = ::testing::PrintToString(at) + ": " + checker.Describe(checker.Clearance(q));
@@ -33,7 +33,7 @@ inline bool DenselyValid(const CollisionChecker& checker, const std::vector<Join
     *why = "empty path";
     return false;
   }
-  if (interpolation == PathInterpolation::kLinear) {
+  if (curve == PathCurve::kLinear) {
     for (size_t k = 0; k + 1 < path.size(); ++k) {
       const JointVector d = path[k + 1] - path[k];
       const int n = std::max(1, static_cast<int>(std::ceil(d.cwiseAbs().maxCoeff() / kDenseStep)));
@@ -43,13 +43,13 @@ inline bool DenselyValid(const CollisionChecker& checker, const std::vector<Join
     }
     return true;
   }
-  const JointTrajectory curve = UniformSplineCurve(path);
-  const JointVector speed = curve.MaxSpeed(0.0, curve.duration());
+  const JointTrajectory spline = UniformSplineCurve(path);
+  const JointVector speed = spline.MaxSpeed(0.0, spline.duration());
   const int n =
-      std::max(1, static_cast<int>(std::ceil(speed.maxCoeff() * curve.duration() / kDenseStep)));
+      std::max(1, static_cast<int>(std::ceil(speed.maxCoeff() * spline.duration() / kDenseStep)));
   for (int i = 0; i <= n; ++i) {
-    const double s = curve.duration() * i / n;
-    if (!check(curve.Position(s), s)) return false;
+    const double s = spline.duration() * i / n;
+    if (!check(spline.Position(s), s)) return false;
   }
   return true;
 }

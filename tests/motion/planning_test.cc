@@ -67,7 +67,7 @@ std::vector<Query> RandomQueries(int count, uint64_t seed, int max_extra = kMaxE
 }
 
 // What every successful result must satisfy.
-void ExpectValidResult(const Query& q, const PlanResult& r) {
+void ExpectValidResult(const Query& q, const PlanSummary& r) {
   ASSERT_TRUE(r.ok());
   ASSERT_GE(r.path.size(), 2u);
   EXPECT_LE((r.path.front() - q.start).norm(), 1e-12);
@@ -75,7 +75,7 @@ void ExpectValidResult(const Query& q, const PlanResult& r) {
   EXPECT_EQ(r.goal_index, 0);
   EXPECT_NEAR(r.length, PathLength(r.path), 1e-12);
   std::string why;
-  EXPECT_TRUE(DenselyValid(*q.checker, r.path, r.interpolation, &why))
+  EXPECT_TRUE(DenselyValid(*q.checker, r.path, r.curve, &why))
       << r.BriefReport() << " invalid at " << why;
 }
 
@@ -91,21 +91,24 @@ TEST(OmplPlannerTest, RandomQueriesGiveValidPaths) {
       planner.Setup(q.checker);
       bound = q.checker.get();
     }
-    const PlanResult r = planner.Solve({q.start, {q.goal}, {}}, Termination(kPlanBudget));
+    const PlanSummary r = planner.Solve({q.start, {q.goal}, {}}, Deadline(kPlanBudget));
     if (!r.ok()) {
       // Start and goal are valid: running out of time (or a disconnected world) is the only
       // possible failure.
-      EXPECT_EQ(r.status, PlanStatus::kNoPathWithinBudget) << r.message;
+      EXPECT_EQ(r.termination, PlanTermination::kNoPathWithinBudget) << r.message;
       continue;
     }
     ++solved;
-    // The sampling planner's paths carry no message; the direct segment and detours say so.
-    direct += r.message == "direct";
-    detours += !r.message.empty() && r.message != "direct";
-    if (r.message == "direct") {
+    // Each path says which stage found it.
+    direct += r.stage == PlanStage::kDirect;
+    detours += r.stage == PlanStage::kDetour;
+    EXPECT_TRUE(r.stage == PlanStage::kDirect || r.stage == PlanStage::kDetour ||
+                r.stage == PlanStage::kSampling)
+        << r.StageName();
+    if (r.stage == PlanStage::kDirect) {
       EXPECT_EQ(r.path.size(), 2u);
     }
-    EXPECT_EQ(r.interpolation, PathInterpolation::kLinear);
+    EXPECT_EQ(r.curve, PathCurve::kLinear);
     ExpectValidResult(q, r);
   }
   RecordProperty("solved", solved);
@@ -129,19 +132,19 @@ TEST(OmplPlannerTest, DetoursJoinStartAndGoalWithinTheLimits) {
     ASSERT_EQ(detours.size(), 5u);
     double previous = 0.0;
     for (const Detour& d : detours) {
-      ASSERT_GE(d.path.size(), 3u) << d.name;
-      EXPECT_EQ(d.path.front(), a) << d.name;
-      EXPECT_EQ(d.path.back(), b) << d.name;
+      ASSERT_GE(d.path.size(), 3u) << ToString(d.kind);
+      EXPECT_EQ(d.path.front(), a) << ToString(d.kind);
+      EXPECT_EQ(d.path.back(), b) << ToString(d.kind);
       for (const JointVector& q : d.path) {
-        EXPECT_TRUE(Model().WithinLimits(q, 0.0)) << d.name << ": " << q.transpose();
+        EXPECT_TRUE(Model().WithinLimits(q, 0.0)) << ToString(d.kind) << ": " << q.transpose();
       }
       // Every waypoint keeps the yaw of the start or of the goal: the turn happens on its own.
       for (size_t k = 1; k + 1 < d.path.size(); ++k) {
-        EXPECT_TRUE(d.path[k][0] == a[0] || d.path[k][0] == b[0]) << d.name;
+        EXPECT_TRUE(d.path[k][0] == a[0] || d.path[k][0] == b[0]) << ToString(d.kind);
       }
       const double length = PathLength(d.path);
-      EXPECT_GE(length, previous) << d.name << " is out of order";
-      EXPECT_GE(length, PathLength({a, b}) - 1e-12) << d.name;
+      EXPECT_GE(length, previous) << ToString(d.kind) << " is out of order";
+      EXPECT_GE(length, PathLength({a, b}) - 1e-12) << ToString(d.kind);
       previous = length;
     }
   }
@@ -156,11 +159,11 @@ TEST(OmplPlannerTest, TimedTrajectoriesStayValidAndWithinTheLimits) {
     const Query& q = queries[i];
     planner.Setup(q.checker);
     TrajectoryOptions options;
-    options.interpolation = static_cast<Interpolation>(i % 3);
-    const MotionResult m =
-        PlanMotion(planner, *q.checker, {q.start, {q.goal}, {}}, options, Termination(kPlanBudget));
+    options.profile = static_cast<TrajectoryProfile>(i % 3);
+    const MotionSummary m =
+        PlanMotion(planner, *q.checker, {q.start, {q.goal}, {}}, options, Deadline(kPlanBudget));
     if (!m.ok()) {
-      EXPECT_EQ(m.status, MotionStatus::kPlanningFailed) << m.message;
+      EXPECT_EQ(m.termination, MotionTermination::kPlanningFailed) << m.message;
       continue;
     }
     ++ok;
@@ -188,7 +191,7 @@ TEST(OmplPlannerTest, OtherAlgorithmsAndMultipleGoals) {
     int solved = 0;
     for (const Query& q : queries) {
       planner.Setup(q.checker);
-      const PlanResult r = planner.Solve({q.start, {q.goal}, {}}, Termination(kPlanBudget));
+      const PlanSummary r = planner.Solve({q.start, {q.goal}, {}}, Deadline(kPlanBudget));
       if (!r.ok()) continue;
       ++solved;
       ExpectValidResult(q, r);
@@ -202,7 +205,7 @@ TEST(OmplPlannerTest, OtherAlgorithmsAndMultipleGoals) {
   OmplPlanner planner;
   planner.Setup(q.checker);
   const JointVector outside = Deg(120, 0, 0);
-  const PlanResult r = planner.Solve({q.start, {outside, q.goal}, {}}, Termination(kPlanBudget));
+  const PlanSummary r = planner.Solve({q.start, {outside, q.goal}, {}}, Deadline(kPlanBudget));
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_EQ(r.goal_index, 1);
   EXPECT_LE((r.path.back() - q.goal).norm(), 1e-9);
@@ -215,16 +218,16 @@ TEST(NloptPlannerTest, OptimisedSplinesAreValid) {
   int solved = 0;
   for (const Query& q : queries) {
     planner.Setup(q.checker);
-    const PlanResult r = planner.Solve({q.start, {q.goal}, {}}, Termination(kOptimiserBudget));
+    const PlanSummary r = planner.Solve({q.start, {q.goal}, {}}, Deadline(kOptimiserBudget));
     if (!r.ok()) {
-      EXPECT_EQ(r.status, PlanStatus::kNoPathWithinBudget) << r.message;
+      EXPECT_EQ(r.termination, PlanTermination::kNoPathWithinBudget) << r.message;
       continue;
     }
     ++solved;
-    EXPECT_EQ(r.interpolation, PathInterpolation::kUniformCubicSpline);
+    EXPECT_EQ(r.curve, PathCurve::kUniformCubicSpline);
     EXPECT_EQ(static_cast<int>(r.path.size()), planner.options().interior_knots + 2);
     ExpectValidResult(q, r);
-    const MotionResult m = TimePath(*q.checker, r, TrajectoryOptions());
+    const MotionSummary m = TimePath(*q.checker, r, TrajectoryOptions());
     ASSERT_TRUE(m.ok()) << m.message;
     std::string why;
     EXPECT_TRUE(DenselyValid(*q.checker, m.trajectory, &why)) << why;
@@ -276,12 +279,12 @@ TEST(NloptPlannerTest, SmoothingLowersTheCostOfAFeasibleStart) {
   for (const Query& q : queries) {
     ompl.Setup(q.checker);
     nlopt.Setup(q.checker);
-    const PlanResult feasible = ompl.Solve({q.start, {q.goal}, {}}, Termination(kPlanBudget));
+    const PlanSummary feasible = ompl.Solve({q.start, {q.goal}, {}}, Deadline(kPlanBudget));
     if (!feasible.ok() || feasible.path.size() < 3) continue;
     const std::vector<JointVector> guess = ResamplePath(feasible.path, intervals);
     if (!keeps(*q.checker, guess, nlopt.options().clearance_target_mm + 0.5)) continue;
-    const PlanResult smooth =
-        nlopt.Solve({q.start, {q.goal}, feasible.path}, Termination(kOptimiserBudget));
+    const PlanSummary smooth =
+        nlopt.Solve({q.start, {q.goal}, feasible.path}, Deadline(kOptimiserBudget));
     if (!smooth.ok()) continue;  // the optimum failed the continuous check
     ExpectValidResult(q, smooth);
     EXPECT_LE(cost(smooth.path), cost(guess) * (1 + 1e-6));
@@ -298,14 +301,14 @@ TEST(SmoothPlannerTest, DefaultPlannerResultsAreValid) {
   int solved = 0, smoothed = 0;
   for (const Query& q : queries) {
     planner->Setup(q.checker);
-    const MotionResult m = PlanMotion(*planner, *q.checker, {q.start, {q.goal}, {}},
-                                      TrajectoryOptions(), Termination(kOptimiserBudget));
+    const MotionSummary m = PlanMotion(*planner, *q.checker, {q.start, {q.goal}, {}},
+                                       TrajectoryOptions(), Deadline(kOptimiserBudget));
     if (!m.ok()) {
-      EXPECT_EQ(m.plan.status, PlanStatus::kNoPathWithinBudget) << m.message;
+      EXPECT_EQ(m.plan.termination, PlanTermination::kNoPathWithinBudget) << m.message;
       continue;
     }
     ++solved;
-    smoothed += m.plan.interpolation == PathInterpolation::kUniformCubicSpline;
+    smoothed += m.plan.curve == PathCurve::kUniformCubicSpline;
     ExpectValidResult(q, m.plan);
     std::string why;
     EXPECT_TRUE(DenselyValid(*q.checker, m.trajectory, &why)) << why;
@@ -325,14 +328,14 @@ TEST(SmoothPlannerTest, WithTheCellsRoadmapResultsAreValidAndUseIt) {
   int solved = 0, through_roadmap = 0;
   for (const Query& q : queries) {
     planner.Setup(q.checker);
-    const MotionResult m = PlanMotion(planner, *q.checker, {q.start, {q.goal}, {}},
-                                      TrajectoryOptions(), Termination(kOptimiserBudget));
+    const MotionSummary m = PlanMotion(planner, *q.checker, {q.start, {q.goal}, {}},
+                                       TrajectoryOptions(), Deadline(kOptimiserBudget));
     if (!m.ok()) {
-      EXPECT_EQ(m.plan.status, PlanStatus::kNoPathWithinBudget) << m.message;
+      EXPECT_EQ(m.plan.termination, PlanTermination::kNoPathWithinBudget) << m.message;
       continue;
     }
     ++solved;
-    through_roadmap += m.plan.message.find("(roadmap)") != std::string::npos;
+    through_roadmap += m.plan.stage == PlanStage::kRoadmap;
     ExpectValidResult(q, m.plan);
     std::string why;
     EXPECT_TRUE(DenselyValid(*q.checker, m.trajectory, &why)) << why;
@@ -351,11 +354,11 @@ class FailureTest : public ::testing::TestWithParam<PlannerKind> {
     for (const Shape& s : extra) world.Add("test obstacle", ObjectKind::kObstacle, s);
     return std::make_shared<CollisionChecker>(Model(), std::move(world));
   }
-  PlanResult Solve(const std::shared_ptr<CollisionChecker>& checker, const PlanningRequest& request,
-                   double budget = kPlanBudget) {
+  PlanSummary Solve(const std::shared_ptr<CollisionChecker>& checker,
+                    const PlanningRequest& request, double budget = kPlanBudget) {
     std::unique_ptr<Planner> planner = MakePlanner(GetParam());
     planner->Setup(checker);
-    return planner->Solve(request, Termination(budget));
+    return planner->Solve(request, Deadline(budget));
   }
   // A sphere around the gripper housing's centre at q.
   static Shape AtGripper(const JointVector& q, double radius_mm = 8.0) {
@@ -367,28 +370,28 @@ const JointVector kLeft = Deg(-60, 30, 0);
 const JointVector kRight = Deg(60, 30, 0);
 
 TEST_P(FailureTest, StartOutsideLimits) {
-  const PlanResult r = Solve(Checker(), {Deg(0, -60, 0), {kRight}, {}});
-  EXPECT_EQ(r.status, PlanStatus::kStartOutsideLimits);
+  const PlanSummary r = Solve(Checker(), {Deg(0, -60, 0), {kRight}, {}});
+  EXPECT_EQ(r.termination, PlanTermination::kStartOutsideLimits);
   EXPECT_NE(r.message.find("J2"), std::string::npos) << r.message;
 }
 
 TEST_P(FailureTest, StartInCollision) {
   const auto checker = Checker({AtGripper(kLeft)});
-  const PlanResult r = Solve(checker, {kLeft, {kRight}, {}});
-  EXPECT_EQ(r.status, PlanStatus::kStartInCollision);
+  const PlanSummary r = Solve(checker, {kLeft, {kRight}, {}});
+  EXPECT_EQ(r.termination, PlanTermination::kStartInCollision);
   EXPECT_NE(r.message.find("test obstacle"), std::string::npos) << r.message;
 }
 
 TEST_P(FailureTest, GoalOutsideLimits) {
-  const PlanResult r = Solve(Checker(), {kLeft, {Deg(0, 30, 80)}, {}});
-  EXPECT_EQ(r.status, PlanStatus::kGoalOutsideLimits);
+  const PlanSummary r = Solve(Checker(), {kLeft, {Deg(0, 30, 80)}, {}});
+  EXPECT_EQ(r.termination, PlanTermination::kGoalOutsideLimits);
   EXPECT_NE(r.message.find("J3"), std::string::npos) << r.message;
 }
 
 TEST_P(FailureTest, GoalInCollision) {
   const auto checker = Checker({AtGripper(kRight)});
-  const PlanResult r = Solve(checker, {kLeft, {kRight}, {}});
-  EXPECT_EQ(r.status, PlanStatus::kGoalInCollision);
+  const PlanSummary r = Solve(checker, {kLeft, {kRight}, {}});
+  EXPECT_EQ(r.termination, PlanTermination::kGoalInCollision);
   EXPECT_NE(r.message.find("test obstacle"), std::string::npos) << r.message;
 }
 
@@ -397,13 +400,13 @@ TEST_P(FailureTest, NoPathWithinBudget) {
   const auto checker = Checker({AtGripper(Deg(0, 30, 0), 30.0)});
   ASSERT_TRUE(checker->IsValid(kLeft) && checker->IsValid(kRight));
   ASSERT_FALSE(checker->IsMotionValid(kLeft, kRight));
-  EXPECT_EQ(Solve(checker, {kLeft, {kRight}, {}}, 0.0).status, PlanStatus::kNoPathWithinBudget);
+  EXPECT_EQ(Solve(checker, {kLeft, {kRight}, {}}, 0.0).termination,
+            PlanTermination::kNoPathWithinBudget);
   // A stop request ends a solve as the budget does.
   std::unique_ptr<Planner> planner = MakePlanner(GetParam());
   planner->Setup(checker);
-  const PlanResult r =
-      planner->Solve({kLeft, {kRight}, {}}, Termination(10.0, [] { return true; }));
-  EXPECT_EQ(r.status, PlanStatus::kNoPathWithinBudget) << r.message;
+  const PlanSummary r = planner->Solve({kLeft, {kRight}, {}}, Deadline(10.0, [] { return true; }));
+  EXPECT_EQ(r.termination, PlanTermination::kNoPathWithinBudget) << r.message;
   EXPECT_FALSE(r.message.empty());
 }
 
@@ -415,16 +418,16 @@ INSTANTIATE_TEST_SUITE_P(AllPlanners, FailureTest,
 TEST(PlanningGoalsTest, PositionGoalsSayWhy) {
   const RobotModel& m = Model();
   const PositionGoals far = GoalsForPosition(m, Eigen::Vector3d(0, 0, 400), JointVector::Zero());
-  EXPECT_EQ(far.status, PlanStatus::kGoalUnreachable);
+  EXPECT_EQ(far.termination, PlanTermination::kGoalUnreachable);
   EXPECT_TRUE(far.goals.empty());
   EXPECT_FALSE(far.message.empty());
   // Straight above the base, 50 mm up: reachable only with J2 beyond its limit.
   const PositionGoals limits = GoalsForPosition(m, Eigen::Vector3d(0, 0, 50), JointVector::Zero());
-  EXPECT_EQ(limits.status, PlanStatus::kGoalOutsideLimits) << limits.message;
+  EXPECT_EQ(limits.termination, PlanTermination::kGoalOutsideLimits) << limits.message;
   // A point over the board: every goal within the limits puts the tool there.
   const Eigen::Vector3d p(120, 30, 40);
   const PositionGoals ok = GoalsForPosition(m, p, JointVector::Zero());
-  ASSERT_EQ(ok.status, PlanStatus::kSuccess);
+  ASSERT_EQ(ok.termination, PlanTermination::kSuccess);
   ASSERT_FALSE(ok.goals.empty());
   for (const JointVector& q : ok.goals) {
     EXPECT_TRUE(m.WithinLimits(q));
@@ -438,8 +441,8 @@ TEST(PlannerKindTest, NamesAndMalformedRequests) {
   EXPECT_FALSE(PlannerKindFromString("rrt"));
   // Malformed requests throw rather than fail.
   planner->Setup(std::make_shared<CollisionChecker>(Model(), testing::LabWorld()));
-  EXPECT_THROW(planner->Solve({kLeft, {}, {}}, Termination(0.01)), Error);
-  EXPECT_THROW(Termination(-1.0), Error);
+  EXPECT_THROW(planner->Solve({kLeft, {}, {}}, Deadline(0.01)), Error);
+  EXPECT_THROW(Deadline(-1.0), Error);
 }
 
 }  // namespace

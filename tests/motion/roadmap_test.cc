@@ -102,7 +102,7 @@ TEST(RoadmapTest, BuildCertifiesEveryNodeAndEdge) {
     ASSERT_LT(edge.a, edge.b);
     EXPECT_NEAR(edge.length, (roadmap->node(edge.a) - roadmap->node(edge.b)).norm(), 1e-12);
     ASSERT_TRUE(DenselyValid(cell, {roadmap->node(edge.a), roadmap->node(edge.b)},
-                             PathInterpolation::kLinear, &why))
+                             PathCurve::kLinear, &why))
         << "edge " << e << ": " << why;
     ++degree[edge.a];
     ++degree[edge.b];
@@ -134,8 +134,8 @@ TEST(RoadmapTest, AHeldBallRoadmapCertifiesTheBallAndCoversSmallerOnes) {
   constexpr int kEdgeStride = 7;  // a sample of the edges keeps the dense checks affordable
   for (int e = 0; e < roadmap.num_edges(); e += kEdgeStride) {
     const Roadmap::Edge& edge = roadmap.edge(e);
-    ASSERT_TRUE(DenselyValid(held, {roadmap.node(edge.a), roadmap.node(edge.b)},
-                             PathInterpolation::kLinear, &why))
+    ASSERT_TRUE(
+        DenselyValid(held, {roadmap.node(edge.a), roadmap.node(edge.b)}, PathCurve::kLinear, &why))
         << "edge " << e << ": " << why;
   }
   // Covers: no ball, a smaller one, the same; not a larger one (nor the empty-handed roadmap a
@@ -235,9 +235,10 @@ TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
     const auto goal = testing::RandomValidConfiguration(*checker, rng);
     if (!start || !goal) continue;
     RoadmapSearch search(LabRoadmap(), checker);
-    const RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
-    ASSERT_TRUE(r.status == RoadmapSearchStatus::kFound || r.status == RoadmapSearchStatus::kNoPath)
-        << ToString(r.status);
+    const RoadmapSearchSummary r = search.FindPath(*start, {*goal}, Deadline(kBudget));
+    ASSERT_TRUE(r.termination == RoadmapSearchTermination::kFound ||
+                r.termination == RoadmapSearchTermination::kNoPath)
+        << ToString(r.termination);
     if (!r.ok()) continue;
     ++found;
     needed_added_checks += r.nodes_checked > 0;
@@ -248,7 +249,7 @@ TEST(RoadmapSearchTest, RandomQueriesGiveValidPaths) {
     EXPECT_GE(r.searches, 1);
     EXPECT_GE(r.connections_checked, 2);
     std::string why;
-    EXPECT_TRUE(DenselyValid(*checker, r.path, PathInterpolation::kLinear, &why))
+    EXPECT_TRUE(DenselyValid(*checker, r.path, PathCurve::kLinear, &why))
         << "query " << i << ": " << why;
   }
   RecordProperty("found", found);
@@ -287,25 +288,26 @@ TEST(RoadmapSearchTest, CarryingQueriesOnAHeldBallRoadmapGiveValidPaths) {
     if (!start || !goal) continue;
     ++tried;
     RoadmapSearch search(HeldBallRoadmap(), checker);
-    RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
-    ASSERT_TRUE(r.status == RoadmapSearchStatus::kFound || r.status == RoadmapSearchStatus::kNoPath)
-        << ToString(r.status);
+    RoadmapSearchSummary r = search.FindPath(*start, {*goal}, Deadline(kBudget));
+    ASSERT_TRUE(r.termination == RoadmapSearchTermination::kFound ||
+                r.termination == RoadmapSearchTermination::kNoPath)
+        << ToString(r.termination);
     if (r.ok()) {
       ++found;
       std::string why;
-      EXPECT_TRUE(DenselyValid(*checker, r.path, PathInterpolation::kLinear, &why))
+      EXPECT_TRUE(DenselyValid(*checker, r.path, PathCurve::kLinear, &why))
           << "query " << i << " (ball " << radius << " mm): " << why;
     }
-    const PlanResult p = planner.Solve({*start, {*goal}, {}}, Termination(kBudget / 10));
+    const PlanSummary p = planner.Solve({*start, {*goal}, {}}, Deadline(kBudget / 10));
     if (radius > 0.0) {
-      EXPECT_NE(p.message, "roadmap") << "query " << i;
+      EXPECT_FALSE(p.stage == PlanStage::kRoadmap && p.roadmap == 0) << "query " << i;
     }
-    by_held_roadmap += p.message == "roadmap 2";
-    by_empty_roadmap += p.message == "roadmap";
+    by_held_roadmap += p.stage == PlanStage::kRoadmap && p.roadmap == 1;
+    by_empty_roadmap += p.stage == PlanStage::kRoadmap && p.roadmap == 0;
     if (p.ok()) {
       std::string why;
-      EXPECT_TRUE(DenselyValid(*checker, p.path, p.interpolation, &why))
-          << "query " << i << " (ball " << radius << " mm, " << p.message << "): " << why;
+      EXPECT_TRUE(DenselyValid(*checker, p.path, p.curve, &why))
+          << "query " << i << " (ball " << radius << " mm, " << p.StageName() << "): " << why;
     }
   }
   RecordProperty("found", found);
@@ -337,12 +339,12 @@ TEST(RoadmapSearchTest, SeveralGoalsAndTheExemptBall) {
   const auto start = testing::RandomValidConfiguration(*with_ball, rng);
   const auto other = testing::RandomValidConfiguration(*with_ball, rng);
   ASSERT_TRUE(start && other);
-  const RoadmapSearchResult r = search.FindPath(*start, {*other, q_touch}, Termination(kBudget));
-  ASSERT_TRUE(r.ok()) << ToString(r.status);
+  const RoadmapSearchSummary r = search.FindPath(*start, {*other, q_touch}, Deadline(kBudget));
+  ASSERT_TRUE(r.ok()) << ToString(r.termination);
   ASSERT_TRUE(r.goal_index == 0 || r.goal_index == 1);
   EXPECT_EQ(r.path.back(), r.goal_index == 0 ? *other : q_touch);
   std::string why;
-  EXPECT_TRUE(DenselyValid(*with_ball, r.path, PathInterpolation::kLinear, &why)) << why;
+  EXPECT_TRUE(DenselyValid(*with_ball, r.path, PathCurve::kLinear, &why)) << why;
 }
 
 // The shortest path from `start` to `goal` through `map` and the joins a search may use (the
@@ -404,7 +406,7 @@ TEST(RoadmapSearchTest, PathIsWithinTheSearchWeightOfTheShortest) {
       const auto goal = testing::RandomValidConfiguration(*checker, rng);
       if (!start || !goal) continue;
       RoadmapSearch search(roadmap, checker);
-      const RoadmapSearchResult r = search.FindPath(*start, {*goal}, Termination(kBudget));
+      const RoadmapSearchSummary r = search.FindPath(*start, {*goal}, Deadline(kBudget));
       if (!r.ok()) continue;
       const double shortest = ShortestRoadmapPath(*roadmap, *checker, *start, *goal);
       ASSERT_LT(shortest, std::numeric_limits<double>::infinity()) << "query " << i;
@@ -456,16 +458,16 @@ TEST(RoadmapSearchTest, EachFailureHasACaseBuiltForIt) {
   const JointVector start = *q_start, goal = *q_goal;
   {  // No time at all.
     RoadmapSearch search(LabRoadmap(), checker);
-    EXPECT_EQ(search.FindPath(start, {goal}, Termination(0.0)).status,
-              RoadmapSearchStatus::kTerminated);
+    EXPECT_EQ(search.FindPath(start, {goal}, Deadline(0.0)).termination,
+              RoadmapSearchTermination::kTerminated);
   }
   {  // The arm picked a ball up after set-up: the roadmap no longer covers the checker.
     RoadmapSearch search(LabRoadmap(), checker);
     checker->set_grasp({-1, 10.0});
-    EXPECT_EQ(search.FindPath(start, {goal}, Termination(kBudget)).status,
-              RoadmapSearchStatus::kNotCovered);
+    EXPECT_EQ(search.FindPath(start, {goal}, Deadline(kBudget)).termination,
+              RoadmapSearchTermination::kNotCovered);
     checker->set_grasp({});
-    EXPECT_TRUE(search.FindPath(start, {goal}, Termination(kBudget)).ok());
+    EXPECT_TRUE(search.FindPath(start, {goal}, Deadline(kBudget)).ok());
   }
   {  // A two-node roadmap whose nodes an added obstacle blocks: every path needs one of them.
     const auto [roadmap, blocked] = TwoBlockedNodes();
@@ -473,8 +475,8 @@ TEST(RoadmapSearchTest, EachFailureHasACaseBuiltForIt) {
     const auto b = testing::RandomValidConfiguration(*blocked, rng);
     ASSERT_TRUE(a && b);
     RoadmapSearch search(roadmap, blocked);
-    const RoadmapSearchResult r = search.FindPath(*a, {*b}, Termination(kBudget));
-    EXPECT_EQ(r.status, RoadmapSearchStatus::kNoPath);
+    const RoadmapSearchSummary r = search.FindPath(*a, {*b}, Deadline(kBudget));
+    EXPECT_EQ(r.termination, RoadmapSearchTermination::kNoPath);
     EXPECT_TRUE(r.path.empty());
     EXPECT_EQ(r.nodes_checked, 2);
   }
@@ -518,8 +520,8 @@ TEST(RoadmapSearchTest, AddedObjectsAreCheckedWithTheHeldBall) {
   const auto b = testing::RandomValidConfiguration(*checker, rng);
   ASSERT_TRUE(a && b);
   RoadmapSearch search(roadmap, checker);
-  const RoadmapSearchResult r = search.FindPath(*a, {*b}, Termination(kBudget));
-  EXPECT_EQ(r.status, RoadmapSearchStatus::kNoPath);
+  const RoadmapSearchSummary r = search.FindPath(*a, {*b}, Deadline(kBudget));
+  EXPECT_EQ(r.termination, RoadmapSearchTermination::kNoPath);
   EXPECT_EQ(r.nodes_checked, 2);
   EXPECT_EQ(r.connections_checked, 0);  // both nodes found invalid: nothing left to join
 }
@@ -577,14 +579,13 @@ TEST(OmplPlannerRoadmapTest, UsedWhereItCoversAndValidEverywhere) {
     const auto start = testing::RandomValidConfiguration(*checker, rng);
     const auto goal = testing::RandomValidConfiguration(*checker, rng);
     if (!start || !goal) continue;
-    const PlanResult r = planner.Solve({*start, {*goal}, {}}, Termination(kBudget / 10));
+    const PlanSummary r = planner.Solve({*start, {*goal}, {}}, Deadline(kBudget / 10));
     if (!r.ok()) continue;
-    by_roadmap += r.message == "roadmap";
+    by_roadmap += r.stage == PlanStage::kRoadmap;
     EXPECT_EQ(r.path.front(), *start);
     EXPECT_EQ(r.path.back(), *goal);
     std::string why;
-    EXPECT_TRUE(DenselyValid(*checker, r.path, r.interpolation, &why))
-        << r.BriefReport() << ": " << why;
+    EXPECT_TRUE(DenselyValid(*checker, r.path, r.curve, &why)) << r.BriefReport() << ": " << why;
   }
   EXPECT_GT(by_roadmap, kPlannerQueries / 20);
 
@@ -594,9 +595,9 @@ TEST(OmplPlannerRoadmapTest, UsedWhereItCoversAndValidEverywhere) {
   planner.Setup(std::make_shared<CollisionChecker>(Model(), std::move(other)));
   EXPECT_NE(planner.roadmap_unused_reason(), "");
   const JointVector a(-1.0, 0.2, 0.1), b(1.0, 0.2, 0.1);
-  const PlanResult r = planner.Solve({a, {b}, {}}, Termination(kBudget));
+  const PlanSummary r = planner.Solve({a, {b}, {}}, Deadline(kBudget));
   EXPECT_TRUE(r.ok()) << r.BriefReport();
-  EXPECT_NE(r.message, "roadmap");
+  EXPECT_NE(r.stage, PlanStage::kRoadmap);
 }
 
 // Several roadmaps: the second is searched where the first holds no path, and only there.
@@ -613,13 +614,13 @@ TEST(OmplPlannerRoadmapTest, AFinerRoadmapAnswersWhereTheCoarseOneHoldsNoPath) {
     goal = testing::RandomValidConfiguration(*checker, rng);
     if (!start || !goal) continue;
     RoadmapSearch fine(LabRoadmap(), checker);
-    if (!fine.FindPath(*start, {*goal}, Termination(kBudget)).ok()) goal.reset();
+    if (!fine.FindPath(*start, {*goal}, Deadline(kBudget)).ok()) goal.reset();
   }
   ASSERT_TRUE(start && goal);
   {
     RoadmapSearch search(coarse, checker);
-    ASSERT_EQ(search.FindPath(*start, {*goal}, Termination(kBudget)).status,
-              RoadmapSearchStatus::kNoPath);
+    ASSERT_EQ(search.FindPath(*start, {*goal}, Deadline(kBudget)).termination,
+              RoadmapSearchTermination::kNoPath);
   }
   OmplPlannerOptions options;
   options.try_direct = false;  // so that every query reaches the roadmaps
@@ -629,20 +630,23 @@ TEST(OmplPlannerRoadmapTest, AFinerRoadmapAnswersWhereTheCoarseOneHoldsNoPath) {
     planner.set_roadmaps(std::move(roadmaps));
     planner.Setup(checker);
     EXPECT_EQ(planner.roadmap_unused_reason(), "");
-    return planner.Solve({*start, {*goal}, {}}, Termination(kBudget));
+    return planner.Solve({*start, {*goal}, {}}, Deadline(kBudget));
   };
-  const PlanResult fallback = solve({coarse, LabRoadmap()});
+  const PlanSummary fallback = solve({coarse, LabRoadmap()});
   ASSERT_TRUE(fallback.ok()) << fallback.BriefReport();
-  EXPECT_EQ(fallback.message, "roadmap 2");
-  EXPECT_EQ(solve({coarse, nullptr, LabRoadmap()}).message, "roadmap 3");  // named by position
+  EXPECT_EQ(fallback.stage, PlanStage::kRoadmap);
+  EXPECT_EQ(fallback.roadmap, 1);
+  EXPECT_EQ(solve({coarse, nullptr, LabRoadmap()}).roadmap, 2);  // counted by position
   EXPECT_EQ(fallback.path.front(), *start);
   EXPECT_EQ(fallback.path.back(), *goal);
   std::string why;
-  EXPECT_TRUE(DenselyValid(*checker, fallback.path, fallback.interpolation, &why)) << why;
+  EXPECT_TRUE(DenselyValid(*checker, fallback.path, fallback.curve, &why)) << why;
   // The first roadmap that holds a path answers; the coarse one alone leaves it to the trees.
-  EXPECT_EQ(solve({LabRoadmap(), coarse}).message, "roadmap");
-  const PlanResult alone = solve({coarse});
-  EXPECT_EQ(alone.message.find("roadmap"), std::string::npos) << alone.BriefReport();
+  const PlanSummary first = solve({LabRoadmap(), coarse});
+  EXPECT_EQ(first.stage, PlanStage::kRoadmap);
+  EXPECT_EQ(first.roadmap, 0);
+  const PlanSummary alone = solve({coarse});
+  EXPECT_NE(alone.stage, PlanStage::kRoadmap) << alone.BriefReport();
 
   // A roadmap that does not cover the checker is named in the reason and skipped: one of a world
   // whose table plane lies lower than the lab's.
@@ -655,7 +659,7 @@ TEST(OmplPlannerRoadmapTest, AFinerRoadmapAnswersWhereTheCoarseOneHoldsNoPath) {
   planner.Setup(checker);
   EXPECT_EQ(planner.roadmap_unused_reason().rfind("roadmap 2: ", 0), 0u)
       << planner.roadmap_unused_reason();
-  EXPECT_EQ(planner.Solve({*start, {*goal}, {}}, Termination(kBudget)).message, "roadmap 3");
+  EXPECT_EQ(planner.Solve({*start, {*goal}, {}}, Deadline(kBudget)).roadmap, 2);
 }
 
 }  // namespace

@@ -69,7 +69,7 @@ void ExpectWithinLimits(const JointTrajectory& t, double velocity_scale = 1.0,
   }
 }
 
-class InterpolationTest : public ::testing::TestWithParam<Interpolation> {};
+class InterpolationTest : public ::testing::TestWithParam<TrajectoryProfile> {};
 
 TEST_P(InterpolationTest, MeetsWaypointsWithContinuousVelocityWithinLimits) {
   const uint64_t seed = pickplace::testing::TestSeed();
@@ -79,8 +79,8 @@ TEST_P(InterpolationTest, MeetsWaypointsWithContinuousVelocityWithinLimits) {
   for (int c = 0; c < kRandomPaths; ++c) {
     const std::vector<JointVector> path = RandomPath(rng);
     TrajectoryOptions options;
-    options.interpolation = GetParam();
-    const TrajectoryResult r = MakeTrajectory(Model(), path, options);
+    options.profile = GetParam();
+    const TrajectorySummary r = MakeTrajectory(Model(), path, options);
     ASSERT_TRUE(r.ok()) << r.message;
     const std::vector<TrajectorySegment>& segs = r.trajectory.segments();
     ASSERT_EQ(segs.size() + 1, path.size());
@@ -98,11 +98,11 @@ TEST_P(InterpolationTest, MeetsWaypointsWithContinuousVelocityWithinLimits) {
       ExpectNear(end.qd, next.qd, 1e-8, "velocity continuity");
       // A stop (added where a spline would overshoot a joint limit) ends one C2 run.
       smooth_knots += !r.stops[k + 1];
-      if (GetParam() != Interpolation::kCubic && !r.stops[k + 1]) {
+      if (GetParam() != TrajectoryProfile::kCubic && !r.stops[k + 1]) {
         const double scale = std::max(1.0, next.qdd.cwiseAbs().maxCoeff());
         ExpectNear(end.qdd, next.qdd, 1e-7 * scale, "acceleration continuity");
       }
-      if (GetParam() == Interpolation::kQuintic) {
+      if (GetParam() == TrajectoryProfile::kQuintic) {
         ExpectNear(next.qdd, JointVector::Zero(), 1e-7, "quintic: zero acceleration at waypoints");
       }
     }
@@ -120,16 +120,16 @@ TEST_P(InterpolationTest, ScaledLimitsAndBoundaryVelocitiesAreHonoured) {
   for (int c = 0; c < kRandomPaths; ++c) {
     std::vector<JointVector> path = RandomPath(rng);
     TrajectoryOptions options;
-    options.interpolation = GetParam();
+    options.profile = GetParam();
     options.velocity_scale = 0.5;
     options.acceleration_scale = 0.25;
     // Boundary velocities within the scaled limits (0.3 of 0.785 rad/s).
     options.start_velocity = JointVector(u(rng), u(rng), u(rng));
     options.end_velocity = JointVector(u(rng), u(rng), u(rng));
-    const TrajectoryResult r = MakeTrajectory(Model(), path, options);
+    const TrajectorySummary r = MakeTrajectory(Model(), path, options);
     if (!r.ok()) {
       // Only a boundary velocity that pushes a joint out of its limits may fail.
-      EXPECT_EQ(r.status, TrajectoryStatus::kLeavesJointLimits) << r.message;
+      EXPECT_EQ(r.termination, TrajectoryTermination::kLeavesJointLimits) << r.message;
       continue;
     }
     ++checked;
@@ -143,8 +143,9 @@ TEST_P(InterpolationTest, ScaledLimitsAndBoundaryVelocitiesAreHonoured) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllModes, InterpolationTest,
-                         ::testing::Values(Interpolation::kCubic, Interpolation::kCubicSpline,
-                                           Interpolation::kQuintic),
+                         ::testing::Values(TrajectoryProfile::kCubic,
+                                           TrajectoryProfile::kCubicSpline,
+                                           TrajectoryProfile::kQuintic),
                          [](const auto& info) { return std::string(ToString(info.param)); });
 
 TEST(TrajectoryGenerationTest, RestToRestDurationKnownAnswer) {
@@ -154,11 +155,11 @@ TEST(TrajectoryGenerationTest, RestToRestDurationKnownAnswer) {
   const std::vector<JointVector> path = {Deg(0, 0, 0), Deg(90, 0, 0)};
   TrajectoryOptions options;
   EXPECT_NEAR(MakeTrajectory(Model(), path, options).trajectory.duration(), 1.5, 1e-9);
-  options.interpolation = Interpolation::kQuintic;
+  options.profile = TrajectoryProfile::kQuintic;
   EXPECT_NEAR(MakeTrajectory(Model(), path, options).trajectory.duration(), 1.875, 1e-9);
   // A short move is acceleration-bound: d = 9 deg, T = sqrt(6 * 9 / 360) s.
-  options.interpolation = Interpolation::kCubic;
-  const TrajectoryResult r = MakeTrajectory(Model(), {Deg(0, 0, 0), Deg(0, 9, 0)}, options);
+  options.profile = TrajectoryProfile::kCubic;
+  const TrajectorySummary r = MakeTrajectory(Model(), {Deg(0, 0, 0), Deg(0, 9, 0)}, options);
   EXPECT_NEAR(r.trajectory.duration(), std::sqrt(6.0 * 9.0 / 360.0), 1e-9);
   EXPECT_NEAR(r.trajectory.Peaks().acceleration[1], Model().joint(1).max_acceleration, 1e-6);
 }
@@ -167,7 +168,7 @@ TEST(TrajectoryGenerationTest, TimeScalingIsTight) {
   // Stretched only as far as needed: some joint reaches one of its limits on every path.
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 2);
   for (int c = 0; c < kRandomPaths; ++c) {
-    const TrajectoryResult r = MakeTrajectory(Model(), RandomPath(rng), TrajectoryOptions());
+    const TrajectorySummary r = MakeTrajectory(Model(), RandomPath(rng), TrajectoryOptions());
     ASSERT_TRUE(r.ok());
     const TrajectoryPeaks peaks = r.trajectory.Peaks();
     double best = 0.0;
@@ -185,11 +186,11 @@ TEST(TrajectoryGenerationTest, StopsRunAlongTheStraightJointSegment) {
     const std::vector<JointVector> path = {RandomWithinLimits(Model(), rng),
                                            RandomWithinLimits(Model(), rng),
                                            RandomWithinLimits(Model(), rng)};
-    for (Interpolation mode :
-         {Interpolation::kCubic, Interpolation::kCubicSpline, Interpolation::kQuintic}) {
+    for (TrajectoryProfile mode : {TrajectoryProfile::kCubic, TrajectoryProfile::kCubicSpline,
+                                   TrajectoryProfile::kQuintic}) {
       TrajectoryOptions options;
-      options.interpolation = mode;
-      const TrajectoryResult r = MakeTrajectory(Model(), path, options, {false, true, false});
+      options.profile = mode;
+      const TrajectorySummary r = MakeTrajectory(Model(), path, options, {false, true, false});
       ASSERT_TRUE(r.ok());
       for (int k = 0; k < 2; ++k) {
         const TrajectorySegment& s = r.trajectory.segments()[k];
@@ -213,11 +214,11 @@ TEST(TrajectoryGenerationTest, WaypointsNearLimitsStayInside) {
   const double top = m.joint(1).max;
   const std::vector<JointVector> path = {JointVector(0, top - 0.5, 0), JointVector(0.5, top, 0.3),
                                          JointVector(1.0, top - 0.5, 0.6)};
-  for (Interpolation mode :
-       {Interpolation::kCubic, Interpolation::kCubicSpline, Interpolation::kQuintic}) {
+  for (TrajectoryProfile mode :
+       {TrajectoryProfile::kCubic, TrajectoryProfile::kCubicSpline, TrajectoryProfile::kQuintic}) {
     TrajectoryOptions options;
-    options.interpolation = mode;
-    const TrajectoryResult r = MakeTrajectory(m, path, options);
+    options.profile = mode;
+    const TrajectorySummary r = MakeTrajectory(m, path, options);
     ASSERT_TRUE(r.ok());
     ExpectWithinLimits(r.trajectory);
   }
@@ -228,7 +229,7 @@ TEST(TrajectoryTest, PeaksAndRangesAreExact) {
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 4);
   for (int c = 0; c < 40; ++c) {
     TrajectoryOptions options;
-    options.interpolation = static_cast<Interpolation>(c % 3);
+    options.profile = static_cast<TrajectoryProfile>(c % 3);
     const JointTrajectory t = MakeTrajectory(Model(), RandomPath(rng), options).trajectory;
     const TrajectoryPeaks peaks = t.Peaks();
     JointVector lo, hi;
@@ -259,7 +260,7 @@ TEST(TrajectoryTest, PeaksAndRangesAreExact) {
 TEST(TrajectoryTest, DerivativesMatchCentralDifferences) {
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 5);
   TrajectoryOptions options;
-  options.interpolation = Interpolation::kQuintic;
+  options.profile = TrajectoryProfile::kQuintic;
   const JointTrajectory t = MakeTrajectory(Model(), RandomPath(rng), options).trajectory;
   const double h = 1e-5;
   for (int i = 1; i < 100; ++i) {
@@ -276,7 +277,7 @@ TEST(TrajectoryTest, ReversedRetracesTheMotion) {
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 6);
   for (int c = 0; c < 30; ++c) {
     TrajectoryOptions options;
-    options.interpolation = static_cast<Interpolation>(c % 3);
+    options.profile = static_cast<TrajectoryProfile>(c % 3);
     const JointTrajectory t = MakeTrajectory(Model(), RandomPath(rng), options).trajectory;
     const JointTrajectory r = t.Reversed();
     EXPECT_NEAR(r.duration(), t.duration(), 1e-12);
@@ -290,13 +291,13 @@ TEST(TrajectoryTest, ReversedRetracesTheMotion) {
 TEST(TrajectorySamplerTest, SamplesMatchTheAnalyticTrajectory) {
   // Every interpolation: the sampler evaluates cubic and quintic segments on separate paths.
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 7);
-  const std::array modes = {Interpolation::kCubic, Interpolation::kQuintic,
-                            Interpolation::kCubicSpline, Interpolation::kQuintic};
+  const std::array modes = {TrajectoryProfile::kCubic, TrajectoryProfile::kQuintic,
+                            TrajectoryProfile::kCubicSpline, TrajectoryProfile::kQuintic};
   const std::array rates = {50.0, 100.0, 500.0, 1000.0};
   for (size_t r = 0; r < rates.size(); ++r) {
     const double rate = rates[r];
     TrajectoryOptions options;
-    options.interpolation = modes[r];
+    options.profile = modes[r];
     const JointTrajectory t = MakeTrajectory(Model(), RandomPath(rng), options).trajectory;
     TrajectorySampler sampler(t, rate);
     EXPECT_EQ(sampler.num_samples(), static_cast<int>(std::ceil(t.duration() * rate - 1e-9)) + 1);
@@ -324,10 +325,10 @@ TEST(TrajectoryGenerationTest, UniformSplineKeepsItsCurveAndLimits) {
   std::mt19937_64 rng(pickplace::testing::TestSeed() + 8);
   for (int c = 0; c < 50; ++c) {
     const std::vector<JointVector> knots = RandomPath(rng);
-    const TrajectoryResult r = MakeUniformSplineTrajectory(Model(), knots, {});
+    const TrajectorySummary r = MakeUniformSplineTrajectory(Model(), knots, {});
     const JointTrajectory curve = UniformSplineCurve(knots);
     if (!r.ok()) {
-      EXPECT_EQ(r.status, TrajectoryStatus::kLeavesJointLimits);
+      EXPECT_EQ(r.termination, TrajectoryTermination::kLeavesJointLimits);
       continue;
     }
     ExpectWithinLimits(r.trajectory);
@@ -357,7 +358,7 @@ TEST(TrajectoryGenerationTest, BadInputThrowsWithTheReason) {
     EXPECT_NE(std::string(e.what()).find("J1"), std::string::npos) << e.what();
   }
   // A single waypoint (or repeats) is no motion.
-  const TrajectoryResult r = MakeTrajectory(m, {Deg(1, 2, 3), Deg(1, 2, 3)}, TrajectoryOptions());
+  const TrajectorySummary r = MakeTrajectory(m, {Deg(1, 2, 3), Deg(1, 2, 3)}, TrajectoryOptions());
   EXPECT_TRUE(r.ok());
   EXPECT_TRUE(r.trajectory.empty());
   EXPECT_THROW(TrajectorySampler(r.trajectory, 0.0), Error);

@@ -161,7 +161,7 @@ TEST(BallDetectorTest, BallPartlyHiddenByTheGripper) {
   scene.balls = {OnBoard("orange", 100.0, 60.0), OnBoard("purple", 200.0, 130.0)};
   const sim::Ball& target = scene.balls[0];
   const Eigen::Vector3d tool = target.p_base + Eigen::Vector3d(8.0, 6.0, target.radius_mm + 14.0);
-  const motion::IkResult ik = motion::SolveIk(twin.robot(), tool, twin.RestJointAngles());
+  const motion::IkSummary ik = motion::SolveIk(twin.robot(), tool, twin.RestJointAngles());
   ASSERT_NE(ik.Best(), nullptr);
   twin.PoseArm(&scene, ik.Best()->q);
   const Shot shot = DetectIn(scene, 7);

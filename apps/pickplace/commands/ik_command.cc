@@ -48,8 +48,8 @@ void RunIk(const IkCommandOptions& options, const CommandContext& ctx) {
   const Eigen::Vector3d target = FiniteVector(options.target_mm, "the target X Y Z [mm]");
   const Eigen::Vector3d current_deg = FiniteVector(options.current_deg, "--current [deg]");
   const JointVector q_current = current_deg.unaryExpr([](double d) { return DegToRad(d); });
-  const motion::IkResult ik = motion::SolveIk(model, target, q_current);
-  if (ik.status != motion::IkStatus::kSuccess) *ctx.exit_code = kExitNoResult;
+  const motion::IkSummary ik = motion::SolveIk(model, target, q_current);
+  if (ik.termination != motion::IkTermination::kSuccess) *ctx.exit_code = kExitNoResult;
 
   struct Row {
     Eigen::Vector3d q_deg;
@@ -77,7 +77,7 @@ void RunIk(const IkCommandOptions& options, const CommandContext& ctx) {
     PrintJson({{"robot", model.name()},
                {"target_mm", options.target_mm},
                {"current_deg", options.current_deg},
-               {"status", motion::ToString(ik.status)},
+               {"status", motion::ToString(ik.termination)},
                {"message", ik.message},
                {"base_angle_free", ik.base_angle_free},
                {"shoulder_angle_free", ik.shoulder_angle_free},
@@ -102,7 +102,7 @@ void RunIk(const IkCommandOptions& options, const CommandContext& ctx) {
                          : fmt::format("outside limits: {}", fmt::join(violated, ", ")),
         row.fk_error_mm);
   }
-  if (ik.status != motion::IkStatus::kSuccess) {
+  if (ik.termination != motion::IkTermination::kSuccess) {
     fmt::print("no solution within the joint limits: {}\n", ik.message);
     if (!options.all && ik.num_solutions > 0) {
       fmt::print("(--all lists the {} solutions outside the limits)\n", ik.num_solutions);

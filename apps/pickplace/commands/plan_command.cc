@@ -96,10 +96,10 @@ nlohmann::json DegJson(const JointVector& q) {
   return {RadToDeg(q[0]), RadToDeg(q[1]), RadToDeg(q[2])};
 }
 
-motion::Interpolation ParseInterpolation(const std::string& name) {
-  for (motion::Interpolation i :
-       {motion::Interpolation::kCubic, motion::Interpolation::kCubicSpline,
-        motion::Interpolation::kQuintic}) {
+motion::TrajectoryProfile ParseInterpolation(const std::string& name) {
+  for (motion::TrajectoryProfile i :
+       {motion::TrajectoryProfile::kCubic, motion::TrajectoryProfile::kCubicSpline,
+        motion::TrajectoryProfile::kQuintic}) {
     if (name == motion::ToString(i)) return i;
   }
   throw Error(fmt::format("plan: --interpolation '{}' is not one of cubic, spline, quintic", name));
@@ -139,7 +139,7 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
     throw Error(fmt::format("plan: --rate must be in (0, {}] Hz, got {}", kMaxRateHz, o.rate_hz));
   }
   motion::TrajectoryOptions trajectory_options;
-  trajectory_options.interpolation = ParseInterpolation(o.interpolation);
+  trajectory_options.profile = ParseInterpolation(o.interpolation);
 
   const motion::RobotModel model = motion::RobotModel::Load(o.robot_file);
   const cell::WorkCell cell = cell::LoadWorkCell(o.cell_file);
@@ -169,25 +169,25 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
     to_json = {{"position_mm", p}};
   }
 
-  motion::MotionResult motion;
-  if (goals.status != motion::PlanStatus::kSuccess) {
-    motion.status = motion::MotionStatus::kPlanningFailed;
-    motion.plan.status = goals.status;
+  motion::MotionSummary motion;
+  if (goals.termination != motion::PlanTermination::kSuccess) {
+    motion.termination = motion::MotionTermination::kPlanningFailed;
+    motion.plan.termination = goals.termination;
     motion.plan.message = goals.message;
     motion.message = goals.message;
   } else {
     std::unique_ptr<motion::Planner> planner = motion::MakePlanner(*kind);
     planner->Setup(checker);
     motion = motion::PlanMotion(*planner, *checker, request, trajectory_options,
-                                motion::Termination(o.budget_ms * 1e-3));
+                                motion::Deadline(o.budget_ms * 1e-3));
   }
-  const motion::PlanResult& plan = motion.plan;
+  const motion::PlanSummary& plan = motion.plan;
 
   if (!motion.ok()) {
     *ctx.exit_code = kExitNoResult;
-    const std::string reason = motion.status == motion::MotionStatus::kPlanningFailed
-                                   ? motion::ToString(plan.status)
-                                   : motion::ToString(motion.status);
+    const std::string reason = motion.termination == motion::MotionTermination::kPlanningFailed
+                                   ? motion::ToString(plan.termination)
+                                   : motion::ToString(motion.termination);
     if (ctx.global->json) {
       PrintJson({{"status", reason},
                  {"message", motion.message},
@@ -214,12 +214,13 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
     for (const JointVector& q : plan.path) waypoints.push_back(DegJson(q));
     PrintJson({{"status", "success"},
                {"planner", plan.planner},
+               {"stage", plan.StageName()},
                {"message", plan.message},
                {"from_deg", from_deg},
                {"to", to_json},
                {"goal_deg", DegJson(q_end)},
                {"tool_end_mm", {p_end.x(), p_end.y(), p_end.z()}},
-               {"path_interpolation", motion::ToString(plan.interpolation)},
+               {"path_interpolation", motion::ToString(plan.curve)},
                {"waypoints_deg", waypoints},
                {"path_length_rad", plan.length},
                {"interpolation", o.interpolation},
@@ -242,7 +243,7 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
                RadToDeg(plan.path[i][1]), RadToDeg(plan.path[i][2]));
   }
   fmt::print("trajectory   {} ({}), {:.3f} s, {} samples at {:g} Hz{}\n", o.interpolation,
-             motion::ToString(plan.interpolation), trajectory.duration(), rows, o.rate_hz,
+             motion::ToString(plan.curve), trajectory.duration(), rows, o.rate_hz,
              motion.stops_added > 0 ? fmt::format(", {} stops added", motion.stops_added) : "");
   fmt::print(
       "peaks        velocity {:.1f} {:.1f} {:.1f} deg/s, acceleration {:.1f} {:.1f} {:.1f} "

@@ -1,7 +1,7 @@
 // Straight lines of the tool point (the vertical approach to a ball or a bin and the retreat) as
 // joint trajectories, from rest to rest.
 //
-//   const LineResult down = StraightLine(model, q_above, p_ball, LineOptions());
+//   const LineSummary down = StraightLine(model, q_above, p_ball, LineOptions());
 //   if (down.ok()) program.Append(down.trajectory);   // the tool stays within 0.05 mm of the line
 //
 // The tool moves along p(t) = p_start + s(t) (p_end - p_start) with s the cubic rest-to-rest
@@ -38,30 +38,30 @@ struct LineOptions {
   bool IsValid(std::string* why) const;
 };
 
-enum class LineStatus {
+enum class LineTermination {
   kSuccess,
   kUnreachable,      // part of the line is out of reach
   kOutsideLimits,    // part of the line needs joint angles outside the limits on this branch
   kBranchChange,     // the line crosses a singularity: the joints would jump
   kToleranceNotMet,  // max_intervals knot intervals still leave the line by more than allowed
 };
-const char* ToString(LineStatus status);
+const char* ToString(LineTermination termination);
 
-struct LineResult {
-  LineStatus status = LineStatus::kSuccess;
+struct LineSummary {
+  LineTermination termination = LineTermination::kSuccess;
   std::string message;
   JointTrajectory trajectory;
   JointVector q_end = JointVector::Zero();  // [rad] where the trajectory ends
   double max_deviation_mm = 0.0;            // largest distance from the line at the checks [mm]
   int intervals = 0;                        // knot intervals used
 
-  bool ok() const { return status == LineStatus::kSuccess; }
+  bool ok() const { return termination == LineTermination::kSuccess; }
 };
 
 // The tool point from FK(q_start) to p_end [mm, base frame] in a straight line. A zero-length
 // line gives an empty trajectory. Throws pickplace::Error on invalid options or a q_start outside
 // the joint limits.
-LineResult StraightLine(const RobotModel& model, const JointVector& q_start,
-                        const Eigen::Vector3d& p_end, const LineOptions& options = LineOptions());
+LineSummary StraightLine(const RobotModel& model, const JointVector& q_start,
+                         const Eigen::Vector3d& p_end, const LineOptions& options = LineOptions());
 
 }  // namespace pickplace::motion

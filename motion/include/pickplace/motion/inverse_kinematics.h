@@ -1,7 +1,7 @@
 // Analytic inverse kinematics for a tool position: every solution, each flagged within the joint
 // limits or not, and a reason when no solution within the limits exists.
 //
-//   const IkResult ik = SolveIk(model, p_base, q_current);
+//   const IkSummary ik = SolveIk(model, p_base, q_current);
 //   if (const IkSolution* best = ik.Best()) Move(best->q);   // within limits, nearest q_current
 //   else spdlog::warn("{}", ik.message);                       // out of reach / outside limits
 //
@@ -17,7 +17,7 @@
 //
 // Degenerate targets are handled deliberately: on the base axis (x1 = y1 = 0 with w = 0) the base
 // angle is free and the current one is kept; at the shoulder (possible when a2 = a3) the shoulder
-// angle is free and the current one is kept. Both are reported in IkResult.
+// angle is free and the current one is kept. Both are reported in IkSummary.
 #pragma once
 
 #include <array>
@@ -28,13 +28,13 @@
 
 namespace pickplace::motion {
 
-enum class IkStatus {
+enum class IkTermination {
   kSuccess,             // at least one solution lies within the joint limits
   kOutOfReach,          // no joint angles put the tool there (too far, too close, or within
                         // the lateral offset around the base axis)
   kOutsideJointLimits,  // solutions exist, but every one violates a joint limit
 };
-const char* ToString(IkStatus status);
+const char* ToString(IkTermination termination);
 
 // Which side of the base axis the tool is on, seen along the base angle's direction.
 enum class BaseBranch { kFront, kBack };
@@ -68,8 +68,8 @@ struct IkOptions {
   bool IsValid(std::string* why) const;
 };
 
-struct IkResult {
-  IkStatus status = IkStatus::kOutOfReach;
+struct IkSummary {
+  IkTermination termination = IkTermination::kOutOfReach;
   std::string message;  // why there is no solution within the limits; empty on success
   // Solutions, those within the limits first, each group nearest to q_current first.
   std::array<IkSolution, kMaxIkSolutions> solutions;
@@ -91,8 +91,8 @@ struct IkResult {
 
 // All joint configurations that put the tool origin at `p_base` [mm, base frame]. `q_current`
 // [rad] decides free angles and the order of the solutions.
-IkResult SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
-                 const JointVector& q_current = JointVector::Zero(),
-                 const IkOptions& options = IkOptions());
+IkSummary SolveIk(const RobotModel& model, const Eigen::Vector3d& p_base,
+                  const JointVector& q_current = JointVector::Zero(),
+                  const IkOptions& options = IkOptions());
 
 }  // namespace pickplace::motion

@@ -1,8 +1,8 @@
 // From a planned path to a trajectory the arm can run: timed to the limits (trajectory
 // generation), then checked continuously against the world, the final word on validity.
 //
-//   const MotionResult m = PlanMotion(*planner, *checker, request, TrajectoryOptions(),
-//                                     Termination(0.05));
+//   const MotionSummary m = PlanMotion(*planner, *checker, request, TrajectoryOptions(),
+//                                     Deadline(0.05));
 //   if (m.ok()) Run(m.trajectory); else spdlog::warn("{}", m.message);
 //
 // A timed trajectory through a linear path deviates from the straight segments between the
@@ -20,23 +20,23 @@
 
 namespace pickplace::motion {
 
-enum class MotionStatus {
+enum class MotionTermination {
   kSuccess,
-  kPlanningFailed,    // the planner found no path (plan.status says why)
+  kPlanningFailed,    // the planner found no path (plan.termination says why)
   kTimingFailed,      // trajectory generation failed (message says why)
   kFinalCheckFailed,  // the timed trajectory collides even with every waypoint a stop
 };
-const char* ToString(MotionStatus status);
+const char* ToString(MotionTermination termination);
 
-struct MotionResult {
-  MotionStatus status = MotionStatus::kSuccess;
+struct MotionSummary {
+  MotionTermination termination = MotionTermination::kSuccess;
   std::string message;
-  PlanResult plan;
+  PlanSummary plan;
   JointTrajectory trajectory;
   int stops_added = 0;         // waypoints made stops so the trajectory stays collision free
   double timing_time_s = 0.0;  // trajectory generation and the final checks
 
-  bool ok() const { return status == MotionStatus::kSuccess; }
+  bool ok() const { return termination == MotionTermination::kSuccess; }
 };
 
 // Whether a trajectory stays collision free for its whole duration (continuous check with the
@@ -53,12 +53,12 @@ std::string DescribeFirstCollision(const CollisionChecker& checker,
                                    const JointTrajectory& trajectory, double from_s);
 
 // Times an already planned path (see the header comment) and checks it.
-MotionResult TimePath(const CollisionChecker& checker, const PlanResult& plan,
-                      const TrajectoryOptions& options);
+MotionSummary TimePath(const CollisionChecker& checker, const PlanSummary& plan,
+                       const TrajectoryOptions& options);
 
 // Plans with `planner` (already Setup() on `checker`), then TimePath().
-MotionResult PlanMotion(Planner& planner, const CollisionChecker& checker,
-                        const PlanningRequest& request, const TrajectoryOptions& options,
-                        const Termination& termination);
+MotionSummary PlanMotion(Planner& planner, const CollisionChecker& checker,
+                         const PlanningRequest& request, const TrajectoryOptions& options,
+                         const Deadline& deadline);
 
 }  // namespace pickplace::motion

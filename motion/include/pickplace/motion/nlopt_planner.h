@@ -5,8 +5,8 @@
 //
 //   NloptPlanner planner;                 // SLSQP, 5 free knots
 //   planner.Setup(checker);
-//   const PlanResult r = planner.Solve({q_start, {q_goal}, ompl_path}, Termination(0.05));
-//   // r.path are the knots; r.interpolation == kUniformCubicSpline
+//   const PlanSummary r = planner.Solve({q_start, {q_goal}, ompl_path}, Deadline(0.05));
+//   // r.path are the knots; r.curve == kUniformCubicSpline
 //
 // The objective is a quadratic form in the knots (exact integrals of the spline's piecewise
 // linear acceleration or piecewise constant jerk); the clearance constraints use the gradient
@@ -61,7 +61,7 @@ class NloptPlanner : public Planner {
 
   std::string name() const override;
   void Setup(std::shared_ptr<const CollisionChecker> checker) override;
-  PlanResult Solve(const PlanningRequest& request, const Termination& termination) override;
+  PlanSummary Solve(const PlanningRequest& request, const Deadline& deadline) override;
   void Clear() override {}
 
   const NloptPlannerOptions& options() const { return options_; }

@@ -5,15 +5,14 @@
 //
 //   OmplPlanner planner;                      // OmplPlannerOptions{} defaults
 //   planner.Setup(checker);
-//   const PlanResult r = planner.Solve({q_start, {q_goal}}, Termination(0.01));
+//   const PlanSummary r = planner.Solve({q_start, {q_goal}}, Deadline(0.01));
 //
 // Before growing trees it tries the straight segment from the start to each goal (most queries
 // in an uncluttered cell need nothing else), then, when one is set and covers the checker, a
 // roadmap of the static cell searched lazily for the query's own obstacles (set_roadmap, or
 // set_roadmaps for a coarse one and finer fallbacks; roadmap.h), then a few fixed detours
-// (DetourPaths); the result's message says which ("direct", "roadmap", "yaw first", ...; empty for
-// the sampling planner's paths). The termination condition is evaluated in the calling thread:
-// OMPL's solve(double) would start a watchdog thread for budgets >= 1 s.
+// (DetourPaths); the result's stage says which (PlanStage). The deadline is evaluated in the
+// calling thread: OMPL's solve(double) would start a watchdog thread for budgets >= 1 s.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,10 +23,6 @@
 #include <vector>
 
 #include "pickplace/motion/planner.h"
-
-namespace ompl::geometric {
-class PathGeometric;
-}  // namespace ompl::geometric
 
 namespace pickplace::motion {
 
@@ -63,11 +58,10 @@ struct OmplPlannerOptions {
   // shortest first, each segment checked continuously like the straight one (DetourPaths): turn the
   // yaw first or last, or lift to `lift_pitch`, turn there and descend. Over a table most queries
   // the straight segment misses fall to one of them in a few checks. Detours are returned as
-  // they are (shortcutting them cost 20-40 us and did not bring them closer to RRT*'s lengths).
+  // they are (simplifying them does not bring them closer to RRT*'s lengths).
   bool try_detours = true;
-  // After the straight segment, search the roadmap given to set_roadmap(), when there is one and
-  // it covers the checker (its path is then shortcut, RoadmapSearch::Shortcut); without one this
-  // does nothing.
+  // After the straight segment, search the roadmaps set (set_roadmaps) that cover the checker;
+  // a roadmap's path is then simplified as the trees' are.
   bool try_roadmap = true;
   // (J2, J3) of the lifted posture the lift detours turn at [rad]: the upper arm upright and the
   // forearm raised 60 deg (the RBE3001's camera-clear pitch, PickPlaceOptions::camera_clear_q).
@@ -77,8 +71,8 @@ struct OmplPlannerOptions {
   // kDiscrete only: distance between checked states as a fraction of the space's extent
   // (OMPL's default 0.01: 0.044 rad for the RBE3001).
   double discrete_resolution = 0.01;
-  // Anytime planners (RRT*, Informed RRT*): keep improving until the termination condition
-  // instead of returning the first solution.
+  // Anytime planners (RRT*): keep improving until the deadline instead of returning the first
+  // solution.
   bool optimize = false;
   // Seed of OMPL's random number generator, set once per process before the first planner is
   // made (OMPL seeds globally); 0 leaves OMPL's own seeding.
@@ -87,9 +81,9 @@ struct OmplPlannerOptions {
   bool IsValid(std::string* why) const;
 };
 
-// A named candidate path from `start` to `goal` (both included).
+// A candidate path from `start` to `goal` (both included).
 struct Detour {
-  const char* name;  // "yaw first", "yaw last", "lift, turn, descend", ...
+  DetourKind kind;
   std::vector<JointVector> path;
 };
 // The detours OmplPlanner tries, shortest (joint-space length) first. Every waypoint is within
@@ -108,7 +102,7 @@ class OmplPlanner : public Planner {
 
   std::string name() const override;
   void Setup(std::shared_ptr<const CollisionChecker> checker) override;
-  PlanResult Solve(const PlanningRequest& request, const Termination& termination) override;
+  PlanSummary Solve(const PlanningRequest& request, const Deadline& deadline) override;
   void Clear() override;
 
   const OmplPlannerOptions& options() const { return options_; }
@@ -121,8 +115,8 @@ class OmplPlanner : public Planner {
   // only when the ones before it hold no path for the query or do not cover its checker. A
   // coarse roadmap answers most queries fastest; a fine one holds the narrow passages that many
   // added obstacles leave and the coarse one has no node in; one built holding a ball answers
-  // the carrying motions an empty-handed one does not cover. The result's message says which
-  // found the path: "roadmap" for the first entry, "roadmap 2", ... for the later ones.
+  // the carrying motions an empty-handed one does not cover. The result's stage and roadmap
+  // index say which found the path.
   void set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps);
   // Why a roadmap is not used with the current checker ("roadmap 2: ..." when several are set):
   // "" when every one set is used or none is set.
@@ -131,8 +125,8 @@ class OmplPlanner : public Planner {
  private:
   struct Impl;
   void Rebuild();
-  // options_.simplification applied to a path in place.
-  void Simplify(ompl::geometric::PathGeometric& path) const;
+  // options_.simplification applied to a path of straight segments in place.
+  void Simplify(std::vector<JointVector>* waypoints) const;
   OmplPlannerOptions options_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<Impl> impl_;

@@ -4,8 +4,8 @@
 //
 //   auto checker = std::make_shared<CollisionChecker>(model, world);   // world with the balls
 //   PickPlacePlanner primitives(checker, MakePlanner(PlannerKind::kBoth));
-//   PrimitiveResult pick = primitives.Pick(q_now, ball_index, 10.0);    // ball_index in world
-//   PrimitiveResult place = primitives.Place(pick.program.final_q, drop_point, 10.0);
+//   PrimitiveSummary pick = primitives.Pick(q_now, ball_index, 10.0);    // ball_index in world
+//   PrimitiveSummary place = primitives.Place(pick.program.final_q, drop_point, 10.0);
 //
 // The ball being picked is exempt from collision checks from the descent on (the jaws close
 // around it); once lifted it is carried as a sphere at the tool point, and after the place it is
@@ -61,18 +61,18 @@ struct MotionProgram {
   JointTrajectory Flatten() const;
 };
 
-enum class PrimitiveStatus {
+enum class PrimitiveTermination {
   kSuccess,
   kNoApproach,      // no IK solution above the target has a valid vertical line down to it
   kPlanningFailed,  // the free motion to the approach pose failed (message says why)
 };
-const char* ToString(PrimitiveStatus status);
+const char* ToString(PrimitiveTermination termination);
 
-struct PrimitiveResult {
-  PrimitiveStatus status = PrimitiveStatus::kSuccess;
+struct PrimitiveSummary {
+  PrimitiveTermination termination = PrimitiveTermination::kSuccess;
   std::string message;
   MotionProgram program;
-  bool ok() const { return status == PrimitiveStatus::kSuccess; }
+  bool ok() const { return termination == PrimitiveTermination::kSuccess; }
 };
 
 class PickPlacePlanner {
@@ -82,13 +82,13 @@ class PickPlacePlanner {
   PickPlacePlanner(std::shared_ptr<CollisionChecker> checker, std::unique_ptr<Planner> planner,
                    const PickPlaceOptions& options = PickPlaceOptions());
 
-  PrimitiveResult MoveToCameraClear(const JointVector& q);
+  PrimitiveSummary MoveToCameraClear(const JointVector& q);
   // Picks the ball that is world object `ball` (a Sphere) of radius `ball_radius_mm`; on success
   // the ball is held.
-  PrimitiveResult Pick(const JointVector& q, int ball, double ball_radius_mm);
+  PrimitiveSummary Pick(const JointVector& q, int ball, double ball_radius_mm);
   // Drops the held ball with its centre at `drop_point` [mm, base]; on success nothing is held
   // and the ball is removed from the world.
-  PrimitiveResult Place(const JointVector& q, const Eigen::Vector3d& drop_point);
+  PrimitiveSummary Place(const JointVector& q, const Eigen::Vector3d& drop_point);
 
   const CollisionChecker& checker() const { return *checker_; }
   const PickPlaceOptions& options() const { return options_; }
@@ -100,7 +100,7 @@ class PickPlacePlanner {
   // An approach pose above `p` (nearest q first) whose vertical line down to `p` is valid with
   // `descent_grasp`; fills the line.
   bool FindApproach(const JointVector& q, const Eigen::Vector3d& p, const GraspState& free_grasp,
-                    const GraspState& descent_grasp, JointVector* q_above, LineResult* descent,
+                    const GraspState& descent_grasp, JointVector* q_above, LineSummary* descent,
                     std::string* why);
   MotionStep GripperStep(const std::string& label, int command, double duration_s,
                          const JointVector& q) const;

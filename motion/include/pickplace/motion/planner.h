@@ -1,16 +1,17 @@
 // The planner interface (after OMPL's ompl::base::Planner): set up on a collision checker, solve
-// a request under a termination condition, clear between unrelated queries.
+// a request before a deadline, clear between unrelated queries.
 //
 //   std::unique_ptr<Planner> planner = MakePlanner(PlannerKind::kOmpl);
 //   planner->Setup(checker);                                // shared_ptr<const CollisionChecker>
 //   PlanningRequest request{q_start, {q_goal}};
-//   const PlanResult r = planner->Solve(request, Termination(0.01));   // a 10 ms budget
+//   const PlanSummary r = planner->Solve(request, Deadline(0.01));   // a 10 ms budget
 //   if (!r.ok()) spdlog::warn("{}", r.message);             // "goal in collision: gripper vs ..."
+//   r.stage;                                                // PlanStage::kDirect, kRoadmap, ...
 //
 // Implementations: OmplPlanner (ompl_planner.h, sampling-based, then path simplification),
 // NloptPlanner (nlopt_planner.h, trajectory optimisation) and SmoothPlanner (smooth_planner.h,
 // the default: OMPL for a feasible path, NLopt to smooth it). Every path a planner returns is
-// valid as the result says it should be interpolated (PathInterpolation), checked continuously.
+// valid as the result says it should be interpolated (PathCurve), checked continuously.
 #pragma once
 
 #include <chrono>
@@ -25,30 +26,51 @@
 
 namespace pickplace::motion {
 
-enum class PlanStatus {
+enum class PlanTermination {
   kSuccess,
   kStartOutsideLimits,  // the start violates a joint limit
   kStartInCollision,    // the start is closer to something than its margin
   kGoalUnreachable,     // no joint angles put the tool at the goal position (out of reach)
   kGoalOutsideLimits,   // every goal configuration violates a joint limit
   kGoalInCollision,     // every goal configuration within the limits is in collision
-  kNoPathWithinBudget,  // the planner found no valid path before the termination condition
+  kNoPathWithinBudget,  // the planner found no valid path before the deadline
 };
-const char* ToString(PlanStatus status);  // "success", "start outside limits", ...
+const char* ToString(PlanTermination termination);  // "success", "start outside limits", ...
 
 // How consecutive waypoints of a path are joined.
-enum class PathInterpolation {
+enum class PathCurve {
   kLinear,              // straight joint-space segments (each one checked)
   kUniformCubicSpline,  // the C2 cubic spline through the waypoints at uniform parameter
                         // spacing, zero velocity at both ends (what NloptPlanner optimises)
 };
-const char* ToString(PathInterpolation interpolation);
+const char* ToString(PathCurve curve);
+
+// Which stage of a planner found the path.
+enum class PlanStage {
+  kNone,          // no path (the planner failed)
+  kDirect,        // the straight segment from the start to the goal
+  kRoadmap,       // a roadmap of the static cell, searched lazily (PlanSummary::roadmap: which)
+  kDetour,        // one of the fixed detours (PlanSummary::detour: which)
+  kSampling,      // the sampling planner (OmplPlannerOptions::algorithm)
+  kOptimization,  // NLopt's spline, from the straight line or a given path
+};
+const char* ToString(PlanStage stage);  // "none", "direct", "roadmap", ...
+
+// The fixed detours OmplPlanner tries (DetourPaths, ompl_planner.h).
+enum class DetourKind {
+  kYawFirst,         // turn the yaw, then the pitches
+  kYawLast,          // the pitches, then the yaw
+  kLiftThenTurn,     // lift, then turn and descend together
+  kTurnAndLift,      // turn and lift together, then descend
+  kLiftTurnDescend,  // lift, turn, descend
+};
+const char* ToString(DetourKind kind);  // "yaw first", ...
 
 // When a solve must stop: after a time budget, or earlier when `stop` says so. Evaluated by the
 // solver in its own thread, never by a watchdog thread.
-class Termination {
+class Deadline {
  public:
-  explicit Termination(double budget_s, std::function<bool()> stop = nullptr);
+  explicit Deadline(double budget_s, std::function<bool()> stop = nullptr);
   bool operator()() const;
   double budget_s() const { return budget_s_; }
   double RemainingSeconds() const;
@@ -67,20 +89,28 @@ struct PlanningRequest {
   std::vector<JointVector> initial_path;
 };
 
-struct PlanResult {
-  PlanStatus status = PlanStatus::kNoPathWithinBudget;
-  std::string message;            // why, when not successful; how, when successful
-  std::string planner;            // name of the planner that produced it
-  std::vector<JointVector> path;  // waypoints from the start to the reached goal [rad]
-  PathInterpolation interpolation = PathInterpolation::kLinear;
+struct PlanSummary {
+  PlanTermination termination = PlanTermination::kNoPathWithinBudget;
+  // Why the planner failed, or why a success is less than asked (SmoothPlanner: the smoothing
+  // failed and the feasible path is kept); empty otherwise.
+  std::string message;
+  std::string planner;                 // name of the planner that produced it
+  PlanStage stage = PlanStage::kNone;  // which of its stages found the path
+  int roadmap = -1;                    // kRoadmap: index in the planner's roadmaps (0: the first)
+  DetourKind detour = DetourKind::kYawFirst;  // kDetour: which one
+  std::vector<JointVector> path;              // waypoints from the start to the reached goal [rad]
+  PathCurve curve = PathCurve::kLinear;
   int goal_index = -1;           // which request goal was reached
   double length = 0.0;           // joint-space length of the waypoint polyline [rad]
   double solve_time_s = 0.0;     // finding a path
   double simplify_time_s = 0.0;  // simplifying or smoothing it
   double total_time_s = 0.0;     // the whole Solve() call
 
-  bool ok() const { return status == PlanStatus::kSuccess; }
-  // One line, e.g. "success (ompl RRTConnect): 4 waypoints, 2.31 rad, 38 us".
+  bool ok() const { return termination == PlanTermination::kSuccess; }
+  // The stage with its detail: "direct", "roadmap 2" (counted from 1), "detour yaw first",
+  // "sampling", "optimization"; "none" on failure.
+  std::string StageName() const;
+  // One line, e.g. "success (ompl RRTConnect, roadmap 1): 4 waypoints, 2.31 rad, 38 us".
   std::string BriefReport() const;
 };
 
@@ -92,7 +122,7 @@ class Planner {
   virtual void Setup(std::shared_ptr<const CollisionChecker> checker) = 0;
   // Plans from request.start to one of request.goals. Invalid starts and goals are reported
   // (ValidateRequest), not thrown; malformed requests (no goals, NaN) throw pickplace::Error.
-  virtual PlanResult Solve(const PlanningRequest& request, const Termination& termination) = 0;
+  virtual PlanSummary Solve(const PlanningRequest& request, const Deadline& deadline) = 0;
   // Forgets what earlier queries built (trees, roadmaps).
   virtual void Clear() = 0;
 };
@@ -100,14 +130,14 @@ class Planner {
 // Checks the start and goals of a request against the checker: nullopt when the start is valid
 // and at least one goal is; otherwise the failure, with the reason. `valid_goals` receives the
 // indices of the valid goals, nearest the start (joint-space distance) first.
-std::optional<PlanResult> ValidateRequest(const CollisionChecker& checker,
-                                          const PlanningRequest& request,
-                                          std::vector<int>* valid_goals);
+std::optional<PlanSummary> ValidateRequest(const CollisionChecker& checker,
+                                           const PlanningRequest& request,
+                                           std::vector<int>* valid_goals);
 
 // Goal configurations for a tool position: every IK solution within the limits, nearest
 // `q_near` first. A failure (unreachable, outside the limits) comes back with its reason.
 struct PositionGoals {
-  PlanStatus status = PlanStatus::kSuccess;
+  PlanTermination termination = PlanTermination::kSuccess;
   std::string message;
   std::vector<JointVector> goals;
 };

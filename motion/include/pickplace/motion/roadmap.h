@@ -8,7 +8,7 @@
 //   spdlog::info("{}", summary.BriefReport());     // "roadmap: 1000 nodes, 8742 edges, 0.07 s"
 //   // Later, a query world that starts with the cell's objects and adds its own:
 //   RoadmapSearch search(roadmap, query_checker);   // query_checker: shared_ptr<const ...>
-//   const RoadmapSearchResult r = search.FindPath(q_start, {q_goal}, Termination(0.01));
+//   const RoadmapSearchSummary r = search.FindPath(q_start, {q_goal}, Deadline(0.01));
 //
 // Every node and edge is certified against the cell's world at build time (configuration checks
 // and continuous motion checks, CollisionChecker). A query world the roadmap covers
@@ -125,17 +125,17 @@ class Roadmap {
   std::vector<Incidence> adjacency_;
 };
 
-enum class RoadmapSearchStatus {
+enum class RoadmapSearchTermination {
   kFound,       // a path, every segment certified for the query world
   kNoPath,      // the roadmap holds no valid path between them for this query
   kTerminated,  // the termination condition ended the search
   kNotCovered,  // the query's checker has changed since set-up (it holds a larger ball than the
                 // roadmap's) and the roadmap no longer covers it
 };
-const char* ToString(RoadmapSearchStatus status);  // "found", "no path", ...
+const char* ToString(RoadmapSearchTermination termination);  // "found", "no path", ...
 
-struct RoadmapSearchResult {
-  RoadmapSearchStatus status = RoadmapSearchStatus::kNoPath;
+struct RoadmapSearchSummary {
+  RoadmapSearchTermination termination = RoadmapSearchTermination::kNoPath;
   std::vector<JointVector> path;  // start, roadmap nodes, the reached goal [rad]
   int goal_index = -1;            // index into the goals given to FindPath
   int searches = 0;               // shortest-path searches run (1 + edges found invalid)
@@ -143,7 +143,7 @@ struct RoadmapSearchResult {
   int edges_checked = 0;          // roadmap edges checked against the added objects
   int connections_checked = 0;    // start / goal edges checked against the whole query world
 
-  bool ok() const { return status == RoadmapSearchStatus::kFound; }
+  bool ok() const { return termination == RoadmapSearchTermination::kFound; }
 };
 
 // Lazy search of one roadmap for queries against one checker. Holds the checker of the added
@@ -157,8 +157,8 @@ class RoadmapSearch {
 
   // A path from `start` to one of `goals` (all valid configurations of the query world) through
   // the roadmap; its segments are valid as straight joint-space segments.
-  RoadmapSearchResult FindPath(const JointVector& start, const std::vector<JointVector>& goals,
-                               const Termination& termination);
+  RoadmapSearchSummary FindPath(const JointVector& start, const std::vector<JointVector>& goals,
+                                const Deadline& deadline);
 
   const Roadmap& roadmap() const { return *roadmap_; }
 

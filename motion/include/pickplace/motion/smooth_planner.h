@@ -1,14 +1,14 @@
 // The default planner: OMPL for a feasible path, NLopt to smooth it. When the straight segment is
 // free (OMPL's direct check) there is nothing to smooth; when the optimiser fails, the OMPL path
-// is returned with the reason in the message. Either way the result is valid as interpolated.
+// is returned with the reason in the message. Either way the result is valid as its curve says.
 //
 //   SmoothPlanner planner;
 //   planner.Setup(checker);
-//   const PlanResult r = planner.Solve(request, Termination(0.05));
+//   const PlanSummary r = planner.Solve(request, Deadline(0.05));
 //
-// The OMPL stage's message says how it found the path ("direct", "roadmap", a detour's name, or
-// "sampling"). MakePlanner() builds any of the three by kind, as the plan command's --planner
-// selects them.
+// The result's stage is the OMPL stage that found the path (direct, roadmap, detour, sampling);
+// its curve is PathCurve::kUniformCubicSpline where NLopt smoothed it. MakePlanner() builds any
+// of the three by kind, as the plan command's --planner selects them.
 #pragma once
 
 #include <memory>
@@ -32,7 +32,7 @@ class SmoothPlanner : public Planner {
 
   std::string name() const override { return "ompl+nlopt"; }
   void Setup(std::shared_ptr<const CollisionChecker> checker) override;
-  PlanResult Solve(const PlanningRequest& request, const Termination& termination) override;
+  PlanSummary Solve(const PlanningRequest& request, const Deadline& deadline) override;
   void Clear() override;
   // A roadmap of the static cell for the OMPL stage (OmplPlanner::set_roadmap); call before
   // Setup(), or Setup() again after.

@@ -4,7 +4,7 @@
 // limit (RobotModel, scaled by the options), and no joint leaves its position limits.
 //
 //   TrajectoryOptions options;                         // kCubic, full limits, rest to rest
-//   const TrajectoryResult r = MakeTrajectory(model, path.path, options);
+//   const TrajectorySummary r = MakeTrajectory(model, path.path, options);
 //   r.trajectory.duration();                           // [s]
 //
 // Velocities at interior waypoints: kCubic and kQuintic use PCHIP's (Fritsch & Carlson 1980,
@@ -28,15 +28,15 @@
 
 namespace pickplace::motion {
 
-enum class Interpolation {
+enum class TrajectoryProfile {
   kCubic,        // cubic segments, continuous velocity (PCHIP velocities)
   kCubicSpline,  // C2 cubic spline: continuous velocity and acceleration
   kQuintic,      // quintic segments, continuous velocity and acceleration (zero at waypoints)
 };
-const char* ToString(Interpolation interpolation);  // "cubic", "spline", "quintic"
+const char* ToString(TrajectoryProfile profile);  // "cubic", "spline", "quintic"
 
 struct TrajectoryOptions {
-  Interpolation interpolation = Interpolation::kCubic;
+  TrajectoryProfile profile = TrajectoryProfile::kCubic;
   double velocity_scale = 1.0;      // fraction of each joint's velocity limit used, (0, 1]
   double acceleration_scale = 1.0;  // fraction of each joint's acceleration limit used, (0, 1]
   JointVector start_velocity = JointVector::Zero();  // [rad/s], within the scaled limits
@@ -47,15 +47,15 @@ struct TrajectoryOptions {
   bool IsValid(std::string* why) const;
 };
 
-enum class TrajectoryStatus {
+enum class TrajectoryTermination {
   kSuccess,
   kLeavesJointLimits,  // a boundary velocity carries a joint past its position limit
   kTimingFailed,       // nonzero boundary velocities that no segment duration can honour
 };
-const char* ToString(TrajectoryStatus status);
+const char* ToString(TrajectoryTermination termination);
 
-struct TrajectoryResult {
-  TrajectoryStatus status = TrajectoryStatus::kSuccess;
+struct TrajectorySummary {
+  TrajectoryTermination termination = TrajectoryTermination::kSuccess;
   std::string message;
   JointTrajectory trajectory;
   // Per waypoint (after dropping repeated ones): whether it was made a stop (given, or added
@@ -64,22 +64,22 @@ struct TrajectoryResult {
   std::vector<JointVector> waypoints;  // the waypoints used (repeats dropped)
   int timing_iterations = 0;
 
-  bool ok() const { return status == TrajectoryStatus::kSuccess; }
+  bool ok() const { return termination == TrajectoryTermination::kSuccess; }
 };
 
 // Through `waypoints` (at least one; consecutive repeats are dropped). `stops`, if non-empty,
 // has one flag per waypoint. Throws pickplace::Error on invalid options, waypoints outside the
 // joint limits, or boundary velocities over the limits.
-TrajectoryResult MakeTrajectory(const RobotModel& model, const std::vector<JointVector>& waypoints,
-                                const TrajectoryOptions& options,
-                                const std::vector<bool>& stops = {});
+TrajectorySummary MakeTrajectory(const RobotModel& model, const std::vector<JointVector>& waypoints,
+                                 const TrajectoryOptions& options,
+                                 const std::vector<bool>& stops = {});
 
 // The C2 cubic spline through `knots` at uniform spacing with zero end velocities (the curve
 // NloptPlanner optimises), scaled uniformly in time to the limits: the joint-space curve is
 // exactly the one given. Uses the options' scales; ignores interpolation and boundary velocities.
-TrajectoryResult MakeUniformSplineTrajectory(const RobotModel& model,
-                                             const std::vector<JointVector>& knots,
-                                             const TrajectoryOptions& options);
+TrajectorySummary MakeUniformSplineTrajectory(const RobotModel& model,
+                                              const std::vector<JointVector>& knots,
+                                              const TrajectoryOptions& options);
 
 // The uniform spline's geometry alone: knot k at parameter k (durations 1), for evaluation and
 // collision checks in the spline's own parameter.
