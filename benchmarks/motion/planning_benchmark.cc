@@ -738,7 +738,7 @@ void RunStudy() {
       star.optimize = true;
       star.try_direct = false;
       star.try_detours = false;  // the reference optimises; a detour would end it at once
-      star.simplification = Simplification::kNone;
+      star.simplify = false;
       OmplPlanner reference(star);
       reference.Setup(q.checker);
       const PlanSummary ref = reference.Solve(request, Budget(kRrtStarBudget));

@@ -31,7 +31,7 @@ struct SplineMaps {
   MatrixXd S, W, H;
 };
 
-SplineMaps MakeMaps(int n, int samples_per_interval, SmoothnessCost cost) {
+SplineMaps MakeMaps(int n, int samples_per_interval) {
   SplineMaps m;
   m.n = n;
   const int knots = n + 1;
@@ -79,14 +79,9 @@ SplineMaps MakeMaps(int n, int samples_per_interval, SmoothnessCost cost) {
          4.0 * m.S.row(n).transpose();
   m.H = MatrixXd::Zero(knots, knots);
   for (int k = 0; k < n; ++k) {
-    if (cost == SmoothnessCost::kAcceleration) {
-      // q'' is linear over the segment: integral = (a0^2 + a0 a1 + a1^2) / 3.
-      m.H += (A[k] * A[k].transpose() + A[k + 1] * A[k + 1].transpose()) / 3.0 +
-             (A[k] * A[k + 1].transpose() + A[k + 1] * A[k].transpose()) / 6.0;
-    } else {
-      const VectorXd jerk = A[k + 1] - A[k];  // constant over the segment
-      m.H += jerk * jerk.transpose();
-    }
+    // q'' is linear over the segment: integral = (a0^2 + a0 a1 + a1^2) / 3.
+    m.H += (A[k] * A[k].transpose() + A[k + 1] * A[k + 1].transpose()) / 3.0 +
+           (A[k] * A[k + 1].transpose() + A[k + 1] * A[k].transpose()) / 6.0;
   }
   return m;
 }
@@ -162,18 +157,6 @@ void LimitConstraints(unsigned m, double* result, unsigned n, const double* x, d
   }
 }
 
-nlopt_algorithm ToNlopt(NloptAlgorithm a) {
-  switch (a) {
-    case NloptAlgorithm::kSlsqp:
-      return NLOPT_LD_SLSQP;
-    case NloptAlgorithm::kMma:
-      return NLOPT_LD_MMA;
-    case NloptAlgorithm::kCcsaq:
-      return NLOPT_LD_CCSAQ;
-  }
-  return NLOPT_LD_SLSQP;
-}
-
 // The spline through `knots` checked continuously, and within the joint limits.
 bool SplineValid(const CollisionChecker& checker, const std::vector<JointVector>& knots) {
   const JointTrajectory curve = UniformSplineCurve(knots);
@@ -190,22 +173,6 @@ bool SplineValid(const CollisionChecker& checker, const std::vector<JointVector>
 }
 
 }  // namespace
-
-const char* ToString(SmoothnessCost cost) {
-  return cost == SmoothnessCost::kAcceleration ? "acceleration" : "jerk";
-}
-
-const char* ToString(NloptAlgorithm algorithm) {
-  switch (algorithm) {
-    case NloptAlgorithm::kSlsqp:
-      return "SLSQP";
-    case NloptAlgorithm::kMma:
-      return "MMA";
-    case NloptAlgorithm::kCcsaq:
-      return "CCSAQ";
-  }
-  return "?";
-}
 
 bool NloptPlannerOptions::IsValid(std::string* why) const {
   if (interior_knots < 1 || interior_knots > kMaxInteriorKnots) {
@@ -257,9 +224,7 @@ NloptPlanner::NloptPlanner(const NloptPlannerOptions& options) : options_(option
 
 NloptPlanner::~NloptPlanner() = default;
 
-std::string NloptPlanner::name() const {
-  return fmt::format("nlopt {}", ToString(options_.algorithm));
-}
+std::string NloptPlanner::name() const { return "nlopt SLSQP"; }
 
 void NloptPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
   if (checker == nullptr) throw Error("NloptPlanner::Setup: no collision checker");
@@ -270,11 +235,7 @@ PlanSummary NloptPlanner::Solve(const PlanningRequest& request, const Deadline& 
   if (checker_ == nullptr) throw Error("NloptPlanner::Solve: Setup() was not called");
   const Stopwatch total;
   std::vector<int> valid_goals;
-  if (std::optional<PlanSummary> failure = ValidateRequest(*checker_, request, &valid_goals)) {
-    failure->planner = name();
-    failure->total_time_s = total.ElapsedSeconds();
-    return *failure;
-  }
+  if (auto failure = ValidateRequest(*checker_, request, name(), &valid_goals)) return *failure;
   PlanSummary result;
   result.planner = name();
   result.curve = PathCurve::kUniformCubicSpline;
@@ -297,7 +258,7 @@ PlanSummary NloptPlanner::Solve(const PlanningRequest& request, const Deadline& 
     int samples_per_interval = options_.samples_per_interval;
     for (int attempt = 0; attempt < options_.max_attempts && !deadline(); ++attempt) {
       ++attempts;
-      const SplineMaps maps = MakeMaps(n, samples_per_interval, options_.cost);
+      const SplineMaps maps = MakeMaps(n, samples_per_interval);
       Problem problem{&maps,
                       checker_.get(),
                       options_.clearance_target_mm,
@@ -314,7 +275,7 @@ PlanSummary NloptPlanner::Solve(const PlanningRequest& request, const Deadline& 
           x[(i - 1) * kNumJoints + j] = std::clamp(v, problem.lo[j], problem.hi[j]);
         }
       }
-      nlopt_opt opt = nlopt_create(ToNlopt(options_.algorithm), static_cast<unsigned>(x.size()));
+      nlopt_opt opt = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(x.size()));
       problem.opt = opt;
       std::vector<double> lower, upper;
       for (int i = 1; i < n; ++i) {

@@ -1,7 +1,6 @@
 #include "pickplace/motion/ompl_planner.h"
 
 #include <fmt/format.h>
-#include <ompl/base/DiscreteMotionValidator.h>
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
@@ -193,10 +192,6 @@ bool OmplPlannerOptions::IsValid(std::string* why) const {
     *why = fmt::format("lift_pitch must be finite, got ({}, {}) rad", lift_pitch[0], lift_pitch[1]);
     return false;
   }
-  if (!(discrete_resolution > 0.0 && discrete_resolution <= 1.0)) {
-    *why = fmt::format("discrete_resolution must be in (0, 1], got {}", discrete_resolution);
-    return false;
-  }
   return true;
 }
 
@@ -259,11 +254,7 @@ void OmplPlanner::Rebuild() {
   space->setBounds(bounds);
   impl->si = std::make_shared<ob::SpaceInformation>(space);
   impl->si->setStateValidityChecker(std::make_shared<Validity>(impl->si, checker_.get()));
-  if (options_.motion_check == MotionCheck::kContinuous) {
-    impl->si->setMotionValidator(std::make_shared<ContinuousMotion>(impl->si, checker_.get()));
-  } else {
-    impl->si->setStateValidityCheckingResolution(options_.discrete_resolution);
-  }
+  impl->si->setMotionValidator(std::make_shared<ContinuousMotion>(impl->si, checker_.get()));
   impl->si->setup();
 
   switch (options_.algorithm) {
@@ -291,19 +282,15 @@ void OmplPlanner::Rebuild() {
 }
 
 void OmplPlanner::Simplify(std::vector<JointVector>* waypoints) const {
-  if (options_.simplification == Simplification::kNone) return;
+  if (!options_.simplify) return;
   og::PathGeometric path(impl_->si);
   ob::ScopedState<> state(impl_->si->getStateSpace());
   for (const JointVector& q : *waypoints) {
     FromJoints(q, state.get());
     path.append(state.get());
   }
-  if (options_.simplification == Simplification::kShortcut) {
-    impl_->simplifier->reduceVertices(path);
-    impl_->simplifier->shortcutPath(path);
-  } else {
-    impl_->simplifier->simplifyMax(path);
-  }
+  impl_->simplifier->reduceVertices(path);
+  impl_->simplifier->shortcutPath(path);
   waypoints->clear();
   for (size_t i = 0; i < path.getStateCount(); ++i)
     waypoints->push_back(ToJoints(path.getState(i)));
@@ -317,11 +304,7 @@ PlanSummary OmplPlanner::Solve(const PlanningRequest& request, const Deadline& d
   if (impl_ == nullptr) throw Error("OmplPlanner::Solve: Setup() was not called");
   const Stopwatch total;
   std::vector<int> valid_goals;
-  if (std::optional<PlanSummary> failure = ValidateRequest(*checker_, request, &valid_goals)) {
-    failure->planner = name();
-    failure->total_time_s = total.ElapsedSeconds();
-    return *failure;
-  }
+  if (auto failure = ValidateRequest(*checker_, request, name(), &valid_goals)) return *failure;
   PlanSummary result;
   result.planner = name();
   const auto finish = [&](PlanSummary& r) {
@@ -422,17 +405,6 @@ PlanSummary OmplPlanner::Solve(const PlanningRequest& request, const Deadline& d
   const Stopwatch simplify;
   Simplify(&path);
   result.simplify_time_s = simplify.ElapsedSeconds();
-  if (options_.motion_check == MotionCheck::kDiscrete) {
-    // Discrete checks can step over a thin obstacle: every path leaves here certified.
-    for (size_t i = 1; i < path.size(); ++i) {
-      if (!checker_->IsMotionValid(path[i - 1], path[i])) {
-        result.message = fmt::format(
-            "{} found a path whose segment {} collides between its discretely checked states",
-            ToString(options_.algorithm), i - 1);
-        return finish(result);
-      }
-    }
-  }
   // Which goal the path ends at: the nearest one.
   int reached = valid_goals.front();
   for (int g : valid_goals) {

@@ -30,8 +30,9 @@ std::string ViolatedJoints(const RobotModel& model, const JointVector& q) {
   return text;
 }
 
-PlanSummary Failure(PlanTermination termination, std::string message) {
+PlanSummary Failure(PlanTermination termination, std::string message, const std::string& planner) {
   PlanSummary r;
+  r.planner = planner;
   r.termination = termination;
   r.message = std::move(message);
   return r;
@@ -135,6 +136,7 @@ std::string PlanSummary::BriefReport() const {
 
 std::optional<PlanSummary> ValidateRequest(const CollisionChecker& checker,
                                            const PlanningRequest& request,
+                                           const std::string& planner,
                                            std::vector<int>* valid_goals) {
   const RobotModel& model = checker.robot();
   if (request.goals.empty()) throw Error("planning request: no goal configurations");
@@ -147,12 +149,14 @@ std::optional<PlanSummary> ValidateRequest(const CollisionChecker& checker,
   if (!model.WithinLimits(request.start)) {
     return Failure(
         PlanTermination::kStartOutsideLimits,
-        fmt::format("start {}: {}", DegText(request.start), ViolatedJoints(model, request.start)));
+        fmt::format("start {}: {}", DegText(request.start), ViolatedJoints(model, request.start)),
+        planner);
   }
   if (!checker.IsValid(request.start)) {
     return Failure(PlanTermination::kStartInCollision,
                    fmt::format("start {}: {}", DegText(request.start),
-                               checker.Describe(checker.Clearance(request.start))));
+                               checker.Describe(checker.Clearance(request.start))),
+                   planner);
   }
   valid_goals->clear();
   int first_in_limits = -1;
@@ -172,13 +176,14 @@ std::optional<PlanSummary> ValidateRequest(const CollisionChecker& checker,
   if (first_in_limits < 0) {
     const JointVector& goal = request.goals.front();
     return Failure(PlanTermination::kGoalOutsideLimits,
-                   fmt::format("goal {}: {}", DegText(goal), ViolatedJoints(model, goal)));
+                   fmt::format("goal {}: {}", DegText(goal), ViolatedJoints(model, goal)), planner);
   }
   const JointVector& goal = request.goals[first_in_limits];
   return Failure(PlanTermination::kGoalInCollision,
                  fmt::format("goal {}{}: {}", DegText(goal),
                              request.goals.size() > 1 ? " (and every other goal)" : "",
-                             checker.Describe(checker.Clearance(goal))));
+                             checker.Describe(checker.Clearance(goal))),
+                 planner);
 }
 
 PositionGoals GoalsForPosition(const RobotModel& model, const Eigen::Vector3d& p_base,

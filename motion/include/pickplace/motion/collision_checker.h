@@ -117,9 +117,6 @@ class CollisionChecker {
   bool IsCurveValid(const CurvePosition& position, const CurveSpeedBound& speed_bound, double t0,
                     double t1, double* last_valid = nullptr) const;
 
-  // World object `object`'s axis-aligned bounding box [mm] (infinite for a half-space).
-  const Eigen::AlignedBox3d& object_box(int object) const { return object_boxes_[object]; }
-
  private:
   // A body against the world, or a pair of arm bodies: the unit the motion check certifies.
   struct Group {

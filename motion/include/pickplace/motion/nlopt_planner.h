@@ -1,15 +1,16 @@
 // Trajectory optimisation with NLopt: a few free knots of a C2 cubic spline (uniform parameter,
-// zero velocity at both ends, start and goal fixed) are moved to minimise the integrated squared
-// acceleration (or jerk) of the curve, subject to clearance and joint limits at samples along
-// it. Started from the straight line or from a given path (PlanningRequest::initial_path).
+// zero velocity at both ends, start and goal fixed) are moved by SLSQP (NLOPT_LD_SLSQP) to
+// minimise the integrated squared acceleration of the curve, subject to clearance and joint
+// limits at samples along it. Started from the straight line or from a given path
+// (PlanningRequest::initial_path).
 //
 //   NloptPlanner planner;                 // SLSQP, 5 free knots
 //   planner.Setup(checker);
 //   const PlanSummary r = planner.Solve({q_start, {q_goal}, ompl_path}, Deadline(0.05));
 //   // r.path are the knots; r.curve == kUniformCubicSpline
 //
-// The objective is a quadratic form in the knots (exact integrals of the spline's piecewise
-// linear acceleration or piecewise constant jerk); the clearance constraints use the gradient
+// The objective is a quadratic form in the knots (the exact integral of the spline's piecewise
+// linear acceleration); the clearance constraints use the gradient
 // of CollisionChecker::ClearanceWithGradient through the spline's linear dependence on the
 // knots. A result is accepted only when the continuous check of the whole spline passes; else
 // the next attempt starts from a perturbed guess with denser samples. Local: it can fail where a
@@ -24,24 +25,9 @@
 
 namespace pickplace::motion {
 
-enum class SmoothnessCost {
-  kAcceleration,  // integral of |q''(s)|^2
-  kJerk,          // integral of |q'''(s)|^2
-};
-const char* ToString(SmoothnessCost cost);
-
-enum class NloptAlgorithm {
-  kSlsqp,  // sequential quadratic programming (NLOPT_LD_SLSQP)
-  kMma,    // method of moving asymptotes (NLOPT_LD_MMA)
-  kCcsaq,  // conservative convex separable approximation (NLOPT_LD_CCSAQ)
-};
-const char* ToString(NloptAlgorithm algorithm);
-
 struct NloptPlannerOptions {
   int interior_knots = 5;        // free knots between the start and the goal
   int samples_per_interval = 6;  // constraint samples per knot interval (more on later attempts)
-  SmoothnessCost cost = SmoothnessCost::kAcceleration;
-  NloptAlgorithm algorithm = NloptAlgorithm::kSlsqp;
   // Clearance asked at the samples beyond the margins [mm], so that the curve between samples
   // passes the continuous check too.
   double clearance_target_mm = 1.0;

@@ -1,7 +1,6 @@
 // Sampling-based planning in joint space with OMPL (RRTConnect by default), then OMPL's path
 // simplification. The state space is the joint-limit box; states are checked with
-// CollisionChecker::IsValid and motions with its continuous check (or, as OMPL does by default,
-// by sampling at a resolution).
+// CollisionChecker::IsValid and motions with its continuous check.
 //
 //   OmplPlanner planner;                      // OmplPlannerOptions{} defaults
 //   planner.Setup(checker);
@@ -37,17 +36,6 @@ const char* ToString(OmplAlgorithm algorithm);  // OMPL's class name, e.g. "RRTC
 // By OMPL's class name, case-insensitive; nullopt when unknown.
 std::optional<OmplAlgorithm> OmplAlgorithmFromString(std::string_view name);
 
-enum class MotionCheck {
-  kContinuous,  // CollisionChecker::IsMotionValid: conservative advancement, misses nothing
-  kDiscrete,    // OMPL's DiscreteMotionValidator: states every `discrete_resolution`
-};
-
-enum class Simplification {
-  kNone,
-  kShortcut,  // reduceVertices, then shortcutPath (OMPL PathSimplifier), once each
-  kFull,      // PathSimplifier::simplifyMax (adds B-spline smoothing; what SimpleSetup does)
-};
-
 struct OmplPlannerOptions {
   OmplAlgorithm algorithm = OmplAlgorithm::kRRTConnect;
   // Longest edge a tree adds [rad]; 0 keeps OMPL's default (a fifth of the space's extent).
@@ -66,11 +54,9 @@ struct OmplPlannerOptions {
   // (J2, J3) of the lifted posture the lift detours turn at [rad]: the upper arm upright and the
   // forearm raised 60 deg (the RBE3001's camera-clear pitch, PickPlaceOptions::camera_clear_q).
   Eigen::Vector2d lift_pitch = Eigen::Vector2d(0.0, -1.0471975511965976);
-  Simplification simplification = Simplification::kShortcut;
-  MotionCheck motion_check = MotionCheck::kContinuous;
-  // kDiscrete only: distance between checked states as a fraction of the space's extent
-  // (OMPL's default 0.01: 0.044 rad for the RBE3001).
-  double discrete_resolution = 0.01;
+  // Simplify the roadmaps' and the trees' paths: reduceVertices, then shortcutPath (OMPL's
+  // PathSimplifier), once each.
+  bool simplify = true;
   // Anytime planners (RRT*): keep improving until the deadline instead of returning the first
   // solution.
   bool optimize = false;
@@ -125,7 +111,7 @@ class OmplPlanner : public Planner {
  private:
   struct Impl;
   void Rebuild();
-  // options_.simplification applied to a path of straight segments in place.
+  // Simplifies a path of straight segments in place (options_.simplify).
   void Simplify(std::vector<JointVector>* waypoints) const;
   OmplPlannerOptions options_;
   std::shared_ptr<const CollisionChecker> checker_;

@@ -128,10 +128,12 @@ class Planner {
 };
 
 // Checks the start and goals of a request against the checker: nullopt when the start is valid
-// and at least one goal is; otherwise the failure, with the reason. `valid_goals` receives the
-// indices of the valid goals, nearest the start (joint-space distance) first.
+// and at least one goal is; otherwise the failure, with the reason, credited to `planner`.
+// `valid_goals` receives the indices of the valid goals, nearest the start (joint-space distance)
+// first.
 std::optional<PlanSummary> ValidateRequest(const CollisionChecker& checker,
                                            const PlanningRequest& request,
+                                           const std::string& planner,
                                            std::vector<int>* valid_goals);
 
 // Goal configurations for a tool position: every IK solution within the limits, nearest
