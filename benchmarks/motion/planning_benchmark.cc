@@ -951,7 +951,9 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  RunStudy();
-  if (!g_no_roadmap) RunCarryStudy();
+  if (g_queries > 0) {
+    RunStudy();
+    if (!g_no_roadmap) RunCarryStudy();
+  }
   return 0;
 }

@@ -25,8 +25,6 @@ constexpr int kMaxDepthLimit = 60;
 // Points and pieces a motion check holds without reallocating (a median valid segment splits
 // into ~17).
 constexpr size_t kBreadthFirstReserve = 64;
-// Points and pieces the per-thread buffers keep between checks (~0.8 MB); larger ones are freed.
-constexpr size_t kBreadthFirstKeep = 4096;
 // Objects per leaf of the object hierarchy: below this a box test costs about what it saves.
 constexpr int kBvhLeafSize = 2;
 // Stack of the hierarchy's traversal: a median-split tree over up to 2^32 objects.
@@ -467,7 +465,7 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     int depth;
     // The groups not certified over the piece yet: a group certified over a piece is free over
     // its halves, so the midpoints below skip it (most pieces deep in a check have one group
-    // near an object and the others far; 15 % of the study's roadmap query time).
+    // near an object and the others far).
     GroupMask pending;
   };
   const int n = static_cast<int>(groups_.size());
@@ -482,32 +480,8 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   };
   if (last_valid != nullptr) *last_valid = t0;
 
-  // The points and the breadth-first queue live in per-thread buffers that keep their memory
-  // between checks (the checker itself is const and may be shared between threads); a check
-  // started from inside a curve callback on the same thread, while the buffers are in use, gets
-  // buffers of its own.
-  thread_local std::vector<CurvePoint> scratch_points;
-  thread_local std::vector<Piece> scratch_queue;
-  thread_local bool scratch_in_use = false;
-  std::vector<CurvePoint> own_points;
-  std::vector<Piece> own_queue;
-  const bool use_scratch = !scratch_in_use;
-  std::vector<CurvePoint>& points = use_scratch ? scratch_points : own_points;
-  std::vector<Piece>& queue = use_scratch ? scratch_queue : own_queue;
-  struct Release {
-    bool* in_use;
-    ~Release() {
-      if (in_use != nullptr) *in_use = false;
-    }
-  } release{use_scratch ? &scratch_in_use : nullptr};
-  if (use_scratch) {
-    scratch_in_use = true;
-    // A rare very deep check must not pin its memory for the thread's lifetime.
-    if (points.capacity() > kBreadthFirstKeep) std::vector<CurvePoint>().swap(points);
-    if (queue.capacity() > kBreadthFirstKeep) std::vector<Piece>().swap(queue);
-  }
-  points.clear();
-  queue.clear();
+  std::vector<CurvePoint> points;
+  std::vector<Piece> queue;
   points.reserve(kBreadthFirstReserve);
 
   // The caps only limit where clearances must be exact: any bound of the sweep will do.

@@ -217,7 +217,7 @@ ShapeDistanceResult Dist(const Capsule& a, const Box& b) {
     return r;
   }
   ShapeDistanceResult r = FromCores(T * core_local, T * box_local, a.radius, 0.0);
-  r.distance = (core_local - box_local).norm() - a.radius;  // as Gap() has it, in the box frame
+  r.distance = (core_local - box_local).norm() - a.radius;  // in the box frame: exact
   return r;
 }
 
@@ -331,7 +331,7 @@ ShapeDistanceResult Dist(const Box& a, const Box& b) {
     return ViaGjk(Core(a), 0.0, Core(b), 0.0);
   }
   ShapeDistanceResult r = FromCores(on_a, on_b, 0.0, 0.0);
-  r.distance = pair.gap;  // as Gap() has it, along the face's normal
+  r.distance = pair.gap;  // along the face's normal: exact
   return r;
 }
 
@@ -353,49 +353,6 @@ template <>
 constexpr int kRank<Cylinder> = 3;
 template <>
 constexpr int kRank<HalfSpace> = 4;
-
-// ---- Distances alone (ShapeGap): the closed forms whose witness points and normal cost a
-// good part of the whole, with the same arithmetic as Dist; the others through Dist. ----
-
-double Gap(const Sphere& a, const Sphere& b) {
-  return (a.center - b.center).norm() - a.radius - b.radius;
-}
-
-double Gap(const Sphere& a, const Capsule& b) {
-  const double t = ClosestOnSegment(a.center, b.a, b.b);
-  return (a.center - (b.a + t * (b.b - b.a))).norm() - a.radius - b.radius;
-}
-
-double Gap(const Capsule& a, const Capsule& b) {
-  double s = 0.0, t = 0.0;
-  ClosestSegmentSegment(a.a, a.b, b.a, b.b, &s, &t);
-  return ((a.a + s * (a.b - a.a)) - (b.a + t * (b.b - b.a))).norm() - a.radius - b.radius;
-}
-
-double Gap(const Sphere& a, const Box& b) {
-  const Eigen::Isometry3d& T = b.frame_T_box;
-  const Vector3d local = T.inverse() * a.center;
-  const Vector3d clamped = local.cwiseMax(-b.half_size).cwiseMin(b.half_size);
-  if (clamped != local) return (a.center - T * clamped).norm() - a.radius;
-  return Dist(a, b).distance;
-}
-
-double Gap(const Capsule& a, const Box& b) {
-  Vector3d core_local, box_local;
-  if (!CapsuleBoxClosest(a, b, &core_local, &box_local)) return -a.radius;
-  return (core_local - box_local).norm() - a.radius;
-}
-
-double Gap(const Box& a, const Box& b) {
-  FaceVertex pair;
-  if (FaceVertexPair(a, b, &pair) || FaceVertexPair(b, a, &pair)) return pair.gap;
-  return ViaGjk(Core(a), 0.0, Core(b), 0.0).distance;
-}
-
-template <typename A, typename B>
-double Gap(const A& a, const B& b) {
-  return Dist(a, b).distance;
-}
 
 ShapeDistanceResult Swapped(ShapeDistanceResult r) {
   std::swap(r.point_a, r.point_b);
@@ -419,18 +376,6 @@ ShapeDistanceResult ShapeDistance(const Shape& a, const Shape& b) {
       a, b);
 }
 
-double ShapeGap(const Shape& a, const Shape& b) {
-  return std::visit(
-      [](const auto& x, const auto& y) {
-        using X = std::decay_t<decltype(x)>;
-        using Y = std::decay_t<decltype(y)>;
-        if constexpr (kRank<X> <= kRank<Y>) {
-          return Gap(x, y);
-        } else {
-          return Gap(y, x);
-        }
-      },
-      a, b);
-}
+double ShapeGap(const Shape& a, const Shape& b) { return ShapeDistance(a, b).distance; }
 
 }  // namespace pickplace::motion

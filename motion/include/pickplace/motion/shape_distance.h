@@ -39,7 +39,7 @@ struct ShapeDistanceResult {
 };
 
 ShapeDistanceResult ShapeDistance(const Shape& a, const Shape& b);
-// ShapeDistance(a, b).distance alone, cheaper where the closed forms need no witness points.
+// ShapeDistance(a, b).distance.
 double ShapeGap(const Shape& a, const Shape& b);
 
 }  // namespace pickplace::motion
