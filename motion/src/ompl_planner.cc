@@ -105,38 +105,17 @@ void SilenceAndSeedOmpl(unsigned long seed) {
   });
 }
 
-// Whether every segment of `path` is valid; each distinct segment is checked once per query
-// (detours share their first and last segments).
-class SegmentCache {
- public:
-  explicit SegmentCache(const CollisionChecker& checker) : checker_(checker) {}
-  bool Valid(const JointVector& a, const JointVector& b) {
-    for (const Entry& e : entries_) {
-      if (e.a == a && e.b == b) return e.valid;
-    }
-    const bool valid = checker_.IsMotionValid(a, b);
-    entries_.push_back({a, b, valid});
-    return valid;
+// Whether every waypoint and segment of `path` is valid, the waypoints first (a configuration
+// check is far cheaper than a motion check).
+bool PathValid(const CollisionChecker& checker, const std::vector<JointVector>& path) {
+  for (size_t k = 1; k + 1 < path.size(); ++k) {
+    if (!checker.IsValid(path[k])) return false;
   }
-  bool PathValid(const std::vector<JointVector>& path) {
-    // The waypoints first: a configuration check is far cheaper than a motion check.
-    for (size_t k = 1; k + 1 < path.size(); ++k) {
-      if (!checker_.IsValid(path[k])) return false;
-    }
-    for (size_t k = 1; k < path.size(); ++k) {
-      if (!Valid(path[k - 1], path[k])) return false;
-    }
-    return true;
+  for (size_t k = 1; k < path.size(); ++k) {
+    if (!checker.IsMotionValid(path[k - 1], path[k])) return false;
   }
-
- private:
-  struct Entry {
-    JointVector a, b;
-    bool valid;
-  };
-  const CollisionChecker& checker_;
-  std::vector<Entry> entries_;
-};
+  return true;
+}
 
 }  // namespace
 
@@ -352,11 +331,10 @@ PlanSummary OmplPlanner::Solve(const PlanningRequest& request, const Deadline& d
   }
   if (options_.try_detours) {
     for (int g : valid_goals) {
-      SegmentCache segments(*checker_);
       for (Detour& detour :
            DetourPaths(checker_->robot(), request.start, request.goals[g], options_.lift_pitch)) {
         if (deadline()) break;
-        if (segments.PathValid(detour.path)) {
+        if (PathValid(*checker_, detour.path)) {
           result.detour = detour.kind;
           return succeed(PlanStage::kDetour, std::move(detour.path), g);
         }

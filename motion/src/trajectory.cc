@@ -213,54 +213,17 @@ TrajectorySampler::TrajectorySampler(const JointTrajectory& trajectory, double r
   // Samples at k / rate while before the end, then one exactly at the end.
   end_s_ = trajectory.duration();
   num_samples_ = static_cast<int>(std::ceil(end_s_ * rate_hz - 1e-9)) + 1;
-  Enter(0);
-}
-
-void TrajectorySampler::Enter(int segment) {
-  const auto& segments = trajectory_->segments();
-  const TrajectorySegment& s = segments[segment];
-  segment_ = segment;
-  segment_t0_ = s.t0;
-  segment_duration_ = s.duration;
-  next_t0_ = segment + 1 < static_cast<int>(segments.size())
-                 ? segments[segment + 1].t0
-                 : std::numeric_limits<double>::infinity();
-  cubic_ = s.Degree() <= 3;
-  for (int j = 0; j < kNumJoints; ++j) {
-    const auto& c = s.c[j];
-    for (int k = 0; k <= kMaxPolynomialDegree; ++k) {
-      q_[j][k] = c[k];
-      qd_[j][k] = k < kMaxPolynomialDegree ? (k + 1) * c[k + 1] : 0.0;
-      qdd_[j][k] = k + 1 < kMaxPolynomialDegree ? (k + 1) * (k + 2) * c[k + 2] : 0.0;
-    }
-  }
 }
 
 bool TrajectorySampler::Next(TrajectorySample* out) {
   if (next_ >= num_samples_) return false;
   const double t = next_ + 1 == num_samples_ ? end_s_ : std::min(next_ * period_s_, end_s_);
-  if (t >= next_t0_) {
-    int k = segment_ + 1;
-    const auto& segments = trajectory_->segments();
-    while (k + 1 < static_cast<int>(segments.size()) && t >= segments[k + 1].t0) ++k;
-    Enter(k);
+  const auto& segments = trajectory_->segments();
+  while (segment_ + 1 < static_cast<int>(segments.size()) && t >= segments[segment_ + 1].t0) {
+    ++segment_;
   }
-  const double tau = std::min(t - segment_t0_, segment_duration_);
-  if (cubic_) {
-    for (int j = 0; j < kNumJoints; ++j) {
-      const auto &a = q_[j], &v = qd_[j], &w = qdd_[j];
-      out->q[j] = ((a[3] * tau + a[2]) * tau + a[1]) * tau + a[0];
-      out->qd[j] = (v[2] * tau + v[1]) * tau + v[0];
-      out->qdd[j] = w[1] * tau + w[0];
-    }
-  } else {
-    for (int j = 0; j < kNumJoints; ++j) {
-      const auto &a = q_[j], &v = qd_[j], &w = qdd_[j];
-      out->q[j] = ((((a[5] * tau + a[4]) * tau + a[3]) * tau + a[2]) * tau + a[1]) * tau + a[0];
-      out->qd[j] = (((v[4] * tau + v[3]) * tau + v[2]) * tau + v[1]) * tau + v[0];
-      out->qdd[j] = ((w[3] * tau + w[2]) * tau + w[1]) * tau + w[0];
-    }
-  }
+  const TrajectorySegment& s = segments[segment_];
+  s.Evaluate(std::min(t - s.t0, s.duration), out);
   out->t = t;
   ++next_;
   return true;

@@ -89,8 +89,7 @@ class JointTrajectory {
 
 // Samples a trajectory at a fixed rate, t = 0, 1/rate, ..., and a last sample exactly at the
 // end. Sequential: each Next() is O(1) (the segment is remembered and advanced only when the
-// time passes its end; no search, no allocation). On entering a segment its polynomials and their
-// derivatives are laid out for Horner evaluation of the segment's own degree.
+// time passes its end; no search, no allocation).
 class TrajectorySampler {
  public:
   TrajectorySampler(const JointTrajectory& trajectory, double rate_hz);
@@ -99,21 +98,12 @@ class TrajectorySampler {
   int num_samples() const { return num_samples_; }
 
  private:
-  void Enter(int segment);
-
   const JointTrajectory* trajectory_;
   double period_s_;
   double end_s_ = 0.0;
   int num_samples_ = 0;
   int next_ = 0;
-  int segment_ = 0;
-  // The current segment: its start, the next one's start (infinite for the last), its duration,
-  // its degree and per joint the coefficients of q, qd and qdd (ascending powers).
-  double segment_t0_ = 0.0;
-  double next_t0_ = 0.0;
-  double segment_duration_ = 0.0;
-  bool cubic_ = true;
-  std::array<std::array<double, kMaxPolynomialDegree + 1>, kNumJoints> q_{}, qd_{}, qdd_{};
+  int segment_ = 0;  // the current segment
 };
 
 }  // namespace pickplace::motion
