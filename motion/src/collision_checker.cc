@@ -259,10 +259,8 @@ bool CollisionChecker::BoundBeyond(const BodyBound& bound, int o, double thresho
 }
 
 void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& cap,
-                                       const GroupObjects* hint, GroupMask groups,
-                                       CurvePoint* point) const {
+                                       GroupMask groups, CurvePoint* point) const {
   GroupValues* out = &point->clearance;
-  GroupObjects* deciding = &point->deciding;
   Levers* levers = &point->levers;
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   // Each body's shape, bounds and lever arms once (several groups share a body), for the bodies
@@ -284,7 +282,6 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
   for (size_t gi = 0; gi < groups_.size(); ++gi) {
     if (!(groups & (GroupMask{1} << gi))) {  // not asked for: +infinity
       (*out)[gi] = kInf;
-      (*deciding)[gi] = -1;
       continue;
     }
     const Group& g = groups_[gi];
@@ -294,7 +291,6 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
     // the object is a tighter lower bound than the bounding-volume gap, and far cheaper.
     const bool refine_bound = g.body == ArmBody::kGripper;
     double best = cap[gi];
-    int decider = -1;
     if (g.self) {
       if (SphereGap(bound.sphere, bounds[static_cast<int>(g.other)].sphere) - g.margin < best) {
         best = std::min(best, ShapeGap(shape, shapes[static_cast<int>(g.other)]) - g.margin);
@@ -306,23 +302,16 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
         if (refine_bound && ShapeGap(bound.sphere, world_.objects[o].shape) - g.margin >= best) {
           return;
         }
-        const double clearance = ShapeGap(shape, world_.objects[o].shape) - g.margin;
-        if (clearance < best) {
-          best = clearance;
-          decider = o;
-        }
+        best = std::min(best, ShapeGap(shape, world_.objects[o].shape) - g.margin);
       };
-      const int first = hint != nullptr ? (*hint)[gi] : -1;
-      if (first >= 0) consider(first);
       VisitNear(
           bound, [&] { return best + g.margin; },
           [&](int o) {
-            if (o != first) consider(o);
+            consider(o);
             return true;
           });
     }
     (*out)[gi] = best;
-    (*deciding)[gi] = decider;
   }
   // Every point of a body lies within its bounding sphere: the sphere's centre's distance from
   // an axis plus its radius bounds the points' distances from it.
@@ -492,9 +481,9 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   points.resize(2);
   points[0].t = t0;
   points[1].t = t1;
-  GroupClearances(position(t0), lengths, nullptr, groups, &points[0]);
+  GroupClearances(position(t0), lengths, groups, &points[0]);
   if (any_in_collision(points[0].clearance)) return false;
-  GroupClearances(position(t1), lengths, &points[0].deciding, groups, &points[1]);
+  GroupClearances(position(t1), lengths, groups, &points[1]);
   if (any_in_collision(points[1].clearance)) return false;
   const Piece root{0, 1, 0, groups};
 
@@ -531,10 +520,9 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     SweepLengths(travel(pa.t, tm), pa.levers, nullptr, &left_sweep);
     SweepLengths(travel(tm, pb.t), pb.levers, nullptr, &right_sweep);
     for (int g = 0; g < n; ++g) lengths[g] = std::max(left_sweep[g], right_sweep[g]);
-    const GroupObjects hint = pa.deciding;  // pa and pb dangle once points grows
     const int m = static_cast<int>(points.size());
     points.emplace_back().t = tm;
-    GroupClearances(position(tm), lengths, &hint, piece.pending, &points[m]);
+    GroupClearances(position(tm), lengths, piece.pending, &points[m]);
     if (any_in_collision(points[m].clearance)) return false;
     const Piece left{piece.a, m, piece.depth + 1, piece.pending};
     const Piece right{m, piece.b, piece.depth + 1, piece.pending};

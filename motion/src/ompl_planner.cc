@@ -20,7 +20,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cctype>
 #include <limits>
 #include <mutex>
 
@@ -148,18 +147,6 @@ const char* ToString(OmplAlgorithm algorithm) {
     if (a == algorithm) return name;
   }
   return "?";
-}
-
-std::optional<OmplAlgorithm> OmplAlgorithmFromString(std::string_view name) {
-  const auto lower = [](std::string_view s) {
-    std::string out(s);
-    for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    return out;
-  };
-  for (const auto& [a, n] : kAlgorithmNames) {
-    if (lower(n) == lower(name)) return a;
-  }
-  return std::nullopt;
 }
 
 bool OmplPlannerOptions::IsValid(std::string* why) const {

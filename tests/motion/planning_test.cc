@@ -180,11 +180,11 @@ TEST(OmplPlannerTest, TimedTrajectoriesStayValidAndWithinTheLimits) {
 
 TEST(OmplPlannerTest, OtherAlgorithmsAndMultipleGoals) {
   const std::vector<Query> queries = RandomQueries(20, pickplace::testing::TestSeed() + 2, 4);
-  for (const char* name : {"RRTstar", "prm", "KPIECE1", "BiEST"}) {
-    const std::optional<OmplAlgorithm> algorithm = OmplAlgorithmFromString(name);
-    ASSERT_TRUE(algorithm) << name;
+  for (OmplAlgorithm algorithm : {OmplAlgorithm::kRRTstar, OmplAlgorithm::kPRM,
+                                  OmplAlgorithm::kKPIECE1, OmplAlgorithm::kBiEST}) {
+    const char* name = ToString(algorithm);
     OmplPlannerOptions options;
-    options.algorithm = *algorithm;
+    options.algorithm = algorithm;
     options.try_direct = false;  // make the algorithm do the work
     options.try_detours = false;
     OmplPlanner planner(options);
@@ -198,7 +198,6 @@ TEST(OmplPlannerTest, OtherAlgorithmsAndMultipleGoals) {
     }
     EXPECT_GE(solved, 15) << name;
   }
-  EXPECT_FALSE(OmplAlgorithmFromString("no such planner"));
 
   // Several goals: an invalid one is skipped, the result says which goal it reached.
   const Query& q = queries.front();

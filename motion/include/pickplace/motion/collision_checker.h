@@ -161,22 +161,18 @@ class CollisionChecker {
     int left = -1, right = -1;  // children of an inner node
   };
   int BuildBvh(int first, int count);
-  // Per group, the world object that decided its clearance (-1: none, or a self pair).
-  using GroupObjects = std::array<int, kMaxGroups>;
   // A configuration the motion check evaluated, at curve parameter t: per group a lower bound on
-  // its clearance, per body the lever arms, per group the deciding object.
+  // its clearance, per body the lever arms.
   struct CurvePoint {
     double t = 0.0;
     GroupValues clearance{};  // [mm]
     Levers levers{};
-    GroupObjects deciding{};
   };
   // Evaluates the groups in `groups` at q: lower bounds on their clearances (+infinity for the
-  // others), exact where below cap[g] (then min(cap, exact)), the lever arms of those groups'
-  // bodies (+infinity for the others) and the deciding objects. `hint` (may be null) names objects
-  // to try first: a nearby configuration's deciding objects, so the rest is rejected by its bounds.
-  void GroupClearances(const JointVector& q, const GroupValues& cap, const GroupObjects* hint,
-                       GroupMask groups, CurvePoint* point) const;
+  // others), exact where below cap[g] (then min(cap, exact)), and the lever arms of those groups'
+  // bodies (+infinity for the others).
+  void GroupClearances(const JointVector& q, const GroupValues& cap, GroupMask groups,
+                       CurvePoint* point) const;
   // How far each group's bodies can move over a motion whose joints travel at most `travel`
   // [rad], given the lever arms at one or both ends (`b` may be null) [mm].
   void SweepLengths(const JointVector& travel, const Levers& a, const Levers* b,

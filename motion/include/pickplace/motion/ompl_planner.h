@@ -16,9 +16,7 @@
 
 #include <Eigen/Core>
 #include <memory>
-#include <optional>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "pickplace/motion/planner.h"
@@ -33,8 +31,6 @@ enum class OmplAlgorithm {
   kBiEST,
 };
 const char* ToString(OmplAlgorithm algorithm);  // OMPL's class name, e.g. "RRTConnect"
-// By OMPL's class name, case-insensitive; nullopt when unknown.
-std::optional<OmplAlgorithm> OmplAlgorithmFromString(std::string_view name);
 
 struct OmplPlannerOptions {
   OmplAlgorithm algorithm = OmplAlgorithm::kRRTConnect;
