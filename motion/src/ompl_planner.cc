@@ -198,10 +198,6 @@ void OmplPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
   }
 }
 
-void OmplPlanner::set_roadmap(std::shared_ptr<const Roadmap> roadmap) {
-  set_roadmaps({std::move(roadmap)});
-}
-
 void OmplPlanner::set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps) {
   roadmaps_ = std::move(roadmaps);
   if (checker_ != nullptr) Setup(checker_);

@@ -48,14 +48,6 @@ JointVector TrajectorySegment::Position(double tau) const {
   return q;
 }
 
-int TrajectorySegment::Degree() const {
-  int degree = 0;
-  for (int j = 0; j < kNumJoints; ++j) {
-    degree = std::max(degree, internal::EffectiveDegree(JointPoly(*this, j), kMaxPolynomialDegree));
-  }
-  return degree;
-}
-
 JointTrajectory::JointTrajectory(std::vector<TrajectorySegment> segments)
     : segments_(std::move(segments)) {
   double t = 0.0;

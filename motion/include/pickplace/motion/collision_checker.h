@@ -8,24 +8,19 @@
 //   if (r.clearance < 0) spdlog::info("{}", checker.Describe(r));   // "gripper vs bin red wall"
 //   checker.IsMotionValid(q_a, q_b);          // the straight joint-space segment, exactly
 //
-// Valid means: within the joint limits, every moving arm body (upper arm, forearm, gripper, held
-// ball) at least `clearance` from every world object, and non-adjacent arm bodies at least
-// `self_clearance` apart (ArmCollisionSpec). The column stands on the table and is only checked
-// against the moving bodies. Clearance is the smallest of those distances minus its margin: > 0
-// valid, <= 0 in collision.
+// Valid: within the joint limits, every moving arm body (upper arm, forearm, gripper, held ball)
+// at least `clearance` from every world object, non-adjacent arm bodies at least
+// `self_clearance` apart (ArmCollisionSpec; the column is checked against the moving bodies
+// only). Clearance is the smallest distance minus its margin: > 0 valid, <= 0 in collision.
 //
-// Motions are checked by conservative advancement: if a configuration has clearance c for a body
-// and a motion moves no point of that body farther than c, the motion is free for it. How far a
-// body moves is bounded per piece from its lever arms about J1 and J2 at the piece's ends (plus
-// what the later joints can add), capped by ArmCollisionModel::SweepRate, with the yaw's and the
-// pitches' parts added nearly at right angles (ArmCollisionModel::SweepLength); world objects are
-// rejected through a bounding-box hierarchy, then by box and sphere, before any exact distance,
-// and the objects that decided a piece's end are tried first at its midpoint (so the others fall
-// to their bounds). A segment is bisected until every piece is certified from its two ends, or a
-// configuration in collision is found (a piece's halves skip the bodies and pairs it certified
-// already); pieces are visited breadth-first (coarse to fine, so a collision shows up early)
-// unless the certified prefix is asked for. No resolution parameter can let a thin obstacle
-// through; the cost grows only where the arm passes close to something.
+// Motions are checked by conservative advancement: a motion that moves no point of a body farther
+// than the body's clearance is free for it. How far a body moves over a piece is bounded from its
+// lever arms about J1 and J2 at the piece's ends, capped by ArmCollisionModel::SweepRate
+// (ArmCollisionModel::SweepLength). Pieces are bisected until each is certified from its two ends
+// or a configuration in collision is found, breadth-first (a collision shows up early) unless the
+// certified prefix is asked for. No resolution can let a thin obstacle through; the cost grows
+// only where the arm passes close to something. World objects are rejected through a
+// bounding-box hierarchy, then by box and sphere, before any exact distance.
 #pragma once
 
 #include <Eigen/Core>

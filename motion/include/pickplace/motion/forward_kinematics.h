@@ -51,60 +51,30 @@ Isometry3<T> DhTransform(const T& theta, const T& d, const T& a, const T& alpha)
   return DhTransformFromCosSin<T>(cos(theta), sin(theta), d, a, cos(alpha), sin(alpha));
 }
 
-// Every frame base_T_i (i = 0..4) from cos / sin of the DH angles theta_i = q_i + offset_i.
-template <typename T>
-LinkFrames<T> ForwardKinematicsFromCosSin(const RobotModel& model,
-                                          const std::array<T, kNumJoints>& cos_theta,
-                                          const std::array<T, kNumJoints>& sin_theta) {
-  const ArmGeometry& g = model.geometry();
-  LinkFrames<T> frames;
-  frames[0] = Isometry3<T>::Identity();
-  Isometry3<T> base_T_1 = Isometry3<T>::Identity();
-  base_T_1.linear() = g.base_R_1.cast<T>();
-  base_T_1.translation() = g.base_t_1.cast<T>();
-  frames[1] = base_T_1;
-  for (int i = 0; i < kNumJoints; ++i) {
-    const int row = i + 1;
-    const DhRow& dh = model.dh(row);
-    frames[row + 1] =
-        frames[row] * DhTransformFromCosSin<T>(cos_theta[i], sin_theta[i], T(dh.d), T(dh.a),
-                                               T(g.cos_alpha[row]), T(g.sin_alpha[row]));
-  }
-  return frames;
-}
-
-// Every frame base_T_i (i = 0..4) at joint angles q [rad].
+// Every frame base_T_i (i = 0..4) at joint angles q [rad], with the structural alphas exact
+// (ArmGeometry).
 template <typename T>
 LinkFrames<T> ForwardKinematics(const RobotModel& model, const Vector3<T>& q) {
   using std::cos;
   using std::sin;
   const ArmGeometry& g = model.geometry();
-  std::array<T, kNumJoints> c, s;
-  for (int i = 0; i < kNumJoints; ++i) {
-    const T theta = q[i] + T(g.theta_offset[i]);
-    c[i] = cos(theta);
-    s[i] = sin(theta);
+  LinkFrames<T> frames;
+  frames[0] = Isometry3<T>::Identity();
+  frames[1] = Isometry3<T>::Identity();
+  frames[1].linear() = g.base_R_1.cast<T>();
+  frames[1].translation() = g.base_t_1.cast<T>();
+  for (int row = 1; row <= kNumJoints; ++row) {
+    const DhRow& dh = model.dh(row);
+    const T theta = q[row - 1] + T(g.theta_offset[row - 1]);
+    frames[row + 1] =
+        frames[row] * DhTransformFromCosSin<T>(cos(theta), sin(theta), T(dh.d), T(dh.a),
+                                               T(g.cos_alpha[row]), T(g.sin_alpha[row]));
   }
-  return ForwardKinematicsFromCosSin<T>(model, c, s);
+  return frames;
 }
 
-// The closed form of the tool origin in the base frame (ArmGeometry), from cos / sin of
-// th1 = q1 + offset1, th2 = q2 + offset2 and th23 = th2 + q3 + offset3.
-template <typename T>
-Vector3<T> ToolPositionFromCosSin(const ArmGeometry& g, const T& c1, const T& s1, const T& c2,
-                                  const T& s2, const T& c23, const T& s23) {
-  // Position in the plane of the two pitch joints, from the shoulder.
-  const T u = T(g.a2) * c2 + T(g.a3) * c23;
-  const T v = T(g.a2) * s2 + T(g.a3) * s23;
-  const T radial = u + T(g.a1);
-  const T lateral = T(g.sigma * g.w);
-  const Vector3<T> p_1(c1 * radial + s1 * lateral, s1 * radial - c1 * lateral,
-                       T(g.sigma) * v + T(g.d1));
-  return g.base_R_1.cast<T>() * p_1 + g.base_t_1.cast<T>();
-}
-
-// The tool origin (frame T4) in the base frame at joint angles q [rad], in closed form; any
-// scalar (doubles, Ceres Jets).
+// The tool origin (frame T4) in the base frame at joint angles q [rad], in closed form
+// (ArmGeometry); any scalar (doubles, Ceres Jets).
 template <typename T>
 Vector3<T> ToolPosition(const RobotModel& model, const Vector3<T>& q) {
   using std::cos;
@@ -113,7 +83,14 @@ Vector3<T> ToolPosition(const RobotModel& model, const Vector3<T>& q) {
   const T th1 = q[0] + T(g.theta_offset[0]);
   const T th2 = q[1] + T(g.theta_offset[1]);
   const T th23 = th2 + q[2] + T(g.theta_offset[2]);
-  return ToolPositionFromCosSin<T>(g, cos(th1), sin(th1), cos(th2), sin(th2), cos(th23), sin(th23));
+  // Position in the plane of the two pitch joints, from the shoulder.
+  const T u = T(g.a2) * cos(th2) + T(g.a3) * cos(th23);
+  const T v = T(g.a2) * sin(th2) + T(g.a3) * sin(th23);
+  const T radial = u + T(g.a1);
+  const T lateral = T(g.sigma * g.w);
+  const Vector3<T> p_1(cos(th1) * radial + sin(th1) * lateral,
+                       sin(th1) * radial - cos(th1) * lateral, T(g.sigma) * v + T(g.d1));
+  return g.base_R_1.cast<T>() * p_1 + g.base_t_1.cast<T>();
 }
 
 }  // namespace pickplace::motion

@@ -6,12 +6,10 @@
 //   planner.Setup(checker);
 //   const PlanSummary r = planner.Solve({q_start, {q_goal}}, Deadline(0.01));
 //
-// Before growing trees it tries the straight segment from the start to each goal (most queries
-// in an uncluttered cell need nothing else), then, when one is set and covers the checker, a
-// roadmap of the static cell searched lazily for the query's own obstacles (set_roadmap, or
-// set_roadmaps for a coarse one and finer fallbacks; roadmap.h), then a few fixed detours
-// (DetourPaths); the result's stage says which (PlanStage). The deadline is evaluated in the
-// calling thread: OMPL's solve(double) would start a watchdog thread for budgets >= 1 s.
+// Before growing trees it tries the straight segment to each goal, then the roadmaps of the static
+// cell that cover the checker (set_roadmaps, roadmap.h), then a few fixed detours (DetourPaths);
+// the result's stage says which. The deadline is evaluated in the calling thread (OMPL's
+// solve(double) would start a watchdog thread for budgets >= 1 s).
 #pragma once
 
 #include <Eigen/Core>
@@ -38,23 +36,17 @@ struct OmplPlannerOptions {
   double range = 0.0;
   // First try the straight segment from the start to each goal, nearest goal first.
   bool try_direct = true;
-  // Then (after the roadmap, when one is set) a few fixed detours through one or two waypoints,
-  // shortest first, each segment checked continuously like the straight one (DetourPaths): turn the
-  // yaw first or last, or lift to `lift_pitch`, turn there and descend. Over a table most queries
-  // the straight segment misses fall to one of them in a few checks. Detours are returned as
-  // they are (simplifying them does not bring them closer to RRT*'s lengths).
-  bool try_detours = true;
-  // After the straight segment, search the roadmaps set (set_roadmaps) that cover the checker;
-  // a roadmap's path is then simplified as the trees' are.
+  // Then search the roadmaps set (set_roadmaps) that cover the checker.
   bool try_roadmap = true;
+  // Then a few fixed detours through one or two waypoints, shortest first (DetourPaths): turn the
+  // yaw first or last, or lift to `lift_pitch`, turn there and descend. Returned as they are.
+  bool try_detours = true;
   // (J2, J3) of the lifted posture the lift detours turn at [rad]: the upper arm upright and the
   // forearm raised 60 deg (the RBE3001's camera-clear pitch, PickPlaceOptions::camera_clear_q).
   Eigen::Vector2d lift_pitch = Eigen::Vector2d(0.0, -1.0471975511965976);
-  // Simplify the roadmaps' and the trees' paths: reduceVertices, then shortcutPath (OMPL's
-  // PathSimplifier), once each.
+  // Simplify the roadmaps' and the trees' paths (PathSimplifier: reduceVertices, shortcutPath).
   bool simplify = true;
-  // Anytime planners (RRT*): keep improving until the deadline instead of returning the first
-  // solution.
+  // Anytime planners (RRT*): improve until the deadline instead of returning the first solution.
   bool optimize = false;
   // Seed of OMPL's random number generator, set once per process before the first planner is
   // made (OMPL seeds globally); 0 leaves OMPL's own seeding.
@@ -89,17 +81,13 @@ class OmplPlanner : public Planner {
 
   const OmplPlannerOptions& options() const { return options_; }
 
-  // A roadmap of the static cell (may be null: none), shared between planners. It is used for a
-  // checker it covers (Roadmap::Covers: the checker's world starts with the roadmap's); call
-  // before Setup(), or Setup() again after.
-  void set_roadmap(std::shared_ptr<const Roadmap> roadmap);
-  // Roadmaps of the static cell, coarse to fine (a null entry is skipped): each is searched
-  // only when the ones before it hold no path for the query or do not cover its checker. A
-  // coarse roadmap answers most queries fastest; a fine one holds the narrow passages that many
-  // added obstacles leave and the coarse one has no node in; one built holding a ball answers
-  // the carrying motions an empty-handed one does not cover. The result's stage and roadmap
-  // index say which found the path.
+  // Roadmaps of the static cell, shared between planners, coarse to fine (a null entry is
+  // skipped): each is searched only when the ones before it hold no path or do not cover the
+  // checker (Roadmap::Covers). A coarse one answers most queries fastest, a fine one holds the
+  // narrow passages, one built holding a ball serves carrying motions. Call before Setup(), or
+  // Setup() again after.
   void set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps);
+  void set_roadmap(std::shared_ptr<const Roadmap> roadmap) { set_roadmaps({std::move(roadmap)}); }
   // Why a roadmap is not used with the current checker ("roadmap 2: ..." when several are set):
   // "" when every one set is used or none is set.
   const std::string& roadmap_unused_reason() const { return roadmap_unused_reason_; }

@@ -10,17 +10,13 @@
 //   RoadmapSearch search(roadmap, query_checker);   // query_checker: shared_ptr<const ...>
 //   const RoadmapSearchSummary r = search.FindPath(q_start, {q_goal}, Deadline(0.01));
 //
-// Every node and edge is certified against the cell's world at build time (configuration checks
-// and continuous motion checks, CollisionChecker). A query world the roadmap covers
-// (Roadmap::Covers: the same arm and margins, no larger held ball than the roadmap's, and its
-// first objects are the cell's) differs only by the objects it adds, so a roadmap node or edge
-// stays valid for the query when it is clear of those: the search checks them against a checker
-// of the added objects alone. The edges that join the start and the goals to the roadmap are new
-// and are checked against the whole query world. As in Lazy PRM, edges are checked only when
-// they lie on the shortest path found so far; an invalid one is removed and the search repeated.
-// OmplPlanner searches its roadmaps after the straight segment (OmplPlanner::set_roadmaps).
-// OMPL's LazyPRM on the same roadmap checks everything against the whole world and missed the
-// planner's goal (benchmarks/README.md, planning).
+// Nodes and edges are certified against the cell's world at build time. A query world the roadmap
+// covers (Roadmap::Covers: its first objects are the cell's) differs only by the objects it adds,
+// so the search checks nodes and edges against those alone; the edges that join the start and
+// goals are checked against the whole world. As in Lazy PRM, edges are checked only on the
+// shortest path found so far; an invalid one is removed and the search repeated. OmplPlanner
+// searches its roadmaps after the straight segment. OMPL's LazyPRM, which checks everything
+// against the whole world, misses the planner's goal (benchmarks/README.md, planning).
 #pragma once
 
 #include <cstdint>
@@ -35,8 +31,7 @@ namespace pickplace::motion {
 
 struct RoadmapOptions {
   // Valid configurations sampled uniformly in the joint-limit box (fewer when
-  // max_samples_per_node runs out; RoadmapSummary says how many). The RBE3001's box holds 21
-  // rad^3: 1000 nodes are ~0.28 rad apart.
+  // max_samples_per_node runs out): 1000 are ~0.28 rad apart in the RBE3001's 21 rad^3.
   int nodes = 1000;
   // Each node is joined to its `neighbors` nearest nodes (joint-space distance) where the
   // straight segment between them is valid.

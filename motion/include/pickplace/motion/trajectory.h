@@ -38,8 +38,6 @@ struct TrajectorySegment {
   // Position, velocity and acceleration at local time tau [s].
   void Evaluate(double tau, TrajectorySample* out) const;
   JointVector Position(double tau) const;
-  // Largest polynomial degree with a non-zero coefficient over the joints.
-  int Degree() const;
 };
 
 // Largest |qd|, |qdd| and |qddd| each joint reaches.
