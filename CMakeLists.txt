@@ -23,8 +23,9 @@ include(PickplaceDependencies)
 include(PickplaceHelpers)
 
 # Libraries in dependency order (docs/CONVENTIONS.md): core <- camera <- cell <- {calib, vision,
-# motion, datasets} <- sim <- apps.
-foreach(dir core camera cell motion calib datasets vision sim apps)
+# motion, datasets}; motion <- driver; {datasets, motion, driver} <- sim <- tasks <- apps;
+# report needs only core.
+foreach(dir core camera cell motion driver calib datasets vision sim tasks report apps)
   if(dir STREQUAL "apps" AND NOT PICKPLACE_BUILD_APPS)
     continue()
   endif()

@@ -41,6 +41,12 @@ int Run(int argc, char** argv) {
   RegisterPlanCommand(app, ctx);
   RegisterRegisterCommand(app, ctx);
   RegisterLocateCommand(app, ctx);
+  RegisterArmCommand(app, ctx);
+  RegisterArmsimCommand(app, ctx);
+  RegisterSortCommand(app, ctx);
+  RegisterReportCommand(app, ctx);
+  RegisterColorsCommand(app, ctx);
+  RegisterTicTacToeCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
 
   try {

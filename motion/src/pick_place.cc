@@ -38,9 +38,11 @@ class ScopedGrasp {
 }  // namespace
 
 bool PickPlaceOptions::IsValid(std::string* why) const {
-  if (!(approach_height_mm > 0.0) || !(gripper_open_s > 0.0) || !(gripper_close_s > 0.0) ||
-      !(plan_budget_s > 0.0)) {
-    *why = "approach_height_mm, gripper_open_s, gripper_close_s and plan_budget_s must be > 0";
+  if (!(approach_height_mm > 0.0) || !(min_approach_height_mm > 0.0) || !(gripper_open_s > 0.0) ||
+      !(gripper_close_s > 0.0) || !(plan_budget_s > 0.0)) {
+    *why =
+        "approach_height_mm, min_approach_height_mm, gripper_open_s, gripper_close_s and "
+        "plan_budget_s must be > 0";
     return false;
   }
   if (!camera_clear_q.allFinite()) {
@@ -93,6 +95,7 @@ MotionStep PickPlacePlanner::GripperStep(const std::string& label, int command, 
   step.label = label;
   step.gripper_command = command;
   step.trajectory = Hold(q, duration_s);
+  step.grasp = checker_->grasp();
   return step;
 }
 
@@ -111,6 +114,7 @@ bool PickPlacePlanner::FreeMotion(const JointVector& q, const std::vector<JointV
   MotionStep step;
   step.label = label;
   step.trajectory = motion.trajectory;
+  step.grasp = checker_->grasp();
   program->steps.push_back(std::move(step));
   program->final_q = motion.plan.path.empty() ? q : motion.plan.path.back();
   return true;
@@ -119,8 +123,28 @@ bool PickPlacePlanner::FreeMotion(const JointVector& q, const std::vector<JointV
 bool PickPlacePlanner::FindApproach(const JointVector& q, const Vector3d& p,
                                     const GraspState& free_grasp, const GraspState& descent_grasp,
                                     JointVector* q_above, LineSummary* descent, std::string* why) {
+  // The usual height first; then lower ones, for targets near the base where the arm folded
+  // over a high approach pose meets itself.
+  const double high = options_.approach_height_mm;
+  const double low = std::min(options_.min_approach_height_mm, high);
+  std::string reasons;
+  for (const double height : {high, 0.5 * (high + low), low}) {
+    std::string why_here;
+    if (FindApproachAt(q, p, height, free_grasp, descent_grasp, q_above, descent, &why_here)) {
+      return true;
+    }
+    if (reasons.empty()) reasons = why_here;
+    if (height <= low) break;
+  }
+  *why = reasons;
+  return false;
+}
+
+bool PickPlacePlanner::FindApproachAt(const JointVector& q, const Vector3d& p, double height_mm,
+                                      const GraspState& free_grasp, const GraspState& descent_grasp,
+                                      JointVector* q_above, LineSummary* descent, std::string* why) {
   const RobotModel& model = checker_->robot();
-  const Vector3d p_above = p + Vector3d(0.0, 0.0, options_.approach_height_mm);
+  const Vector3d p_above = p + Vector3d(0.0, 0.0, height_mm);
   const PositionGoals above = GoalsForPosition(model, p_above, q);
   if (above.termination != PlanTermination::kSuccess) {
     *why = fmt::format("above the target: {} ({})", ToString(above.termination), above.message);
@@ -198,11 +222,13 @@ PrimitiveSummary PickPlacePlanner::Pick(const JointVector& q, int ball, double b
   const RobotModel& model = checker_->robot();
   program.steps.push_back(
       GripperStep("open gripper", model.gripper().open_command, options_.gripper_open_s, q_above));
-  program.steps.push_back({StepKind::kMove, "descend to " + name, down.trajectory, -1});
+  program.steps.push_back({StepKind::kMove, "descend to " + name, down.trajectory, -1, descent});
   program.steps.push_back(GripperStep("close gripper", model.gripper().closed_command,
                                       options_.gripper_close_s, down.q_end));
+  program.steps.back().grasp = descent;
   // The lift retraces the checked descent; the ball, held now, was exempt along it.
-  program.steps.push_back({StepKind::kMove, "lift " + name, down.trajectory.Reversed(), -1});
+  program.steps.push_back(
+      {StepKind::kMove, "lift " + name, down.trajectory.Reversed(), -1, descent});
   program.final_q = q_above;
   held_object_ = ball;
   held_radius_ = ball_radius_mm;
@@ -229,11 +255,12 @@ PrimitiveSummary PickPlacePlanner::Place(const JointVector& q, const Vector3d& d
     return result;
   }
   const RobotModel& model = checker_->robot();
-  program.steps.push_back({StepKind::kMove, "descend to the drop point", down.trajectory, -1});
+  program.steps.push_back(
+      {StepKind::kMove, "descend to the drop point", down.trajectory, -1, carry});
   program.steps.push_back(GripperStep("open gripper", model.gripper().open_command,
                                       options_.gripper_open_s, down.q_end));
   // Retracing the descent without the ball checks a subset of what the descent checked.
-  program.steps.push_back({StepKind::kMove, "retreat", down.trajectory.Reversed(), -1});
+  program.steps.push_back({StepKind::kMove, "retreat", down.trajectory.Reversed(), -1, carry});
   program.final_q = q_above;
   checker_->set_grasp(GraspState{});
   checker_->SetObjectActive(held_object_, false);
