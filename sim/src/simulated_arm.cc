@@ -286,9 +286,6 @@ motion::ClearanceReport SimulatedArm::WorldContact(const JointVector& q) const {
   const motion::Sphere ball{HeldCenter(q), balls_[held_].radius_mm};
   const motion::CollisionWorld& world = contact_.world();
   for (int o = 0; o < world.size(); ++o) {
-    const Eigen::AlignedBox3d& box = contact_.object_box(o);
-    const bool bounded = box.sizes().allFinite();
-    if (bounded && box.exteriorDistance(ball.center) - ball.radius >= report.distance) continue;
     const double d = motion::ShapeGap(ball, world.objects[o].shape);
     if (d < report.distance) {
       report.distance = report.clearance = d;

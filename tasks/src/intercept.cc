@@ -167,7 +167,7 @@ InterceptPlan PlanIntercept(const motion::RobotModel& model, const ArmMotionStat
     const double arrive = t0 + duration_s;
     const Eigen::Vector3d p_ball = ball.p_base + (arrive - ball.t_s) * ball.velocity_base;
     const Eigen::Vector3d target = p_ball + Eigen::Vector3d(0.0, 0.0, options.hover_height_mm);
-    const motion::IkResult ik = motion::SolveIk(model, target, q0);
+    const motion::IkSummary ik = motion::SolveIk(model, target, q0);
     const motion::IkSolution* best = ik.Best();
     if (best == nullptr) {
       if (!reachable) {

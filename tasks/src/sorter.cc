@@ -154,7 +154,7 @@ void Sorter::CheckSetup() const {
     bool ok = false;
     std::string reason = "no joint angles put the tool there";
     for (const Vector3d& p : {above, drop}) {
-      const motion::IkResult ik = motion::SolveIk(model_, p, options_.pick_place.camera_clear_q);
+      const motion::IkSummary ik = motion::SolveIk(model_, p, options_.pick_place.camera_clear_q);
       ok = false;
       for (const motion::IkSolution& s : ik.Solutions()) {
         if (!s.within_limits()) continue;
@@ -219,7 +219,7 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     motion::PickPlacePlanner planner(checker, motion::MakePlanner(motion::PlannerKind::kBoth),
                                      options_.pick_place);
     const Stopwatch plan_time;
-    const motion::PrimitiveResult move = planner.MoveToCameraClear(q);
+    const motion::PrimitiveSummary move = planner.MoveToCameraClear(q);
     summary.planning_time_s += plan_time.ElapsedSeconds();
     if (!move.ok()) {
       *why = "cannot move to the camera-clear pose: " + move.message;
@@ -407,7 +407,7 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     // picked is skipped with the planner's reason and the next is tried.
     const Vector3d tool = Tool(model_, q);
     SortedBall* chosen = nullptr;
-    motion::PrimitiveResult pick;
+    motion::PrimitiveSummary pick;
     while (chosen == nullptr) {
       int next = -1;
       double best_cost = std::numeric_limits<double>::infinity();
@@ -466,7 +466,7 @@ SortSummary Sorter::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     ball.pick_end_s = clock.NowS() - t_start;
     const cell::Bin& bin = *cell_.FindBin(ball.color);
     const Stopwatch plan_time;
-    const motion::PrimitiveResult place =
+    const motion::PrimitiveSummary place =
         planner.Place(q, cell::BinDropPoint(cell_, bin, ball.radius_mm, options_.drop_height_mm));
     summary.planning_time_s += plan_time.ElapsedSeconds();
     if (!place.ok()) {

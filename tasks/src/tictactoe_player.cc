@@ -225,7 +225,7 @@ void TicTacToePlayer::CheckSetup() const {
     int target = -1;
     const PieceWorld w = crowded(-1, s, &target);
     motion::PickPlacePlanner planner = planner_for(w);
-    const motion::PrimitiveResult pick = planner.Pick(q0, w.object_of_piece[target], robot_r);
+    const motion::PrimitiveSummary pick = planner.Pick(q0, w.object_of_piece[target], robot_r);
     if (!pick.ok()) {
       throw Error(fmt::format("tictactoe.supply_squares[{}] (square {}): no pick: {}", s,
                               SquareName(t.supply_squares[s]), pick.message));
@@ -235,8 +235,8 @@ void TicTacToePlayer::CheckSetup() const {
     int target = -1;
     const PieceWorld w = crowded(c, 0, &target);
     motion::PickPlacePlanner planner = planner_for(w);
-    const motion::PrimitiveResult pick = planner.Pick(q0, w.object_of_piece[target], robot_r);
-    const motion::PrimitiveResult place =
+    const motion::PrimitiveSummary pick = planner.Pick(q0, w.object_of_piece[target], robot_r);
+    const motion::PrimitiveSummary place =
         pick.ok()
             ? planner.Place(pick.program.final_q, CellPoint(c, robot_r + options_.drop_height_mm))
             : pick;
@@ -352,7 +352,7 @@ TicTacToeSummary TicTacToePlayer::Run(vision::FrameSource& camera, driver::ArmDr
   const auto clear_camera = [&](std::string* why) {
     auto [checker, planner] = planner_for(cell_world);
     const Stopwatch plan_time;
-    const motion::PrimitiveResult move = planner->MoveToCameraClear(q);
+    const motion::PrimitiveSummary move = planner->MoveToCameraClear(q);
     summary.planning_time_s += plan_time.ElapsedSeconds();
     if (!move.ok()) {
       *why = "cannot move to the camera-clear pose: " + move.message;
@@ -480,7 +480,7 @@ TicTacToeSummary TicTacToePlayer::Run(vision::FrameSource& camera, driver::ArmDr
       }
       const PieceWorld world = WorldWith(cell_world, reading.pieces, shrink);
       auto [checker, planner] = planner_for(world.world);
-      motion::PrimitiveResult pick;
+      motion::PrimitiveSummary pick;
       std::string reasons;
       int chosen = -1;
       for (int i : candidates) {
@@ -507,7 +507,7 @@ TicTacToeSummary TicTacToePlayer::Run(vision::FrameSource& camera, driver::ArmDr
         return finish(TicTacToeTermination::kDriverFault, why);
       }
       const Stopwatch plan_time;
-      const motion::PrimitiveResult place =
+      const motion::PrimitiveSummary place =
           planner->Place(q, CellPoint(target, piece.radius_mm + options_.drop_height_mm));
       summary.planning_time_s += plan_time.ElapsedSeconds();
       if (!place.ok()) {

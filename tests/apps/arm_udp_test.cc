@@ -143,15 +143,15 @@ motion::JointTrajectory Planned() {
   motion::PlanningRequest request;
   request.start = JointVector::Zero();
   request.goals = goals.goals;
-  const motion::MotionResult m = motion::PlanMotion(
-      *planner, *checker, request, motion::TrajectoryOptions(), motion::Termination(1.0));
+  const motion::MotionSummary m = motion::PlanMotion(
+      *planner, *checker, request, motion::TrajectoryOptions(), motion::Deadline(1.0));
   EXPECT_TRUE(m.ok()) << m.message;
   return m.trajectory;
 }
 
 // Over the board and back out, every joint moving (2.6 s at the limits).
 motion::JointTrajectory Sweep() {
-  const motion::TrajectoryResult r = motion::MakeTrajectory(
+  const motion::TrajectorySummary r = motion::MakeTrajectory(
       Robot(), {Deg(0, 0, 0), Deg(-50, 40, -30), Deg(-20, 60, 20), Deg(30, 20, -10)},
       motion::TrajectoryOptions());
   EXPECT_TRUE(r.ok()) << r.message;

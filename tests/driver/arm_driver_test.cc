@@ -116,7 +116,7 @@ class ArmDriverTest : public ::testing::Test {
   }
 
   JointTrajectory Planned(const std::vector<JointVector>& waypoints) {
-    const motion::TrajectoryResult r =
+    const motion::TrajectorySummary r =
         motion::MakeTrajectory(model_, waypoints, motion::TrajectoryOptions());
     EXPECT_TRUE(r.ok()) << r.message;
     return r.trajectory;

@@ -267,7 +267,7 @@ TEST(ArmExecutionTest, PicksABallAndDropsItInItsBin) {
   InProcessRig rig(arm, {Ball{"red", kRadius, p_ball, false}});
 
   const motion::CollisionChecker before_pick(*checker);
-  const motion::PrimitiveResult pick = primitives.Pick(arm.initial_q, ball, kRadius);
+  const motion::PrimitiveSummary pick = primitives.Pick(arm.initial_q, ball, kRadius);
   ASSERT_TRUE(pick.ok()) << pick.message;
   const motion::GraspState free, exempt{ball, 0.0}, carrying{ball, kRadius};
   RunProgram(rig.driver, before_pick, pick.program, {free, free, exempt, exempt, exempt});
@@ -276,7 +276,7 @@ TEST(ArmExecutionTest, PicksABallAndDropsItInItsBin) {
 
   const Eigen::Vector3d drop = cell::BinDropPoint(cell, *cell.FindBin("red"), kRadius, 20.0);
   const motion::CollisionChecker before_place(*checker);
-  const motion::PrimitiveResult place = primitives.Place(pick.program.final_q, drop);
+  const motion::PrimitiveSummary place = primitives.Place(pick.program.final_q, drop);
   ASSERT_TRUE(place.ok()) << place.message;
   motion::CollisionChecker after_place(before_place);
   after_place.SetObjectActive(ball, false);

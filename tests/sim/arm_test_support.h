@@ -41,7 +41,7 @@ inline double ToDeg(double rad) { return RadToDeg(rad); }
 
 // A cubic trajectory at the full limits through `waypoints`.
 inline motion::JointTrajectory Through(const std::vector<JointVector>& waypoints) {
-  const motion::TrajectoryResult r =
+  const motion::TrajectorySummary r =
       motion::MakeTrajectory(Robot(), waypoints, motion::TrajectoryOptions());
   EXPECT_TRUE(r.ok()) << r.message;
   return r.trajectory;

@@ -241,7 +241,7 @@ TEST(SimulatedArmTest, TheGripperCatchesCarriesAndDropsABall) {
   const Eigen::Vector3d in_tool =
       motion::ForwardKinematics(Robot(), q_over)[motion::kToolFrame].inverse() * p_ball;
   const cell::Bin& bin = *cell.FindBin("red");
-  const motion::IkResult ik = motion::SolveIk(Robot(), cell::BinDropPoint(cell, bin, 10.0, 20.0));
+  const motion::IkSummary ik = motion::SolveIk(Robot(), cell::BinDropPoint(cell, bin, 10.0, 20.0));
   ASSERT_NE(ik.Best(), nullptr);
   Send(arm, Setpoint(ik.Best()->q, 2.0, SetpointMode::kSinusoidal));
   arm.AdvanceTo(3.5);

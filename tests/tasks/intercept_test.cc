@@ -64,7 +64,7 @@ TEST(InterceptTest, ArrivesAboveTheMovingBallWithItsVelocityWithinTheLimits) {
     // The arm somewhere above the board, moving.
     ArmMotionState arm;
     arm.t_s = 1.0 + 0.02 * u(rng);
-    const motion::IkResult ik = motion::SolveIk(
+    const motion::IkSummary ik = motion::SolveIk(
         model, Eigen::Vector3d(140.0 + 30.0 * u(rng), 50.0 * u(rng), 60.0 + 20.0 * u(rng)));
     ASSERT_NE(ik.Best(), nullptr);
     arm.q = ik.Best()->q;
