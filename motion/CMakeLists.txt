@@ -3,7 +3,6 @@
 # place primitives.
 pickplace_add_library(NAME motion
   SOURCES
-    src/forward_kinematics.cc
     src/inverse_kinematics.cc
     src/jacobian.cc
     src/robot_model.cc
@@ -12,7 +11,6 @@ pickplace_add_library(NAME motion
     src/arm_collision_model.cc
     src/collision_world.cc
     src/collision_checker.cc
-    src/internal/fcl_backend.cc
     # planning
     src/planner.cc
     src/ompl_planner.cc
@@ -26,9 +24,6 @@ pickplace_add_library(NAME motion
     src/motion_plan.cc
     src/pick_place.cc
   DEPS pickplace::cell pickplace::core Eigen3::Eigen
-  PRIVATE_DEPS fmt::fmt fcl pickplace::ompl NLopt::nlopt)
+  PRIVATE_DEPS fmt::fmt pickplace::ompl NLopt::nlopt)
 # src/internal/*.h are private helpers, included as "internal/...".
 target_include_directories(pickplace_motion PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# The hot kernels are also built for x86-64-v3 (src/internal/multiversion.h); without contraction
-# into FMA both builds round identically, so results do not depend on the machine.
-target_compile_options(pickplace_motion PRIVATE -ffp-contract=off)

@@ -1,63 +1,34 @@
 // Sampling-based planning in joint space with OMPL (RRTConnect by default), then OMPL's path
 // simplification. The state space is the joint-limit box; states are checked with
-// CollisionChecker::IsValid and motions with its continuous check (or, as OMPL does by default,
-// by sampling at a resolution).
+// CollisionChecker::IsValid and motions with its continuous check.
 //
 //   OmplPlanner planner;                      // OmplPlannerOptions{} defaults
 //   planner.Setup(checker);
-//   const PlanResult r = planner.Solve({q_start, {q_goal}}, Termination(0.01));
+//   const PlanSummary r = planner.Solve({q_start, {q_goal}}, Deadline(0.01));
 //
-// Before growing trees it tries the straight segment from the start to each goal (most queries
-// in an uncluttered cell need nothing else), then, when one is set and covers the checker, a
-// roadmap of the static cell searched lazily for the query's own obstacles (set_roadmap, or
-// set_roadmaps for a coarse one and finer fallbacks; roadmap.h), then a few fixed detours
-// (DetourPaths); the result's message says which ("direct", "roadmap", "yaw first", ...; empty for
-// the sampling planner's paths). The termination condition is evaluated in the calling thread:
-// OMPL's solve(double) would start a watchdog thread for budgets >= 1 s.
+// Before growing trees it tries the straight segment to each goal, then the roadmaps of the static
+// cell that cover the checker (set_roadmaps, roadmap.h), then a few fixed detours (DetourPaths);
+// the result's stage says which. The deadline is evaluated in the calling thread (OMPL's
+// solve(double) would start a watchdog thread for budgets >= 1 s).
 #pragma once
 
 #include <Eigen/Core>
 #include <memory>
-#include <optional>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "pickplace/motion/planner.h"
-
-namespace ompl::geometric {
-class PathGeometric;
-}  // namespace ompl::geometric
 
 namespace pickplace::motion {
 
 enum class OmplAlgorithm {
   kRRTConnect,  // bidirectional RRT (Kuffner & LaValle 2000): fast, not optimal
-  kRRT,
-  kRRTstar,          // asymptotically optimal; uses the whole budget when `optimize`
-  kInformedRRTstar,  // RRT* sampling only where a shorter path can be
+  kRRTstar,     // asymptotically optimal; uses the whole budget when `optimize`
   kPRM,
   kKPIECE1,
-  kBKPIECE1,
-  kLBKPIECE1,
-  kEST,
   kBiEST,
-  kSBL,
 };
 const char* ToString(OmplAlgorithm algorithm);  // OMPL's class name, e.g. "RRTConnect"
-// By OMPL's class name, case-insensitive; nullopt when unknown.
-std::optional<OmplAlgorithm> OmplAlgorithmFromString(std::string_view name);
-
-enum class MotionCheck {
-  kContinuous,  // CollisionChecker::IsMotionValid: conservative advancement, misses nothing
-  kDiscrete,    // OMPL's DiscreteMotionValidator: states every `discrete_resolution`
-};
-
-enum class Simplification {
-  kNone,
-  kShortcut,  // reduceVertices, then shortcutPath (OMPL PathSimplifier), once each
-  kFull,      // PathSimplifier::simplifyMax (adds B-spline smoothing; what SimpleSetup does)
-};
 
 struct OmplPlannerOptions {
   OmplAlgorithm algorithm = OmplAlgorithm::kRRTConnect;
@@ -65,26 +36,17 @@ struct OmplPlannerOptions {
   double range = 0.0;
   // First try the straight segment from the start to each goal, nearest goal first.
   bool try_direct = true;
-  // Then (after the roadmap, when one is set) a few fixed detours through one or two waypoints,
-  // shortest first, each segment checked continuously like the straight one (DetourPaths): turn the
-  // yaw first or last, or lift to `lift_pitch`, turn there and descend. Over a table most queries
-  // the straight segment misses fall to one of them in a few checks. Detours are returned as
-  // they are (shortcutting them cost 20-40 us and did not bring them closer to RRT*'s lengths).
-  bool try_detours = true;
-  // After the straight segment, search the roadmap given to set_roadmap(), when there is one and
-  // it covers the checker (its path is then shortcut, RoadmapSearch::Shortcut); without one this
-  // does nothing.
+  // Then search the roadmaps set (set_roadmaps) that cover the checker.
   bool try_roadmap = true;
+  // Then a few fixed detours through one or two waypoints, shortest first (DetourPaths): turn the
+  // yaw first or last, or lift to `lift_pitch`, turn there and descend. Returned as they are.
+  bool try_detours = true;
   // (J2, J3) of the lifted posture the lift detours turn at [rad]: the upper arm upright and the
   // forearm raised 60 deg (the RBE3001's camera-clear pitch, PickPlaceOptions::camera_clear_q).
   Eigen::Vector2d lift_pitch = Eigen::Vector2d(0.0, -1.0471975511965976);
-  Simplification simplification = Simplification::kShortcut;
-  MotionCheck motion_check = MotionCheck::kContinuous;
-  // kDiscrete only: distance between checked states as a fraction of the space's extent
-  // (OMPL's default 0.01: 0.044 rad for the RBE3001).
-  double discrete_resolution = 0.01;
-  // Anytime planners (RRT*, Informed RRT*): keep improving until the termination condition
-  // instead of returning the first solution.
+  // Simplify the roadmaps' and the trees' paths (PathSimplifier: reduceVertices, shortcutPath).
+  bool simplify = true;
+  // Anytime planners (RRT*): improve until the deadline instead of returning the first solution.
   bool optimize = false;
   // Seed of OMPL's random number generator, set once per process before the first planner is
   // made (OMPL seeds globally); 0 leaves OMPL's own seeding.
@@ -93,9 +55,9 @@ struct OmplPlannerOptions {
   bool IsValid(std::string* why) const;
 };
 
-// A named candidate path from `start` to `goal` (both included).
+// A candidate path from `start` to `goal` (both included).
 struct Detour {
-  const char* name;  // "yaw first", "yaw last", "lift, turn, descend", ...
+  DetourKind kind;
   std::vector<JointVector> path;
 };
 // The detours OmplPlanner tries, shortest (joint-space length) first. Every waypoint is within
@@ -114,23 +76,18 @@ class OmplPlanner : public Planner {
 
   std::string name() const override;
   void Setup(std::shared_ptr<const CollisionChecker> checker) override;
-  PlanResult Solve(const PlanningRequest& request, const Termination& termination) override;
+  PlanSummary Solve(const PlanningRequest& request, const Deadline& deadline) override;
   void Clear() override;
-  std::vector<PlannerParameter> Parameters() override;
 
   const OmplPlannerOptions& options() const { return options_; }
 
-  // A roadmap of the static cell (may be null: none), shared between planners. It is used for a
-  // checker it covers (Roadmap::Covers: the checker's world starts with the roadmap's); call
-  // before Setup(), or Setup() again after.
-  void set_roadmap(std::shared_ptr<const Roadmap> roadmap);
-  // Roadmaps of the static cell, coarse to fine (a null entry is skipped): each is searched
-  // only when the ones before it hold no path for the query or do not cover its checker. A
-  // coarse roadmap answers most queries fastest; a fine one holds the narrow passages that many
-  // added obstacles leave and the coarse one has no node in; one built holding a ball answers
-  // the carrying motions an empty-handed one does not cover. The result's message says which
-  // found the path: "roadmap" for the first entry, "roadmap 2", ... for the later ones.
+  // Roadmaps of the static cell, shared between planners, coarse to fine (a null entry is
+  // skipped): each is searched only when the ones before it hold no path or do not cover the
+  // checker (Roadmap::Covers). A coarse one answers most queries fastest, a fine one holds the
+  // narrow passages, one built holding a ball serves carrying motions. Call before Setup(), or
+  // Setup() again after.
   void set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps);
+  void set_roadmap(std::shared_ptr<const Roadmap> roadmap) { set_roadmaps({std::move(roadmap)}); }
   // Why a roadmap is not used with the current checker ("roadmap 2: ..." when several are set):
   // "" when every one set is used or none is set.
   const std::string& roadmap_unused_reason() const { return roadmap_unused_reason_; }
@@ -138,8 +95,8 @@ class OmplPlanner : public Planner {
  private:
   struct Impl;
   void Rebuild();
-  // options_.simplification applied to a path in place.
-  void Simplify(ompl::geometric::PathGeometric& path) const;
+  // Simplifies a path of straight segments in place (options_.simplify).
+  void Simplify(std::vector<JointVector>* waypoints) const;
   OmplPlannerOptions options_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<Impl> impl_;
