@@ -7,7 +7,6 @@
 #include <limits>
 #include <vector>
 
-#include "internal/fcl_backend.h"
 #include "pickplace/core/error.h"
 
 namespace pickplace::motion {
@@ -26,8 +25,6 @@ constexpr int kMaxDepthLimit = 60;
 // Points and pieces a motion check holds without reallocating (a median valid segment splits
 // into ~17).
 constexpr size_t kBreadthFirstReserve = 64;
-// Points and pieces the per-thread buffers keep between checks (~0.8 MB); larger ones are freed.
-constexpr size_t kBreadthFirstKeep = 4096;
 // Objects per leaf of the object hierarchy: below this a box test costs about what it saves.
 constexpr int kBvhLeafSize = 2;
 // Stack of the hierarchy's traversal: a median-split tree over up to 2^32 objects.
@@ -90,10 +87,6 @@ double AxisDistance(const Vector3d& p, const Vector3d& o, const Vector3d& z) {
 
 }  // namespace
 
-const char* ToString(DistanceBackend backend) {
-  return backend == DistanceBackend::kFcl ? "fcl" : "primitives";
-}
-
 bool CollisionOptions::IsValid(std::string* why) const {
   if (max_bisection_depth < 1 || max_bisection_depth > kMaxDepthLimit) {
     *why = fmt::format("max_bisection_depth must be in [1, {}], got {}", kMaxDepthLimit,
@@ -119,7 +112,6 @@ CollisionChecker::CollisionChecker(const RobotModel& model, CollisionWorld world
     (object_unbounded_[i] ? unbounded_objects_ : bvh_objects_).push_back(i);
   }
   if (!bvh_objects_.empty()) BuildBvh(0, static_cast<int>(bvh_objects_.size()));
-  if (options_.backend == DistanceBackend::kFcl) fcl_ = std::make_unique<FclBackend>(world_);
   BuildGroups();
 }
 
@@ -177,26 +169,6 @@ bool CollisionChecker::VisitNear(const BodyBound& bound, const Threshold& thresh
   return true;
 }
 
-CollisionChecker::CollisionChecker(const CollisionChecker& other)
-    : arm_(other.arm_),
-      world_(other.world_),
-      options_(other.options_),
-      grasp_(other.grasp_),
-      object_bounds_(other.object_bounds_),
-      object_boxes_(other.object_boxes_),
-      object_unbounded_(other.object_unbounded_),
-      unbounded_objects_(other.unbounded_objects_),
-      bvh_objects_(other.bvh_objects_),
-      bvh_(other.bvh_),
-      active_(other.active_),
-      groups_(other.groups_),
-      body_rate_(other.body_rate_),
-      body_offset_(other.body_offset_) {
-  if (options_.backend == DistanceBackend::kFcl) fcl_ = std::make_unique<FclBackend>(world_);
-}
-
-CollisionChecker::~CollisionChecker() = default;
-
 void CollisionChecker::set_grasp(const GraspState& grasp) {
   if (grasp.exempt_object < -1 || grasp.exempt_object >= world_.size()) {
     throw Error(fmt::format("grasp: exempt object {} is not in the world ({} objects)",
@@ -250,18 +222,10 @@ void CollisionChecker::BuildGroups() {
   }
 }
 
-double CollisionChecker::PairDistance(ArmBody /*body*/, const Shape& body_shape, int object) const {
-  if (fcl_ != nullptr && !object_unbounded_[object]) return fcl_->Distance(body_shape, object);
-  return ShapeGap(body_shape, world_.objects[object].shape);
-}
-
-bool CollisionChecker::IsValid(const JointVector& q) const { return IsValid(q, kAllBodies); }
-
-bool CollisionChecker::IsValid(const JointVector& q, BodySet bodies) const {
+bool CollisionChecker::IsValid(const JointVector& q) const {
   if (!robot().WithinLimits(q, kJointLimitTolerance)) return false;
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   for (const Group& g : groups_) {
-    if (!Involves(g, bodies)) continue;
     const Shape shape = arm.Body(g.body);
     const BodyBound bound{arm.Bound(g.body), BoundingBox(shape)};
     if (g.self) {
@@ -273,7 +237,7 @@ bool CollisionChecker::IsValid(const JointVector& q, BodySet bodies) const {
         bound, [&] { return g.margin; },
         [&](int o) {
           if (Ignored(o) || BoundBeyond(bound, o, g.margin)) return true;
-          return PairDistance(g.body, shape, o) > g.margin;
+          return ShapeGap(shape, world_.objects[o].shape) > g.margin;
         });
     if (!free) return false;
   }
@@ -295,10 +259,8 @@ bool CollisionChecker::BoundBeyond(const BodyBound& bound, int o, double thresho
 }
 
 void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& cap,
-                                       const GroupObjects* hint, GroupMask groups,
-                                       CurvePoint* point) const {
+                                       GroupMask groups, CurvePoint* point) const {
   GroupValues* out = &point->clearance;
-  GroupObjects* deciding = &point->deciding;
   Levers* levers = &point->levers;
   const PosedArm arm = arm_.Pose(q, grasp_.held_radius);
   // Each body's shape, bounds and lever arms once (several groups share a body), for the bodies
@@ -320,7 +282,6 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
   for (size_t gi = 0; gi < groups_.size(); ++gi) {
     if (!(groups & (GroupMask{1} << gi))) {  // not asked for: +infinity
       (*out)[gi] = kInf;
-      (*deciding)[gi] = -1;
       continue;
     }
     const Group& g = groups_[gi];
@@ -330,7 +291,6 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
     // the object is a tighter lower bound than the bounding-volume gap, and far cheaper.
     const bool refine_bound = g.body == ArmBody::kGripper;
     double best = cap[gi];
-    int decider = -1;
     if (g.self) {
       if (SphereGap(bound.sphere, bounds[static_cast<int>(g.other)].sphere) - g.margin < best) {
         best = std::min(best, ShapeGap(shape, shapes[static_cast<int>(g.other)]) - g.margin);
@@ -342,23 +302,16 @@ void CollisionChecker::GroupClearances(const JointVector& q, const GroupValues& 
         if (refine_bound && ShapeGap(bound.sphere, world_.objects[o].shape) - g.margin >= best) {
           return;
         }
-        const double clearance = PairDistance(g.body, shape, o) - g.margin;
-        if (clearance < best) {
-          best = clearance;
-          decider = o;
-        }
+        best = std::min(best, ShapeGap(shape, world_.objects[o].shape) - g.margin);
       };
-      const int first = hint != nullptr ? (*hint)[gi] : -1;
-      if (first >= 0) consider(first);
       VisitNear(
           bound, [&] { return best + g.margin; },
           [&](int o) {
-            if (o != first) consider(o);
+            consider(o);
             return true;
           });
     }
     (*out)[gi] = best;
-    (*deciding)[gi] = decider;
   }
   // Every point of a body lies within its bounding sphere: the sphere's centre's distance from
   // an axis plus its radius bounds the points' distances from it.
@@ -447,9 +400,7 @@ ClearanceReport CollisionChecker::Clearance(const JointVector& q) const {
         [&](int o) {
           // A pair whose bounding volumes are farther apart than the best so far cannot decide.
           if (Ignored(o) || BoundBeyond(bound, o, report.clearance + g.margin)) return true;
-          ShapeDistanceResult r = ShapeDistance(shape, world_.objects[o].shape);
-          if (fcl_ != nullptr && !object_unbounded_[o]) r.distance = fcl_->Distance(shape, o);
-          consider(g, o, r);
+          consider(g, o, ShapeDistance(shape, world_.objects[o].shape));
           return true;
         });
   }
@@ -492,32 +443,10 @@ bool CollisionChecker::IsMotionValid(const JointVector& q_a, const JointVector& 
                       [&](double, double) { return speed; }, 0.0, 1.0, last_valid);
 }
 
-bool CollisionChecker::IsMotionValid(const JointVector& q_a, const JointVector& q_b,
-                                     BodySet bodies) const {
-  const JointVector delta = q_b - q_a;
-  const JointVector speed = delta.cwiseAbs();
-  return IsCurveValid([&](double s) -> JointVector { return q_a + s * delta; },
-                      [&](double, double) { return speed; }, 0.0, 1.0, GroupsOf(bodies), nullptr);
-}
-
-CollisionChecker::GroupMask CollisionChecker::GroupsOf(BodySet bodies) const {
-  GroupMask groups = 0;
-  for (size_t g = 0; g < groups_.size(); ++g) {
-    if (Involves(groups_[g], bodies)) groups |= GroupMask{1} << g;
-  }
-  return groups;
-}
-
 bool CollisionChecker::IsCurveValid(const CurvePosition& position,
                                     const CurveSpeedBound& speed_bound, double t0, double t1,
                                     double* last_valid) const {
-  const GroupMask all = (GroupMask{1} << groups_.size()) - 1;
-  return IsCurveValid(position, speed_bound, t0, t1, all, last_valid);
-}
-
-bool CollisionChecker::IsCurveValid(const CurvePosition& position,
-                                    const CurveSpeedBound& speed_bound, double t0, double t1,
-                                    GroupMask groups, double* last_valid) const {
+  const GroupMask groups = (GroupMask{1} << groups_.size()) - 1;
   // A piece between two evaluated points, by their indices in `points`: small to queue, each
   // point evaluated once and read by the two pieces it ends.
   struct Piece {
@@ -525,7 +454,7 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     int depth;
     // The groups not certified over the piece yet: a group certified over a piece is free over
     // its halves, so the midpoints below skip it (most pieces deep in a check have one group
-    // near an object and the others far; 15 % of the study's roadmap query time).
+    // near an object and the others far).
     GroupMask pending;
   };
   const int n = static_cast<int>(groups_.size());
@@ -540,32 +469,8 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   };
   if (last_valid != nullptr) *last_valid = t0;
 
-  // The points and the breadth-first queue live in per-thread buffers that keep their memory
-  // between checks (the checker itself is const and may be shared between threads); a check
-  // started from inside a curve callback on the same thread, while the buffers are in use, gets
-  // buffers of its own.
-  thread_local std::vector<CurvePoint> scratch_points;
-  thread_local std::vector<Piece> scratch_queue;
-  thread_local bool scratch_in_use = false;
-  std::vector<CurvePoint> own_points;
-  std::vector<Piece> own_queue;
-  const bool use_scratch = !scratch_in_use;
-  std::vector<CurvePoint>& points = use_scratch ? scratch_points : own_points;
-  std::vector<Piece>& queue = use_scratch ? scratch_queue : own_queue;
-  struct Release {
-    bool* in_use;
-    ~Release() {
-      if (in_use != nullptr) *in_use = false;
-    }
-  } release{use_scratch ? &scratch_in_use : nullptr};
-  if (use_scratch) {
-    scratch_in_use = true;
-    // A rare very deep check must not pin its memory for the thread's lifetime.
-    if (points.capacity() > kBreadthFirstKeep) std::vector<CurvePoint>().swap(points);
-    if (queue.capacity() > kBreadthFirstKeep) std::vector<Piece>().swap(queue);
-  }
-  points.clear();
-  queue.clear();
+  std::vector<CurvePoint> points;
+  std::vector<Piece> queue;
   points.reserve(kBreadthFirstReserve);
 
   // The caps only limit where clearances must be exact: any bound of the sweep will do.
@@ -576,9 +481,9 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
   points.resize(2);
   points[0].t = t0;
   points[1].t = t1;
-  GroupClearances(position(t0), lengths, nullptr, groups, &points[0]);
+  GroupClearances(position(t0), lengths, groups, &points[0]);
   if (any_in_collision(points[0].clearance)) return false;
-  GroupClearances(position(t1), lengths, &points[0].deciding, groups, &points[1]);
+  GroupClearances(position(t1), lengths, groups, &points[1]);
   if (any_in_collision(points[1].clearance)) return false;
   const Piece root{0, 1, 0, groups};
 
@@ -615,10 +520,9 @@ bool CollisionChecker::IsCurveValid(const CurvePosition& position,
     SweepLengths(travel(pa.t, tm), pa.levers, nullptr, &left_sweep);
     SweepLengths(travel(tm, pb.t), pb.levers, nullptr, &right_sweep);
     for (int g = 0; g < n; ++g) lengths[g] = std::max(left_sweep[g], right_sweep[g]);
-    const GroupObjects hint = pa.deciding;  // pa and pb dangle once points grows
     const int m = static_cast<int>(points.size());
     points.emplace_back().t = tm;
-    GroupClearances(position(tm), lengths, &hint, piece.pending, &points[m]);
+    GroupClearances(position(tm), lengths, piece.pending, &points[m]);
     if (any_in_collision(points[m].clearance)) return false;
     const Piece left{piece.a, m, piece.depth + 1, piece.pending};
     const Piece right{m, piece.b, piece.depth + 1, piece.pending};

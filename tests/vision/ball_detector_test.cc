@@ -1,4 +1,4 @@
-// The ball detector on the digital twin's images, against exact truth: each case of issue 5
+// The ball detector on the digital twin's images, against exact truth: each hard case
 // (lighting, tint, touching balls of one and of different colours, the gripper hiding part of a
 // ball, balls off the board), seeded random scenes, and bad input.
 #include "pickplace/vision/ball_detector.h"
@@ -161,7 +161,7 @@ TEST(BallDetectorTest, BallPartlyHiddenByTheGripper) {
   scene.balls = {OnBoard("orange", 100.0, 60.0), OnBoard("purple", 200.0, 130.0)};
   const sim::Ball& target = scene.balls[0];
   const Eigen::Vector3d tool = target.p_base + Eigen::Vector3d(8.0, 6.0, target.radius_mm + 14.0);
-  const motion::IkResult ik = motion::SolveIk(twin.robot(), tool, twin.RestJointAngles());
+  const motion::IkSummary ik = motion::SolveIk(twin.robot(), tool, twin.RestJointAngles());
   ASSERT_NE(ik.Best(), nullptr);
   twin.PoseArm(&scene, ik.Best()->q);
   const Shot shot = DetectIn(scene, 7);
