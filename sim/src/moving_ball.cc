@@ -221,7 +221,7 @@ bool TrackingArea::Hover(const Vector2d& p_board, motion::JointVector* q) const 
     return false;
   }
   const Vector3d tool = BallCentre(p_board) + Vector3d(0.0, 0.0, options_.hover_height_mm);
-  const motion::IkResult ik = motion::SolveIk(*model_, tool, ready_q_);
+  const motion::IkSummary ik = motion::SolveIk(*model_, tool, ready_q_);
   const motion::IkSolution* best = ik.Best();
   if (best == nullptr || checker_.Clearance(best->q).clearance < options_.area_clearance_mm) {
     return false;

@@ -245,7 +245,7 @@ motion::JointVector TrackReadyPose(const motion::RobotModel& model, const cell::
       Vector3d(options.ready_ball_base_mm.x(), options.ready_ball_base_mm.y(), 0.0);
   const Vector3d tool = cell.BallOnBoard(p_board.x(), p_board.y(), radius_mm) +
                         Vector3d(0.0, 0.0, options.intercept.hover_height_mm);
-  const motion::IkResult ik = motion::SolveIk(model, tool);
+  const motion::IkSummary ik = motion::SolveIk(model, tool);
   if (ik.Best() == nullptr) {
     throw Error(fmt::format("the tracking ready pose above ({:.0f}, {:.0f}) mm is out of reach: {}",
                             options.ready_ball_base_mm.x(), options.ready_ball_base_mm.y(),
@@ -443,7 +443,7 @@ TrackSummary Tracker::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
       }
     } else if (o.strategy == TrackStrategy::kSeedCubic && have && tracked.RestTimeS() <= start_s) {
       const Vector3d target = row.detected_base + Vector3d(0, 0, o.intercept.hover_height_mm);
-      const motion::IkResult ik = motion::SolveIk(model_, target, from.q);
+      const motion::IkSummary ik = motion::SolveIk(model_, target, from.q);
       double duration = 0.0;
       if (ik.Best() != nullptr &&
           FastestHermiteDuration(from.q, JointVector::Zero(), ik.Best()->q, JointVector::Zero(),

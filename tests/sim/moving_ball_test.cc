@@ -32,7 +32,7 @@ const cell::WorkCell& Cell() {
 // The arm hovering 30 mm above a ball at base (90, 0) (board (100, 90)).
 motion::JointVector ReadyQ() {
   const Vector3d tool = Cell().BallOnBoard(100.0, 90.0, 10.0) + Vector3d(0, 0, 30.0);
-  const motion::IkResult ik = motion::SolveIk(Model(), tool);
+  const motion::IkSummary ik = motion::SolveIk(Model(), tool);
   EXPECT_NE(ik.Best(), nullptr);
   return ik.Best()->q;
 }
