@@ -139,9 +139,9 @@ bool BallMotionOptions::IsValid(std::string* why) const {
       !(area_clearance_mm >= 0.0 && std::isfinite(area_clearance_mm))) {
     if (why) {
       *why = fmt::format(
-          "BallMotionOptions: hover_height_mm and board_margin_mm must be >= 0, got "
-          "{} and {}",
-          hover_height_mm, board_margin_mm);
+          "BallMotionOptions: hover_height_mm, board_margin_mm and area_clearance_mm must be "
+          ">= 0, got {}, {} and {}",
+          hover_height_mm, board_margin_mm, area_clearance_mm);
     }
     return false;
   }

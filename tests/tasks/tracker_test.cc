@@ -13,6 +13,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <map>
+#include <utility>
 
 #include "pickplace/core/error.h"
 #include "pickplace/sim/in_process_transport.h"
@@ -111,6 +113,20 @@ TrackRun TrackOnTwin(sim::BallMotionKind motion, double speed_mm_s, uint64_t see
   return run;
 }
 
+// The intercept's run of `motion` at 50 mm/s for kRunS with the default options and no faults,
+// made once per motion and seed (the runs are deterministic: the simulated clock, seeded
+// camera noise) and shared by the tests that need it.
+const TrackRun& CleanRun(sim::BallMotionKind motion, uint64_t seed) {
+  static std::map<std::pair<sim::BallMotionKind, uint64_t>, TrackRun> runs;
+  auto it = runs.find({motion, seed});
+  if (it == runs.end()) {
+    TrackOptions options;
+    options.duration_s = kRunS;
+    it = runs.emplace(std::make_pair(motion, seed), TrackOnTwin(motion, 50.0, seed, options)).first;
+  }
+  return it->second;
+}
+
 // Safe all along: no setpoint outside the limits, no collision, the ball never touched; the
 // arm at rest and held at the end.
 void ExpectSafe(const TrackRun& run) {
@@ -130,7 +146,7 @@ TEST_P(TrackerMotionTest, ReachesAndFollowsTheBall) {
   SCOPED_TRACE(fmt::format("{} seed {}", sim::ToString(GetParam()), seed));
   TrackOptions options;
   options.duration_s = kRunS;
-  const TrackRun run = TrackOnTwin(GetParam(), 50.0, seed, options);
+  const TrackRun& run = CleanRun(GetParam(), seed);
   const TrackSummary& s = run.summary;
   ASSERT_TRUE(s.ok()) << s.BriefReport();
   ASSERT_TRUE(s.first_detection_s.has_value()) << s.BriefReport();
@@ -186,7 +202,7 @@ TEST(TrackerTest, MissedAndFalseDetectionsDoNotJerkTheArm) {
     if (frame == 37) return FrameFault::kFalse;
     return FrameFault::kNone;
   };
-  const TrackRun clean = TrackOnTwin(sim::BallMotionKind::kLine, 50.0, seed, options);
+  const TrackRun& clean = CleanRun(sim::BallMotionKind::kLine, seed);
   const TrackRun faulty = TrackOnTwin(sim::BallMotionKind::kLine, 50.0, seed, options, faults);
   const TrackSummary& s = faulty.summary;
   ASSERT_TRUE(s.ok()) << s.BriefReport();
@@ -223,7 +239,7 @@ TEST(TrackerTest, TheSeedsCubicTrailsTheIntercept) {
   SCOPED_TRACE(seed);
   TrackOptions options;
   options.duration_s = kRunS;
-  const TrackRun intercept = TrackOnTwin(sim::BallMotionKind::kLine, 50.0, seed, options);
+  const TrackRun& intercept = CleanRun(sim::BallMotionKind::kLine, seed);
   options.strategy = TrackStrategy::kSeedCubic;
   const TrackRun cubic = TrackOnTwin(sim::BallMotionKind::kLine, 50.0, seed, options);
   ASSERT_TRUE(cubic.summary.ok()) << cubic.summary.BriefReport();

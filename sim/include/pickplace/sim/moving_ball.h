@@ -18,8 +18,8 @@
 // The area: ball centres on the board's squares (board_margin_mm inside their edge), where the
 // tool point hover_height_mm above the ball has an inverse kinematics solution within the joint
 // limits that the collision checker finds clear of the cell by area_clearance_mm. The start also
-// lies where the arm
-// gets from its ready pose quickly: every joint within start_max_joint_travel_rad of it.
+// lies where the arm gets from its ready pose quickly: every joint within
+// start_max_joint_travel_rad of it.
 #pragma once
 
 #include <Eigen/Core>
