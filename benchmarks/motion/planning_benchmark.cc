@@ -24,7 +24,8 @@
 //   planning_benchmark --benchmark_filter=none --cpu_budget        # budgets in thread CPU time
 //
 // Google Benchmark times one query per iteration, cycling through the workload; the study that
-// follows times every query once and prints medians and the 99th percentile.
+// follows times every query once and prints the median, the 99th and 99.9th percentiles and the
+// successes within the budget.
 #include <benchmark/benchmark.h>
 #include <ompl/base/PlannerData.h>
 #include <ompl/base/PlannerTerminationCondition.h>
