@@ -106,9 +106,18 @@ SceneResult RunScene(const sim::Twin& twin, const motion::RobotModel& model, int
       return (p - arm.balls()[i].p_base).norm() < 20.0;
     });
     (reported ? r.skipped_with_reason : r.left_behind)++;
-    if (!reported && std::getenv("PICKPLACE_BENCH_VERBOSE")) {
-      fmt::print(stderr, "  left: ball {} ({}) from ({:.0f}, {:.0f}, {:.0f}) now at ({:.0f}, {:.0f}, {:.0f})\n", i, before.color, before.p_base.x(), before.p_base.y(), before.p_base.z(), arm.balls()[i].p_base.x(), arm.balls()[i].p_base.y(), arm.balls()[i].p_base.z());
-      for (const auto& e : arm.record().balls) if (e.ball == static_cast<int>(i)) fmt::print(stderr, "    {} at {:.1f} s: {}\n", sim::ToString(e.kind), e.t_s, e.where);
+    if (reported) continue;
+    // A ball left without a reason is a failure: say where it went and what happened to it.
+    const Eigen::Vector3d& now = arm.balls()[i].p_base;
+    fmt::print(
+        stderr,
+        "  left: ball {} ({}) from ({:.0f}, {:.0f}, {:.0f}) now at ({:.0f}, {:.0f}, {:.0f})\n", i,
+        before.color, before.p_base.x(), before.p_base.y(), before.p_base.z(), now.x(), now.y(),
+        now.z());
+    for (const auto& e : arm.record().balls) {
+      if (e.ball == static_cast<int>(i)) {
+        fmt::print(stderr, "    {} at {:.1f} s: {}\n", sim::ToString(e.kind), e.t_s, e.where);
+      }
     }
   }
   r.ok = r.collisions == 0 && r.limit_violations == 0 && r.left_behind == 0 &&
