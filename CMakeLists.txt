@@ -34,6 +34,10 @@ foreach(dir core camera cell motion driver calib datasets vision sim tasks repor
   endif()
 endforeach()
 
+# Support the tests and the benchmarks share; nothing above links it.
+if(PICKPLACE_BUILD_TESTS OR PICKPLACE_BUILD_BENCHMARKS)
+  add_subdirectory(testing)
+endif()
 if(PICKPLACE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -40,7 +40,7 @@ endfunction()
 function(pickplace_add_test)
   cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
-  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} pickplace::test_support GTest::gtest
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} pickplace::testing GTest::gtest
                         GTest::gmock GTest::gtest_main pickplace::warnings pickplace::sanitize)
   target_compile_definitions(${ARG_NAME} PRIVATE
     PICKPLACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -63,10 +63,12 @@ function(pickplace_add_test)
 endfunction()
 
 # pickplace_add_benchmark(NAME <name> SOURCES ... DEPS ...)
+# Shared workloads and twin data come from pickplace::testing, as in the tests.
 function(pickplace_add_benchmark)
   cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
-  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} pickplace::warnings pickplace::sanitize)
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} pickplace::testing pickplace::warnings
+                        pickplace::sanitize)
   target_compile_definitions(${ARG_NAME} PRIVATE
     PICKPLACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()

@@ -12,7 +12,5 @@ pickplace_add_benchmark(NAME calibration_table SOURCES calibration_table.cc
 pickplace_add_benchmark(NAME registration_table SOURCES registration_table.cc
                         DEPS pickplace::sim pickplace::vision CLI11::CLI11
                         nlohmann_json::nlohmann_json)
-target_include_directories(registration_table PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)
 pickplace_add_benchmark(NAME registration_benchmark SOURCES registration_benchmark.cc
                         DEPS pickplace::sim pickplace::calib benchmark::benchmark)
-target_include_directories(registration_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests/calib)

@@ -3,7 +3,7 @@
 //   registration_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include "registration_twin_data.h"
+#include "pickplace/testing/registration_twin_data.h"
 
 namespace {
 

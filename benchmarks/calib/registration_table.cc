@@ -15,8 +15,8 @@
 
 #include "pickplace/core/error.h"
 #include "pickplace/core/stopwatch.h"
-#include "registration_twin_data.h"
-#include "registration_twin_detection.h"
+#include "pickplace/testing/registration_twin_data.h"
+#include "pickplace/testing/registration_twin_detection.h"
 
 namespace {
 

@@ -8,8 +8,6 @@ else()
 endif()
 pickplace_add_benchmark(NAME kinematics_benchmark SOURCES ${kinematics_sources}
   DEPS pickplace::motion benchmark::benchmark Ceres::ceres)
-# Random configurations come from the motion tests' helpers.
-target_include_directories(kinematics_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests/motion)
 if(orocos_kdl_FOUND)
   target_include_directories(kinematics_benchmark SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
   target_link_libraries(kinematics_benchmark PRIVATE ${orocos_kdl_LIBRARIES})
@@ -17,4 +15,3 @@ endif()
 # Planning in the lab cell against OMPL's defaults, RRT*, NLopt; see benchmarks/README.md.
 pickplace_add_benchmark(NAME planning_benchmark SOURCES planning_benchmark.cc
   DEPS pickplace::motion pickplace::ompl benchmark::benchmark fcl)
-target_include_directories(planning_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests/motion)

@@ -7,9 +7,9 @@
 #include <random>
 #include <vector>
 
-#include "motion_test_models.h"  // tests/motion: random configurations
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/robot_model.h"
+#include "pickplace/testing/motion_models.h"
 
 namespace pickplace::motion::bench {
 

@@ -48,7 +48,6 @@
 #include <vector>
 
 #include "benchmark_format.h"
-#include "fcl_oracle.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/statistics.h"
 #include "pickplace/core/stopwatch.h"
@@ -59,6 +58,7 @@
 #include "pickplace/motion/roadmap.h"
 #include "pickplace/motion/smooth_planner.h"
 #include "pickplace/motion/trajectory_generation.h"
+#include "pickplace/testing/fcl_oracle.h"
 #include "planning_workload.h"
 
 namespace pickplace::motion::bench {

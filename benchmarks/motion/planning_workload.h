@@ -7,9 +7,9 @@
 #include <random>
 #include <vector>
 
-#include "motion_test_worlds.h"  // tests/motion
 #include "pickplace/motion/collision_checker.h"
 #include "pickplace/motion/ompl_planner.h"
+#include "pickplace/testing/motion_worlds.h"
 
 namespace pickplace::motion::bench {
 

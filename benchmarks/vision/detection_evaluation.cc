@@ -21,7 +21,6 @@
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 
-#include "detection_scoring.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
@@ -30,6 +29,7 @@
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
+#include "pickplace/testing/detection_scoring.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/color_learning.h"
 

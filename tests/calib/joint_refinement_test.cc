@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "pickplace/core/error.h"
+#include "pickplace/testing/registration_twin_data.h"
 #include "pickplace/testing/test_support.h"
-#include "registration_twin_data.h"
 
 namespace pickplace::calib {
 namespace {

@@ -12,9 +12,9 @@
 #include "pickplace/camera/radial_correction.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
+#include "pickplace/testing/registration_twin_data.h"
+#include "pickplace/testing/registration_twin_detection.h"
 #include "pickplace/testing/test_support.h"
-#include "registration_twin_data.h"
-#include "registration_twin_detection.h"
 
 namespace pickplace::calib {
 namespace {

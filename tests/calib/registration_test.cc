@@ -6,8 +6,8 @@
 
 #include "pickplace/camera/camera_io.h"
 #include "pickplace/core/error.h"
+#include "pickplace/testing/registration_twin_data.h"
 #include "pickplace/testing/test_support.h"
-#include "registration_twin_data.h"
 
 namespace pickplace::calib {
 namespace {

@@ -10,7 +10,7 @@ pickplace_add_test(NAME jacobian_test SOURCES jacobian_test.cc DEPS pickplace::m
 pickplace_add_test(NAME shapes_test SOURCES shapes_test.cc DEPS pickplace::motion)
 pickplace_add_test(NAME arm_collision_model_test SOURCES arm_collision_model_test.cc
                    DEPS pickplace::motion)
-# FCL as the oracle of the library's own distances (fcl_oracle.h).
+# FCL as the oracle of the library's own distances (pickplace/testing/fcl_oracle.h).
 pickplace_add_test(NAME collision_checker_test SOURCES collision_checker_test.cc
                    DEPS pickplace::motion fcl)
 pickplace_add_test(NAME trajectory_test SOURCES trajectory_test.cc DEPS pickplace::motion)

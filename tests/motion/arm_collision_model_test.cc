@@ -13,7 +13,7 @@
 #include <random>
 #include <vector>
 
-#include "motion_test_models.h"
+#include "pickplace/testing/motion_models.h"
 #include "pickplace/testing/test_support.h"
 
 namespace pickplace::motion {

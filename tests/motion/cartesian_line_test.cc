@@ -6,10 +6,10 @@
 
 #include <random>
 
-#include "motion_test_models.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/inverse_kinematics.h"
+#include "pickplace/testing/motion_models.h"
 #include "pickplace/testing/test_support.h"
 
 namespace pickplace::motion {

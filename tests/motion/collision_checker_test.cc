@@ -14,12 +14,12 @@
 #include <variant>
 #include <vector>
 
-#include "fcl_oracle.h"
-#include "motion_test_models.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
 #include "pickplace/core/yaml.h"
 #include "pickplace/motion/forward_kinematics.h"
+#include "pickplace/testing/fcl_oracle.h"
+#include "pickplace/testing/motion_models.h"
 #include "pickplace/testing/test_support.h"
 
 namespace pickplace::motion {

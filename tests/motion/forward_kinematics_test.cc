@@ -5,7 +5,7 @@
 
 #include <random>
 
-#include "motion_test_models.h"
+#include "pickplace/testing/motion_models.h"
 #include "pickplace/testing/test_support.h"
 
 namespace pickplace::motion {

@@ -5,9 +5,9 @@
 
 #include <random>
 
-#include "motion_test_models.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/forward_kinematics.h"
+#include "pickplace/testing/motion_models.h"
 #include "pickplace/testing/test_support.h"
 
 namespace pickplace::motion {

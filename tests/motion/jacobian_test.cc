@@ -5,8 +5,8 @@
 #include <Eigen/SVD>
 #include <random>
 
-#include "motion_test_models.h"
 #include "pickplace/motion/forward_kinematics.h"
+#include "pickplace/testing/motion_models.h"
 #include "pickplace/testing/test_support.h"
 
 namespace pickplace::motion {

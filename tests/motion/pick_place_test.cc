@@ -8,11 +8,11 @@
 #include <memory>
 #include <random>
 
-#include "motion_test_worlds.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/smooth_planner.h"
+#include "pickplace/testing/motion_worlds.h"
 #include "pickplace/testing/test_support.h"
 #include "planning_support.h"
 

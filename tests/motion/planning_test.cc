@@ -7,7 +7,6 @@
 #include <memory>
 #include <random>
 
-#include "motion_test_worlds.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/motion_plan.h"
@@ -16,6 +15,7 @@
 #include "pickplace/motion/planner.h"
 #include "pickplace/motion/roadmap.h"
 #include "pickplace/motion/smooth_planner.h"
+#include "pickplace/testing/motion_worlds.h"
 #include "pickplace/testing/test_support.h"
 #include "planning_support.h"
 

@@ -17,10 +17,10 @@
 #include <random>
 #include <utility>
 
-#include "motion_test_worlds.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/forward_kinematics.h"
 #include "pickplace/motion/ompl_planner.h"
+#include "pickplace/testing/motion_worlds.h"
 #include "pickplace/testing/test_support.h"
 #include "planning_support.h"
 

@@ -10,11 +10,11 @@
 #include <numbers>
 #include <string>
 
-#include "motion_test_models.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/embedded_files.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/units.h"
+#include "pickplace/testing/motion_models.h"
 
 namespace pickplace::motion {
 namespace {

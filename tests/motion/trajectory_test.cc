@@ -10,9 +10,9 @@
 #include <random>
 #include <vector>
 
-#include "motion_test_models.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/trajectory_generation.h"
+#include "pickplace/testing/motion_models.h"
 #include "pickplace/testing/test_support.h"
 
 namespace pickplace::motion {

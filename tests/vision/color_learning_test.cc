@@ -9,12 +9,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "detection_scoring.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/core/error.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
+#include "pickplace/testing/detection_scoring.h"
 #include "pickplace/testing/test_support.h"
 #include "pickplace/vision/ball_detector.h"
 

@@ -9,7 +9,7 @@
 #include "pickplace/core/yaml.h"
 #include "pickplace/motion/robot_model.h"
 
-namespace pickplace::motion::testing {
+namespace pickplace::testing {
 
 // A yaw-pitch-pitch arm that exercises every constant of the closed form the RBE3001 leaves at
 // zero: a tilted and rotated base row, a shoulder offset a1, a lateral tool offset
@@ -37,27 +37,28 @@ collision:
   gripper_box: {center_mm: [-15, 3, 0], size_mm: [30, 20, 25]}
 )";
 
-inline RobotModel SkewedArm() {
-  return RobotModel::FromYaml(YamlNode::LoadString(kSkewedArmYaml, "skewed.yaml"));
+inline motion::RobotModel SkewedArm() {
+  return motion::RobotModel::FromYaml(YamlNode::LoadString(kSkewedArmYaml, "skewed.yaml"));
 }
 
 // Uniform within the joint limits.
-inline JointVector RandomWithinLimits(const RobotModel& model, std::mt19937_64& rng) {
-  JointVector q;
-  for (int i = 0; i < kNumJoints; ++i) {
+inline motion::JointVector RandomWithinLimits(const motion::RobotModel& model,
+                                              std::mt19937_64& rng) {
+  motion::JointVector q;
+  for (int i = 0; i < motion::kNumJoints; ++i) {
     q[i] = std::uniform_real_distribution<double>(model.joint(i).min, model.joint(i).max)(rng);
   }
   return q;
 }
 
 // Uniform over (-pi, pi] per joint, limits ignored.
-inline JointVector RandomAngles(std::mt19937_64& rng) {
+inline motion::JointVector RandomAngles(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> angle(-std::numbers::pi, std::numbers::pi);
-  return JointVector(angle(rng), angle(rng), angle(rng));
+  return motion::JointVector(angle(rng), angle(rng), angle(rng));
 }
 
-inline JointVector Deg(double q1, double q2, double q3) {
-  return JointVector(DegToRad(q1), DegToRad(q2), DegToRad(q3));
+inline motion::JointVector Deg(double q1, double q2, double q3) {
+  return motion::JointVector(DegToRad(q1), DegToRad(q2), DegToRad(q3));
 }
 
-}  // namespace pickplace::motion::testing
+}  // namespace pickplace::testing

@@ -14,9 +14,9 @@
 #include <stdexcept>
 #include <variant>
 
-#include "pickplace/motion/shape_distance.h"
+#include "pickplace/cell/shapes.h"
 
-namespace pickplace::motion::testing {
+namespace pickplace::testing {
 
 struct FclShape {
   std::shared_ptr<fcl::CollisionGeometryd> geometry;
@@ -25,14 +25,14 @@ struct FclShape {
 
 // The shape as an FCL geometry and its pose (FCL's capsule and cylinder are centred on their
 // frame and run along its z). Throws std::invalid_argument for a half-space.
-inline FclShape ToFcl(const Shape& shape) {
+inline FclShape ToFcl(const cell::Shape& shape) {
   struct Visitor {
-    FclShape operator()(const Sphere& s) const {
+    FclShape operator()(const cell::Sphere& s) const {
       FclShape f{std::make_shared<fcl::Sphered>(s.radius)};
       f.pose.translation() = s.center;
       return f;
     }
-    FclShape operator()(const Capsule& c) const {
+    FclShape operator()(const cell::Capsule& c) const {
       FclShape f{std::make_shared<fcl::Capsuled>(c.radius, (c.b - c.a).norm())};
       const Eigen::Vector3d axis = c.b - c.a;
       if (axis.squaredNorm() > 0.0) {
@@ -42,13 +42,13 @@ inline FclShape ToFcl(const Shape& shape) {
       f.pose.translation() = 0.5 * (c.a + c.b);
       return f;
     }
-    FclShape operator()(const Box& b) const {
+    FclShape operator()(const cell::Box& b) const {
       return {std::make_shared<fcl::Boxd>(2.0 * b.half_size), b.frame_T_box};
     }
-    FclShape operator()(const Cylinder& c) const {
+    FclShape operator()(const cell::Cylinder& c) const {
       return {std::make_shared<fcl::Cylinderd>(c.radius, 2.0 * c.half_length), c.frame_T_cylinder};
     }
-    FclShape operator()(const HalfSpace&) const {
+    FclShape operator()(const cell::HalfSpace&) const {
       throw std::invalid_argument("FCL's distance query has no half-spaces");
     }
   };
@@ -65,8 +65,8 @@ inline double FclDistance(const FclShape& a, const FclShape& b) {
   return d < 0.0 ? 0.0 : d;
 }
 
-inline double FclDistance(const Shape& a, const Shape& b) {
+inline double FclDistance(const cell::Shape& a, const cell::Shape& b) {
   return FclDistance(ToFcl(a), ToFcl(b));
 }
 
-}  // namespace pickplace::motion::testing
+}  // namespace pickplace::testing

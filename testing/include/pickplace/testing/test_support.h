@@ -1,7 +1,7 @@
-// Helpers shared by the tests: where the real datasets are, and the seed for randomised tests.
+// Helpers shared by the tests and benchmarks: where the real datasets are, and the seed for
+// randomised tests. The library does not link GoogleTest (benchmarks use it too):
+// PICKPLACE_REQUIRE_REAL_DATA expands to GTEST_SKIP, so only a test may use it.
 #pragma once
-
-#include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>

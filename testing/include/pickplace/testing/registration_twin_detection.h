@@ -6,10 +6,10 @@
 #include <vector>
 
 #include "pickplace/cell/work_cell.h"
+#include "pickplace/testing/registration_twin_data.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/board_region.h"
 #include "pickplace/vision/color_classes.h"
-#include "registration_twin_data.h"
 
 namespace pickplace::testing {
 

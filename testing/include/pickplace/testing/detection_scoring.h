@@ -13,7 +13,7 @@
 #include "pickplace/datasets/dataset.h"
 #include "pickplace/vision/ball_detector.h"
 
-namespace pickplace::vision::testing {
+namespace pickplace::testing {
 
 // A detection matches a truth ball when its centre is within this fraction of its radius of the
 // ball's silhouette centre.
@@ -86,7 +86,7 @@ struct SceneScore {
   }
 };
 
-inline double FillRatio(const DetectedBall& b) {
+inline double FillRatio(const vision::DetectedBall& b) {
   return b.area_px / (std::numbers::pi * b.radius_px * b.radius_px);
 }
 
@@ -98,8 +98,8 @@ inline double Percentile(std::vector<double> v, double q) {
 }
 
 inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
-                                  const BallDetectionResult& result, const ColorClasses& classes,
-                                  const std::string& label) {
+                                  const vision::BallDetectionResult& result,
+                                  const vision::ColorClasses& classes, const std::string& label) {
   SceneScore score;
   score.detections = static_cast<int>(result.balls.size());
   std::vector<char> used(result.balls.size(), 0);
@@ -111,7 +111,7 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
     int best = -1;
     double best_d = std::numeric_limits<double>::infinity();
     for (size_t d = 0; d < result.balls.size(); ++d) {
-      const DetectedBall& det = result.balls[d];
+      const vision::DetectedBall& det = result.balls[d];
       const double dist = (det.center_px - ball.silhouette_px).norm();
       if (!used[d] && dist < kMatchRadiusFraction * det.radius_px && dist < best_d) {
         best_d = dist;
@@ -129,19 +129,19 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
     used[best] = 1;
     if (!required) continue;
     ++score.found;
-    const DetectedBall& det = result.balls[best];
+    const vision::DetectedBall& det = result.balls[best];
     if (classes.Name(det.color) != ball.color) {
       ++score.wrong_color;
       score.problems.push_back(fmt::format("{}: {} ball at ({:.1f}, {:.1f}) called {}", label,
                                            ball.color, ball.silhouette_px.x(),
                                            ball.silhouette_px.y(), classes.Name(det.color)));
     }
-    if (det.region != BallRegion::kUnknown &&
-        (det.region == BallRegion::kOnBoard) != ball.on_board) {
+    if (det.region != vision::BallRegion::kUnknown &&
+        (det.region == vision::BallRegion::kOnBoard) != ball.on_board) {
       ++score.wrong_region;
-      score.problems.push_back(fmt::format("{}: {} ball at ({:.1f}, {:.1f}) called {}", label,
-                                           ball.color, ball.silhouette_px.x(),
-                                           ball.silhouette_px.y(), BallRegionName(det.region)));
+      score.problems.push_back(fmt::format(
+          "{}: {} ball at ({:.1f}, {:.1f}) called {}", label, ball.color, ball.silhouette_px.x(),
+          ball.silhouette_px.y(), vision::BallRegionName(det.region)));
     }
     if (best_d > kLargeErrorPx) {
       score.large_errors.push_back(
@@ -179,16 +179,16 @@ inline SceneScore ScoreDetections(const datasets::ImageTruth& truth,
   for (size_t d = 0; d < result.balls.size(); ++d) {
     if (used[d]) continue;
     ++score.false_detections;
-    const DetectedBall& det = result.balls[d];
+    const vision::DetectedBall& det = result.balls[d];
     score.problems.push_back(fmt::format(
         "{}: false {} ball at ({:.1f}, {:.1f}) r {:.1f} px ({:.1f} mm, {}), LCh ({:.1f}, {:.1f}, "
         "{:.1f}), "
         "distance {:.2f}, outline {:.2f}, edges {:.2f}",
         label, classes.Name(det.color), det.center_px.x(), det.center_px.y(), det.radius_px,
-        det.radius_mm, BallRegionName(det.region), det.lch.lightness, det.lch.chroma,
+        det.radius_mm, vision::BallRegionName(det.region), det.lch.lightness, det.lch.chroma,
         det.lch.hue_deg, det.color_distance, det.outline_fraction, det.edge_fraction));
   }
   return score;
 }
 
-}  // namespace pickplace::vision::testing
+}  // namespace pickplace::testing

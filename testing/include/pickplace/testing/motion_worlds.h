@@ -9,19 +9,20 @@
 #include <string>
 #include <vector>
 
-#include "motion_test_models.h"
+#include "pickplace/cell/shapes.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/collision_checker.h"
 #include "pickplace/motion/collision_world.h"
+#include "pickplace/testing/motion_models.h"
 
-namespace pickplace::motion::testing {
+namespace pickplace::testing {
 
 inline const cell::WorkCell& LabCell() {
   static const cell::WorkCell cell = cell::LoadWorkCell("");
   return cell;
 }
 
-inline CollisionWorld LabWorld() { return MakeCollisionWorld(LabCell()); }
+inline motion::CollisionWorld LabWorld() { return motion::MakeCollisionWorld(LabCell()); }
 
 // Where random obstacles go: the part of the cell the arm sweeps, above the table [mm].
 struct ObstacleRegion {
@@ -32,7 +33,7 @@ struct ObstacleRegion {
 };
 
 // Appends `count` random spheres and boxes (alternating) inside `region`.
-inline void AddRandomObstacles(CollisionWorld* world, int count, std::mt19937_64& rng,
+inline void AddRandomObstacles(motion::CollisionWorld* world, int count, std::mt19937_64& rng,
                                const ObstacleRegion& region = ObstacleRegion()) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> normal;
@@ -44,29 +45,29 @@ inline void AddRandomObstacles(CollisionWorld* world, int count, std::mt19937_64
       return region.min_size + (region.max_size - region.min_size) * u(rng);
     };
     if (i % 2 == 0) {
-      world->Add("extra sphere " + std::to_string(i), ObjectKind::kObstacle, Sphere{c, size()});
+      world->Add("extra sphere " + std::to_string(i), motion::ObjectKind::kObstacle,
+                 cell::Sphere{c, size()});
     } else {
       Eigen::Quaterniond q(normal(rng), normal(rng), normal(rng), normal(rng));
       q.normalize();
       Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
       pose.linear() = q.toRotationMatrix();
       pose.translation() = c;
-      world->Add("extra box " + std::to_string(i), ObjectKind::kObstacle,
-                 Box{pose, Eigen::Vector3d(size(), size(), size())});
+      world->Add("extra box " + std::to_string(i), motion::ObjectKind::kObstacle,
+                 cell::Box{pose, Eigen::Vector3d(size(), size(), size())});
     }
   }
 }
 
 // A uniformly random configuration within the limits that the checker accepts, or nullopt after
 // `attempts` rejections (an obstacle may cover the shoulder, which no configuration avoids).
-inline std::optional<JointVector> RandomValidConfiguration(const CollisionChecker& checker,
-                                                           std::mt19937_64& rng,
-                                                           int attempts = 10000) {
+inline std::optional<motion::JointVector> RandomValidConfiguration(
+    const motion::CollisionChecker& checker, std::mt19937_64& rng, int attempts = 10000) {
   for (int i = 0; i < attempts; ++i) {
-    const JointVector q = RandomWithinLimits(checker.robot(), rng);
+    const motion::JointVector q = RandomWithinLimits(checker.robot(), rng);
     if (checker.IsValid(q)) return q;
   }
   return std::nullopt;
 }
 
-}  // namespace pickplace::motion::testing
+}  // namespace pickplace::testing
