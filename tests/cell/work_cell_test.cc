@@ -34,13 +34,19 @@ TEST(WorkCellTest, BuiltinLabCellMatchesTheLabCodeAndMatlab) {
   EXPECT_LT((cell.base_T_camera.linear() * Eigen::Vector3d::UnitZ()).z(), -0.85);
   EXPECT_EQ(cell.camera.width(), 800);
   EXPECT_EQ(cell.camera.model_name(), "scaramuzza");
-  EXPECT_EQ(cell.bins.size(), 6u);
-  for (const Bin& bin : cell.bins) {
+  // The bins as the file lists them, read from its YAML alone: each one loaded, in order.
+  const YamlNode file_bins = YamlNode::LoadString(BuiltinCellText(), "lab_cell.yaml")["bins"];
+  ASSERT_EQ(cell.bins.size(), file_bins.SequenceSize());
+  ASSERT_FALSE(cell.bins.empty());
+  for (size_t i = 0; i < cell.bins.size(); ++i) {
+    const Bin& bin = cell.bins[i];
+    EXPECT_EQ(bin.color, file_bins.At(i)["color"].AsString());
+    EXPECT_EQ(bin.center_mm, file_bins.At(i)["center_mm"].AsVector<2>()) << bin.color;
     EXPECT_FALSE(cell.IsOverBoard({bin.center_mm.x(), bin.center_mm.y(), 0.0})) << bin.color;
+    EXPECT_EQ(cell.FindBin(bin.color), &bin) << bin.color << ": one bin per colour";
   }
   EXPECT_DOUBLE_EQ(cell.BallRadius("red"), 10.0);
   EXPECT_DOUBLE_EQ(cell.BallRadius("unknown colour"), cell.default_ball_radius_mm);
-  ASSERT_NE(cell.FindBin("green"), nullptr);
   EXPECT_EQ(cell.FindBin("black"), nullptr);
   // A ball on corner (8, 5) rests on the board, 10 mm up.
   const Eigen::Vector3d p = cell.BallOnBoard(200, 125, 10);

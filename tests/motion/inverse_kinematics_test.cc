@@ -1,5 +1,6 @@
 #include "pickplace/motion/inverse_kinematics.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -116,11 +117,20 @@ TEST_P(IkRoundTripTest, FkOfIkReachesRandomTargets) {
 INSTANTIATE_TEST_SUITE_P(Models, IkRoundTripTest, ::testing::Values("rbe3001", "skewed"),
                          [](const auto& info) { return std::string(info.param); });
 
-// For the RBE3001 (no offsets) reachability has an independent answer: within 200 mm of the
-// shoulder at (0, 0, 95).
+// The RBE3001's shoulder (the origin of T2, on the base axis: the arm has no offsets) and its
+// reach (upper arm plus forearm), from the robot file's DH rows.
+Eigen::Vector3d Shoulder(const RobotModel& model) {
+  return ForwardKinematics(model, JointVector::Zero().eval())[2].translation();
+}
+double Reach(const RobotModel& model) { return model.dh(2).a + model.dh(3).a; }
+
+// For the RBE3001 (no offsets) reachability has an independent answer: within the reach of the
+// shoulder.
 TEST(InverseKinematicsTest, ReachMatchesTheShoulderSphere) {
   const RobotModel model = RobotModel::Load();
-  const Eigen::Vector3d shoulder(0, 0, 95);
+  const Eigen::Vector3d shoulder = Shoulder(model);
+  const double reach = Reach(model);
+  ASSERT_EQ(shoulder.head<2>(), Eigen::Vector2d::Zero()) << "the shoulder is on the base axis";
   const uint64_t seed = pickplace::testing::TestSeed();
   SCOPED_TRACE(seed);
   std::mt19937_64 rng(seed);
@@ -129,9 +139,9 @@ TEST(InverseKinematicsTest, ReachMatchesTheShoulderSphere) {
     const Eigen::Vector3d p =
         shoulder + Eigen::Vector3d(coordinate(rng), coordinate(rng), coordinate(rng));
     const double distance = (p - shoulder).norm();
-    if (std::abs(distance - 200.0) < 1e-6) continue;
+    if (std::abs(distance - reach) < 1e-6) continue;
     const IkSummary ik = SolveIk(model, p);
-    EXPECT_EQ(ik.termination == IkTermination::kOutOfReach, distance > 200.0) << p.transpose();
+    EXPECT_EQ(ik.termination == IkTermination::kOutOfReach, distance > reach) << p.transpose();
   }
 }
 
@@ -263,7 +273,7 @@ TEST(InverseKinematicsTest, BaseAxisKeepsTheCurrentBaseAngle) {
 
 TEST(InverseKinematicsTest, ShoulderKeepsTheCurrentShoulderAngle) {
   const RobotModel model = RobotModel::Load();
-  const Eigen::Vector3d shoulder(0, 0, 95);
+  const Eigen::Vector3d shoulder = Shoulder(model);
   const IkSummary ik = SolveIk(model, shoulder, Deg(10, 20, 0));
   EXPECT_TRUE(ik.base_angle_free);
   EXPECT_TRUE(ik.shoulder_angle_free);
@@ -277,19 +287,26 @@ TEST(InverseKinematicsTest, ShoulderKeepsTheCurrentShoulderAngle) {
 
 TEST(InverseKinematicsTest, UnreachableTargetsSayWhy) {
   const RobotModel model = RobotModel::Load();
+  const Eigen::Vector3d shoulder = Shoulder(model);
+  const double reach = Reach(model);
+  const std::string range = fmt::format("reaches 0.000 to {:.3f} mm", reach);
   for (const Eigen::Vector3d& p :
-       {Eigen::Vector3d(0, 0, 400), Eigen::Vector3d(300, 0, 95), Eigen::Vector3d(150, -150, 0)}) {
+       {Eigen::Vector3d(shoulder + Eigen::Vector3d(0, 0, 1.5 * reach)),
+        Eigen::Vector3d(shoulder + Eigen::Vector3d(1.5 * reach, 0, 0)),
+        Eigen::Vector3d(shoulder + Eigen::Vector3d(0.75 * reach, -0.75 * reach, -shoulder.z()))}) {
     const IkSummary ik = SolveIk(model, p);
     EXPECT_EQ(ik.termination, IkTermination::kOutOfReach) << p.transpose();
     EXPECT_EQ(ik.num_solutions, 0);
     EXPECT_EQ(ik.Best(), nullptr);
     EXPECT_THAT(ik.message, HasSubstr("out of reach"));
-    EXPECT_THAT(ik.message, HasSubstr("reaches 0.000 to 200.000 mm"));
+    EXPECT_THAT(ik.message, HasSubstr(range));
     EXPECT_THAT(ik.BriefReport(), HasSubstr("out_of_reach: 0 of 0 solutions"));
   }
   // Just outside the stretched arm, beyond the rounding tolerance.
-  EXPECT_EQ(SolveIk(model, {200 + 1e-6, 0, 95}).termination, IkTermination::kOutOfReach);
-  EXPECT_EQ(SolveIk(model, {200 + 1e-12, 0, 95}).termination, IkTermination::kSuccess);
+  EXPECT_EQ(SolveIk(model, shoulder + Eigen::Vector3d(reach + 1e-6, 0, 0)).termination,
+            IkTermination::kOutOfReach);
+  EXPECT_EQ(SolveIk(model, shoulder + Eigen::Vector3d(reach + 1e-12, 0, 0)).termination,
+            IkTermination::kSuccess);
 
   const RobotModel skewed = testing::SkewedArm();
   // Too close to the shoulder for unequal links, and inside the lateral offset around the axis.

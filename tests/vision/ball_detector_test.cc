@@ -81,12 +81,16 @@ sim::Ball OnBoard(const std::string& color, double x_mm, double y_mm) {
   return {color, r, cell.BallOnBoard(x_mm, y_mm, r), false};
 }
 
-// One ball of each colour spread over the board, away from the arm at rest.
-sim::Scene SixColours() {
+// One ball of each colour class in the colour file, spread over the board away from the arm at
+// rest: six to a row 40 mm apart, rows 45 mm apart toward the arm.
+sim::Scene EveryColour() {
+  constexpr int kPerRow = 6;
   sim::Scene scene = LabTwin().EmptyScene();
-  const std::vector<std::string> colours{"red", "orange", "yellow", "green", "blue", "purple"};
-  for (size_t i = 0; i < colours.size(); ++i) {
-    scene.balls.push_back(OnBoard(colours[i], 20.0 + 40.0 * i, 120.0 - 15.0 * (i % 2)));
+  const std::vector<ColorClass>& classes = Classes().classes();
+  for (size_t i = 0; i < classes.size(); ++i) {
+    const double col = static_cast<double>(i % kPerRow), row = static_cast<double>(i / kPerRow);
+    scene.balls.push_back(
+        OnBoard(classes[i].name, 20.0 + 40.0 * col, 120.0 - 15.0 * (i % 2) - 45.0 * row));
   }
   return scene;
 }
@@ -94,14 +98,14 @@ sim::Scene SixColours() {
 class LightingTest : public ::testing::TestWithParam<std::tuple<double, double>> {};
 
 // Light from 50% to 150%, warm and cool tints: every colour found and named.
-TEST_P(LightingTest, SixColoursFoundAndNamed) {
+TEST_P(LightingTest, EveryColourFoundAndNamed) {
   const auto [level, tint] = GetParam();
-  sim::Scene scene = SixColours();
+  sim::Scene scene = EveryColour();
   scene.lighting.level = level;
   scene.lighting.tint_rgb =
       scene.lighting.tint_rgb.cwiseProduct(Eigen::Vector3d(1.0 + tint, 1.0, 1.0 - tint));
   const Shot shot = DetectIn(scene, 11);
-  EXPECT_EQ(shot.score.required, 6);
+  EXPECT_EQ(shot.score.required, static_cast<int>(scene.balls.size()));
   ExpectPerfect(shot.score);
   EXPECT_LE(Percentile(shot.score.errors_px, 0.5), kMedianErrorPx);
   // The white balance found the paper.
@@ -115,8 +119,8 @@ INSTANTIATE_TEST_SUITE_P(LightAndTint, LightingTest,
                                            std::make_tuple(1.5, -0.15)));
 
 TEST(WhiteBalanceTest, GainsUndoTheTint) {
-  sim::Scene warm = SixColours();
-  sim::Scene cool = SixColours();
+  sim::Scene warm = EveryColour();
+  sim::Scene cool = EveryColour();
   const double tint = 0.15;
   warm.lighting.tint_rgb = Eigen::Vector3d(1.0 + tint, 1.0, 1.0 - tint);
   cool.lighting.tint_rgb = Eigen::Vector3d(1.0 - tint, 1.0, 1.0 + tint);
@@ -244,7 +248,7 @@ TEST(BallDetectorTest, BallsOffTheBoardAreReportedSeparately) {
 // The board region from the checkerboard detected in the same image gives the same on/off calls
 // and a similar expected radius as the work cell's exact geometry.
 TEST(BoardRegionTest, FromCornersAgreesWithTheWorkCell) {
-  sim::Scene scene = SixColours();
+  sim::Scene scene = EveryColour();
   const sim::SyntheticImage shot = LabTwin().Render(scene, sim::RenderOptions{}, 9);
   const calib::CornerDetection corners =
       calib::CheckerboardDetector(LabTwin().cell().board).Detect(shot.image);
@@ -268,8 +272,9 @@ TEST(BoardRegionTest, FromCornersAgreesWithTheWorkCell) {
 // The expected radius from the work cell matches the truth's silhouettes: the radius measured
 // through it is the ball's, and its inverse (RadiusMm) round-trips.
 TEST(BoardRegionTest, ExpectedRadiusMatchesDetectedBalls) {
-  const Shot shot = DetectIn(SixColours(), 10);
-  ASSERT_EQ(shot.result.balls.size(), 6u);
+  const sim::Scene scene = EveryColour();
+  const Shot shot = DetectIn(scene, 10);
+  ASSERT_EQ(shot.result.balls.size(), scene.balls.size());
   for (const DetectedBall& b : shot.result.balls) {
     const std::optional<double> expected = CellRegion().ExpectedRadiusPx(b.center_px, 10.0);
     ASSERT_TRUE(expected);
@@ -386,7 +391,8 @@ TEST(RealImagesTest, CalibrationImagesHaveNoBalls) {
 // image's size) every ball is still found. A ball whose colour no class has is reported as
 // unknown, never forced into the nearest class.
 TEST(BallDetectorTest, NoRegionStillFindsBallsAndUnknownColoursAreUnknown) {
-  const Shot shot = DetectIn(SixColours(), 12, nullptr);
+  const sim::Scene scene = EveryColour();
+  const Shot shot = DetectIn(scene, 12, nullptr);
   ExpectPerfect(shot.score);
   EXPECT_EQ(shot.result.summary.white_source, WhiteSource::kBrightNeutral);
   for (const DetectedBall& b : shot.result.balls) {
@@ -394,20 +400,21 @@ TEST(BallDetectorTest, NoRegionStillFindsBallsAndUnknownColoursAreUnknown) {
     EXPECT_EQ(b.radius_mm, 0.0);
   }
 
+  // Without the first class its ball is the one unknown.
   std::vector<ColorClass> c = Classes().classes();
-  const int red = Classes().Find("red");
-  c.erase(c.begin() + red);
+  const std::string removed = c.front().name;
+  c.erase(c.begin());
   const ColorClasses classes(std::move(c), Classes().thresholds(), "test");
   BallDetector detector(classes);
   const BallDetectionResult result = detector.Detect(shot.image.image, &CellRegion());
-  ASSERT_EQ(result.balls.size(), 6u);
+  ASSERT_EQ(result.balls.size(), scene.balls.size());
   int unknown = 0;
   for (const DetectedBall& b : result.balls) {
     if (b.color != kUnknownColor) continue;
     ++unknown;
-    const datasets::BallTruth& red_ball = shot.image.truth.balls[0];
-    ASSERT_EQ(red_ball.color, "red");
-    EXPECT_LT((b.center_px - red_ball.silhouette_px).norm(), 1.0);
+    const datasets::BallTruth& removed_ball = shot.image.truth.balls[0];
+    ASSERT_EQ(removed_ball.color, removed);
+    EXPECT_LT((b.center_px - removed_ball.silhouette_px).norm(), 1.0);
     EXPECT_GT(b.color_distance, classes.thresholds().max_distance);
   }
   EXPECT_EQ(unknown, 1);
