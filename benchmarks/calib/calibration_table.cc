@@ -16,6 +16,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <random>
 
 #include "calibration_benchmark_support.h"
@@ -29,6 +30,7 @@
 #include "pickplace/sim/ground_truth.h"
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
+#include "pickplace/testing/test_support.h"
 
 namespace pickplace::calib {
 namespace {
@@ -46,12 +48,6 @@ double Rms(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += x * x;
   return v.empty() ? 0.0 : std::sqrt(s / v.size());
-}
-
-std::filesystem::path RealDataDir() {
-  if (const char* env = std::getenv("PICKPLACE_REAL_DATA"); env != nullptr && *env != '\0')
-    return env;
-  return std::filesystem::path(PICKPLACE_SOURCE_DIR) / ".." / "shared" / "datasets";
 }
 
 // The lab lens in each model (as in tests/calib/calibration_test.cc).
@@ -249,7 +245,12 @@ void TwinCalibration(const Args& a) {
 // ---- 3. the real lab set ---------------------------------------------------------------------
 
 void RealSet(const Args& a) {
-  const std::filesystem::path dir = RealDataDir() / "rbe3001-2021-a";
+  const std::optional<std::filesystem::path> data = pickplace::testing::RealDataDir();
+  if (!data) {
+    fmt::print("\n## Real lab set: skipped (no real datasets; set PICKPLACE_REAL_DATA)\n");
+    return;
+  }
+  const std::filesystem::path dir = *data / "rbe3001-2021-a";
   std::ifstream in(dir / "matlab_session.json");
   if (!in) {
     fmt::print("\n## Real lab set: skipped ({} absent)\n", dir.string());

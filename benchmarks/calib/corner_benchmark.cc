@@ -7,12 +7,14 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/scene_sampling.h"
 #include "pickplace/sim/twin.h"
+#include "pickplace/testing/test_support.h"
 
 namespace pickplace::calib {
 namespace {
@@ -20,19 +22,14 @@ namespace {
 // The real image benchmarked: an ordinary one of the set (48 corners).
 constexpr const char* kRealImage = "rbe3001-2021-a/images/Image100.png";
 
-std::filesystem::path RealDataDir() {
-  if (const char* env = std::getenv("PICKPLACE_REAL_DATA"); env != nullptr && *env != '\0')
-    return env;
-  return std::filesystem::path(PICKPLACE_SOURCE_DIR) / ".." / "shared" / "datasets";
-}
-
 const sim::Twin& LabTwin() {
   static const sim::Twin twin(cell::LoadWorkCell(""), motion::RobotModel::Load());
   return twin;
 }
 
 void BM_DetectRealImage(benchmark::State& state) {
-  const cv::Mat image = cv::imread((RealDataDir() / kRealImage).string());
+  const std::optional<std::filesystem::path> data = pickplace::testing::RealDataDir();
+  const cv::Mat image = data ? cv::imread((*data / kRealImage).string()) : cv::Mat();
   if (image.empty()) {
     state.SkipWithError("real datasets absent (set PICKPLACE_REAL_DATA)");
     return;
