@@ -63,15 +63,15 @@ const char* ToString(LinkResult result) {
   return "?";
 }
 
-const char* ToString(ExecutionStatus status) {
+const char* ToString(ExecutionTermination status) {
   switch (status) {
-    case ExecutionStatus::kSucceeded:
+    case ExecutionTermination::kSucceeded:
       return "succeeded";
-    case ExecutionStatus::kRefused:
+    case ExecutionTermination::kRefused:
       return "refused";
-    case ExecutionStatus::kFaulted:
+    case ExecutionTermination::kFaulted:
       return "faulted";
-    case ExecutionStatus::kStopped:
+    case ExecutionTermination::kStopped:
       return "stopped";
   }
   return "?";
@@ -211,21 +211,21 @@ bool MoveOptions::IsValid(std::string* why) const {
 }
 
 std::string ExecutionSummary::BriefReport() const {
-  if (status == ExecutionStatus::kRefused && samples == 0) {
+  if (termination == ExecutionTermination::kRefused && samples == 0) {
     return fmt::format("refused ({}): {}", ToString(refusal), message);
   }
   std::string head;
-  switch (status) {
-    case ExecutionStatus::kSucceeded:
+  switch (termination) {
+    case ExecutionTermination::kSucceeded:
       head = "succeeded";
       break;
-    case ExecutionStatus::kRefused:
+    case ExecutionTermination::kRefused:
       head = fmt::format("refused mid-run ({}): {};", ToString(refusal), message);
       break;
-    case ExecutionStatus::kFaulted:
+    case ExecutionTermination::kFaulted:
       head = fmt::format("faulted ({}): {};", ToString(fault.kind), message);
       break;
-    case ExecutionStatus::kStopped:
+    case ExecutionTermination::kStopped:
       head = "stopped on request;";
       break;
   }
@@ -234,7 +234,7 @@ std::string ExecutionSummary::BriefReport() const {
       "{:.3f} deg, {} cycles, {} replies missed",
       head, elapsed_s, nominal_duration_s, Deg(rms_error[0]), Deg(rms_error[1]), Deg(rms_error[2]),
       Deg(max_error[0]), Deg(max_error[1]), Deg(max_error[2]), cycles, replies_missed);
-  if (status != ExecutionStatus::kSucceeded) {
+  if (termination != ExecutionTermination::kSucceeded) {
     text += held ? fmt::format("; holding at {}", DegTriple(hold_position))
                  : std::string("; the hold was not acknowledged");
   }
@@ -368,7 +368,7 @@ LinkOutcome ArmDriver::ReadVelocities(ArmState* state) {
 
 ExecutionSummary ArmDriver::Refuse(Refusal refusal, std::string message, double nominal_s) const {
   ExecutionSummary s;
-  s.status = ExecutionStatus::kRefused;
+  s.termination = ExecutionTermination::kRefused;
   s.refusal = refusal;
   s.message = std::move(message);
   s.nominal_duration_s = nominal_s;
@@ -380,7 +380,7 @@ namespace {
 
 ExecutionSummary LinkFault(const LinkOutcome& outcome, const JointVector& position) {
   ExecutionSummary s;
-  s.status = ExecutionStatus::kFaulted;
+  s.termination = ExecutionTermination::kFaulted;
   switch (outcome.result) {
     case LinkResult::kRejected:
       s.fault.kind = FaultKind::kRejected;
@@ -647,9 +647,9 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
   ExecutionSummary s;
   s.nominal_duration_s = nominal;
   internal::ExecutionMonitor monitor(model_, mo);
-  const auto finish = [&](ExecutionStatus status) { s.status = status; };
+  const auto finish = [&](ExecutionTermination status) { s.termination = status; };
   const auto fault = [&](const Fault& f) {
-    s.status = ExecutionStatus::kFaulted;
+    s.termination = ExecutionTermination::kFaulted;
     s.fault = f;
     s.message = f.message;
   };
@@ -686,7 +686,7 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
     s.max_cycle_late_s = std::max(s.max_cycle_late_s, now - scheduled);
     ++s.cycles;
     if (stop_requested_.load()) {
-      finish(ExecutionStatus::kStopped);
+      finish(ExecutionTermination::kStopped);
       s.message = "stopped on request";
       break;
     }
@@ -721,7 +721,7 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
         const bool inside = target_q[j] >= spec.min - motion::kJointLimitTolerance &&
                             target_q[j] <= spec.max + motion::kJointLimitTolerance;
         if (!inside || jump > allowed) {
-          s.status = ExecutionStatus::kRefused;
+          s.termination = ExecutionTermination::kRefused;
           s.refusal = inside ? Refusal::kOverVelocity : Refusal::kOutsideLimits;
           s.message =
               inside ? fmt::format(
@@ -806,7 +806,7 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
       const double end_s =
           reference.kind == ReferenceKind::kFirmwareMove ? move_t0 + nominal : nominal;
       if (commanded && ref_t >= end_s && monitor.Settled(t_m, goal, state.position)) {
-        finish(ExecutionStatus::kSucceeded);
+        finish(ExecutionTermination::kSucceeded);
         break;
       }
     }
@@ -838,8 +838,9 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
   s.max_error = monitor.max();
   s.final_position = last_state_.position;
   // A refusal of the very first setpoint sent nothing: there is nothing to stop.
-  const bool nothing_sent = s.status == ExecutionStatus::kRefused && s.setpoints_sent == 0;
-  if (s.status != ExecutionStatus::kSucceeded && !nothing_sent) Hold(&s);
+  const bool nothing_sent =
+      s.termination == ExecutionTermination::kRefused && s.setpoints_sent == 0;
+  if (s.termination != ExecutionTermination::kSucceeded && !nothing_sent) Hold(&s);
   return s;
 }
 

@@ -83,7 +83,7 @@ bool StreamSession::Start(ExecutionLog* log) {
   replacements_ = refusals_ = 0;
   ArmState state;
   if (const LinkOutcome read = driver_->ReadState(&state); !read.ok()) {
-    summary_.status = ExecutionStatus::kFaulted;
+    summary_.termination = ExecutionTermination::kFaulted;
     summary_.fault.kind = read.result == LinkResult::kRejected    ? FaultKind::kRejected
                           : read.result == LinkResult::kMalformed ? FaultKind::kMalformedReply
                           : read.result == LinkResult::kIoError   ? FaultKind::kLinkError
@@ -93,7 +93,7 @@ bool StreamSession::Start(ExecutionLog* log) {
     return false;
   }
   if (!driver_->model().WithinLimits(state.setpoint, motion::kJointLimitTolerance)) {
-    summary_.status = ExecutionStatus::kRefused;
+    summary_.termination = ExecutionTermination::kRefused;
     summary_.refusal = Refusal::kOutsideLimits;
     summary_.message =
         fmt::format("the arm's setpoint {} is outside the joint limits", DegTriple(state.setpoint));
@@ -156,7 +156,7 @@ void StreamSession::Promote() {
 }
 
 void StreamSession::Fail(const Fault& fault) {
-  summary_.status = ExecutionStatus::kFaulted;
+  summary_.termination = ExecutionTermination::kFaulted;
   summary_.fault = fault;
   summary_.message = fault.message;
   state_ = SessionState::kFaulted;
@@ -187,7 +187,7 @@ bool StreamSession::Step() {
   summary_.max_cycle_late_s = std::max(summary_.max_cycle_late_s, now - scheduled);
   ++summary_.cycles;
   if (d.stop_requested_.load()) {
-    summary_.status = ExecutionStatus::kStopped;
+    summary_.termination = ExecutionTermination::kStopped;
     summary_.message = "stopped on request";
     state_ = SessionState::kStopped;
     d.Hold(&summary_);
@@ -207,7 +207,7 @@ bool StreamSession::Step() {
     const bool inside = target_q[j] >= spec.min - motion::kJointLimitTolerance &&
                         target_q[j] <= spec.max + motion::kJointLimitTolerance;
     if (!inside || jump > allowed) {
-      summary_.status = ExecutionStatus::kRefused;
+      summary_.termination = ExecutionTermination::kRefused;
       summary_.refusal = inside ? Refusal::kOverVelocity : Refusal::kOutsideLimits;
       summary_.message =
           inside ? fmt::format(

@@ -570,7 +570,7 @@ TrackSummary Tracker::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
   summary.stream = tracked.Stop();
   summary.replacements = tracked.replacements();
   summary.refusals = tracked.refusals();
-  if (summary.stream.status != driver::ExecutionStatus::kSucceeded) {
+  if (summary.stream.termination != driver::ExecutionTermination::kSucceeded) {
     summary.termination = TrackTermination::kDriverFault;
     summary.message = summary.stream.message;
   }

@@ -33,7 +33,7 @@ namespace pickplace {
 namespace {
 
 namespace fs = std::filesystem;
-using driver::ExecutionStatus;
+using driver::ExecutionTermination;
 using driver::FaultKind;
 using motion::JointVector;
 
@@ -217,7 +217,7 @@ TEST(ArmUdpTest, WithFivePercentLostTheDriverCompletesOrFaultsCleanly) {
     for (int j = 0; j < 3; ++j) EXPECT_LT(RadToDeg(s.rms_error[j]), kRmsGoalDeg) << "joint " << j;
     EXPECT_GT(s.replies_missed, 0);
   } else {
-    EXPECT_EQ(s.status, ExecutionStatus::kFaulted) << s.BriefReport();
+    EXPECT_EQ(s.termination, ExecutionTermination::kFaulted) << s.BriefReport();
     EXPECT_NE(s.fault.kind, FaultKind::kNone);
     EXPECT_FALSE(s.message.empty());
   }
@@ -233,7 +233,7 @@ TEST(ArmUdpTest, AStalledJointIsCaughtWithin100Ms) {
   driver::ArmDriver arm(udp, Robot());
   const driver::ExecutionSummary s = arm.Execute(Sweep(), Checker());
   const nlohmann::json record = armsim.Stop();
-  ASSERT_EQ(s.status, ExecutionStatus::kFaulted) << s.BriefReport();
+  ASSERT_EQ(s.termination, ExecutionTermination::kFaulted) << s.BriefReport();
   EXPECT_TRUE(s.fault.kind == FaultKind::kStall || s.fault.kind == FaultKind::kPathTolerance)
       << s.message;
   EXPECT_EQ(s.fault.joint, 1) << s.message;
@@ -256,7 +256,7 @@ TEST(ArmUdpTest, ACollisionWithAnUnknownObstacleStopsTheArmWithin100Ms) {
   driver::ArmDriver arm(udp, Robot());
   const driver::ExecutionSummary s = arm.Execute(sweep, Checker());
   const nlohmann::json record = armsim.Stop();
-  ASSERT_EQ(s.status, ExecutionStatus::kFaulted) << s.BriefReport();
+  ASSERT_EQ(s.termination, ExecutionTermination::kFaulted) << s.BriefReport();
   ASSERT_GE(record["collisions"].get<int>(), 1);
   const nlohmann::json& hit = record["contacts"][0];
   EXPECT_EQ(hit["object"], "injected obstacle 0");

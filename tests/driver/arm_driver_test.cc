@@ -145,7 +145,7 @@ TEST_F(ArmDriverTest, RefusalsSendNoSetpoint) {
     SCOPED_TRACE(c.what);
     link_.sent.clear();
     const ExecutionSummary s = driver.Execute(c.trajectory, checker_);
-    EXPECT_EQ(s.status, ExecutionStatus::kRefused);
+    EXPECT_EQ(s.termination, ExecutionTermination::kRefused);
     EXPECT_EQ(s.refusal, c.expected) << s.message;
     EXPECT_FALSE(s.message.empty());
     EXPECT_TRUE(SentSetpoints(link_).empty());
@@ -210,7 +210,7 @@ TEST_F(ArmDriverTest, SilenceTripsTheWatchdogAndTheStopIsAttempted) {
   arm_.clock = &silent.clock();
   ArmDriver d(silent, model_);
   const ExecutionSummary s = d.Execute(Planned({Deg(0, 0, 0), Deg(-60, 40, -30)}), checker_);
-  EXPECT_EQ(s.status, ExecutionStatus::kFaulted);
+  EXPECT_EQ(s.termination, ExecutionTermination::kFaulted);
   EXPECT_EQ(s.fault.kind, FaultKind::kWatchdog) << s.message;
   EXPECT_GT(s.fault.value, d.options().monitor.watchdog_s);
   EXPECT_LT(s.fault.value, d.options().monitor.watchdog_s + 2.0 / d.options().control_rate_hz +
@@ -243,7 +243,7 @@ TEST_F(ArmDriverTest, AStopRequestHoldsWhereTheArmIs) {
   ArmDriver driver(link, model_);
   driver_ptr = &driver;
   const ExecutionSummary s = driver.Execute(Planned({Deg(0, 0, 0), Deg(-60, 40, -30)}), checker_);
-  EXPECT_EQ(s.status, ExecutionStatus::kStopped);
+  EXPECT_EQ(s.termination, ExecutionTermination::kStopped);
   EXPECT_TRUE(s.held);
   const std::vector<SetpointCommand> sent = SentSetpoints(link);
   ASSERT_FALSE(sent.empty());

@@ -17,7 +17,7 @@
 namespace pickplace::sim {
 namespace {
 
-using driver::ExecutionStatus;
+using driver::ExecutionTermination;
 using driver::FaultKind;
 using testing::Deg;
 using testing::InProcessRig;
@@ -109,7 +109,7 @@ TEST(ArmExecutionTest, AStalledJointIsCaughtWithin100Ms) {
   arm.stall_after_s = 1.0;
   InProcessRig rig(arm);
   const driver::ExecutionSummary s = rig.driver.Execute(Sweep(), testing::CellChecker());
-  ASSERT_EQ(s.status, ExecutionStatus::kFaulted) << s.BriefReport();
+  ASSERT_EQ(s.termination, ExecutionTermination::kFaulted) << s.BriefReport();
   EXPECT_TRUE(s.fault.kind == FaultKind::kStall || s.fault.kind == FaultKind::kPathTolerance)
       << s.message;
   EXPECT_EQ(s.fault.joint, 1) << s.message;
@@ -138,7 +138,7 @@ TEST(ArmExecutionTest, AnUnknownObstacleStopsTheArmWithin100Ms) {
     arm.obstacles.push_back({p, 15.0});
     InProcessRig rig(arm);
     const driver::ExecutionSummary s = rig.driver.Execute(trajectory, testing::CellChecker());
-    ASSERT_EQ(s.status, ExecutionStatus::kFaulted) << s.BriefReport();
+    ASSERT_EQ(s.termination, ExecutionTermination::kFaulted) << s.BriefReport();
     EXPECT_TRUE(s.fault.kind == FaultKind::kStall || s.fault.kind == FaultKind::kPathTolerance)
         << s.message;
     EXPECT_TRUE(s.held);
@@ -178,7 +178,7 @@ TEST(ArmExecutionTest, LostPacketsCompleteOrFaultCleanly) {
       for (int j = 0; j < 3; ++j) EXPECT_LT(ToDeg(s.rms_error[j]), kRmsGoalDeg);
       EXPECT_GT(s.replies_missed, 0);
     } else {
-      EXPECT_EQ(s.status, ExecutionStatus::kFaulted);
+      EXPECT_EQ(s.termination, ExecutionTermination::kFaulted);
       EXPECT_NE(s.fault.kind, FaultKind::kNone);
       EXPECT_FALSE(s.message.empty());
     }
@@ -194,7 +194,7 @@ TEST(ArmExecutionTest, SilenceIsAWatchdogFaultWithNothingSent) {
   link.drop_probability = 1.0;
   InProcessRig rig({}, {}, {}, link);
   const driver::ExecutionSummary s = rig.driver.Execute(Sweep(), testing::CellChecker());
-  EXPECT_EQ(s.status, ExecutionStatus::kFaulted);
+  EXPECT_EQ(s.termination, ExecutionTermination::kFaulted);
   EXPECT_EQ(s.fault.kind, FaultKind::kWatchdog) << s.message;
   EXPECT_TRUE(rig.arm.record().setpoints.empty());
   EXPECT_NEAR(rig.arm.time_s(), rig.driver.options().monitor.watchdog_s, 0.02);

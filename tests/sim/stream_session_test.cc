@@ -85,7 +85,7 @@ TEST(StreamSessionTest, FollowsReplacementsThatJoinTheReference) {
   EXPECT_NEAR(stream.RestTimeS(), from.t_s + T, 1e-9);
   ASSERT_TRUE(stream.RunUntil(stream.RestTimeS() + 0.5));
   const ExecutionSummary summary = stream.Stop();
-  EXPECT_EQ(summary.status, ExecutionStatus::kSucceeded) << summary.message;
+  EXPECT_EQ(summary.termination, ExecutionTermination::kSucceeded) << summary.message;
   EXPECT_EQ(stream.replacements(), 2);
   EXPECT_EQ(stream.refusals(), 0);
   // The arm is at b, held, and was never sent a setpoint outside the limits.
@@ -147,7 +147,7 @@ TEST(StreamSessionTest, RefusesReplacementsThatWouldJumpLeaveTheLimitsOrCollide)
   EXPECT_EQ(stream.replacements(), 0);
   // The arm held still throughout.
   const ExecutionSummary summary = stream.Stop();
-  EXPECT_EQ(summary.status, ExecutionStatus::kSucceeded) << summary.message;
+  EXPECT_EQ(summary.termination, ExecutionTermination::kSucceeded) << summary.message;
   EXPECT_LT((rig.arm.position() - rig.start).cwiseAbs().maxCoeff(), 0.01);
   EXPECT_EQ(rig.arm.record().LimitViolations(), 0);
 }
@@ -171,7 +171,7 @@ TEST(StreamSessionTest, BrakesToRestWithinTheLimits) {
   EXPECT_GT((rest.q - a).cwiseAbs().maxCoeff(), 0.01);
   ASSERT_TRUE(stream.RunUntil(stream.RestTimeS() + 0.3));
   const ExecutionSummary summary = stream.Stop();
-  EXPECT_EQ(summary.status, ExecutionStatus::kSucceeded) << summary.message;
+  EXPECT_EQ(summary.termination, ExecutionTermination::kSucceeded) << summary.message;
   EXPECT_LT((rig.arm.position() - rest.q).cwiseAbs().maxCoeff(), 0.01);
   EXPECT_EQ(rig.arm.record().LimitViolations(), 0);
 }

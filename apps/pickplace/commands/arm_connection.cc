@@ -93,19 +93,20 @@ ArmLink ConnectArm(const std::string& spec, const motion::RobotModel& model,
 
 nlohmann::json ExecutionJson(const driver::ExecutionSummary& s, const motion::RobotModel& model) {
   nlohmann::json j = {
-      {"status", driver::ToString(s.status)},        {"message", s.message},
+      {"status", driver::ToString(s.termination)},   {"message", s.message},
       {"nominal_duration_s", s.nominal_duration_s},  {"duration_s", s.elapsed_s},
       {"rms_error_deg", Deg(s.rms_error)},           {"max_error_deg", Deg(s.max_error)},
       {"final_position_deg", Deg(s.final_position)}, {"cycles", s.cycles},
       {"setpoints_sent", s.setpoints_sent},          {"replies_missed", s.replies_missed}};
-  if (s.status == driver::ExecutionStatus::kRefused) j["refusal"] = driver::ToString(s.refusal);
-  if (s.status == driver::ExecutionStatus::kFaulted) {
+  if (s.termination == driver::ExecutionTermination::kRefused)
+    j["refusal"] = driver::ToString(s.refusal);
+  if (s.termination == driver::ExecutionTermination::kFaulted) {
     j["fault"] = {{"kind", driver::ToString(s.fault.kind)},
                   {"joint", s.fault.joint >= 0 ? nlohmann::json(model.joint(s.fault.joint).name)
                                                : nlohmann::json()},
                   {"time_s", s.fault.time_s}};
   }
-  if (s.status != driver::ExecutionStatus::kSucceeded && s.setpoints_sent > 0) {
+  if (s.termination != driver::ExecutionTermination::kSucceeded && s.setpoints_sent > 0) {
     j["held"] = s.held;
     j["hold_position_deg"] = Deg(s.hold_position);
   }
@@ -113,12 +114,12 @@ nlohmann::json ExecutionJson(const driver::ExecutionSummary& s, const motion::Ro
 }
 
 void PrintExecution(const driver::ExecutionSummary& s, const motion::RobotModel& model) {
-  if (s.status == driver::ExecutionStatus::kRefused && s.samples == 0) {
+  if (s.termination == driver::ExecutionTermination::kRefused && s.samples == 0) {
     fmt::print("refused      {}: {}\n", driver::ToString(s.refusal), s.message);
     return;
   }
   fmt::print("execution    {} in {:.3f} s ({:.3f} s nominal), {} cycles, {} replies missed\n",
-             driver::ToString(s.status), s.elapsed_s, s.nominal_duration_s, s.cycles,
+             driver::ToString(s.termination), s.elapsed_s, s.nominal_duration_s, s.cycles,
              s.replies_missed);
   for (int j = 0; j < kNumJoints; ++j) {
     fmt::print("  {}  tracking error RMS {:6.3f} deg, max {:6.3f} deg\n", model.joint(j).name,
@@ -139,7 +140,7 @@ void PrintExecution(const driver::ExecutionSummary& s, const motion::RobotModel&
 void CheckExecution(const driver::ExecutionSummary& s, const std::string& command,
                     const CommandContext& ctx) {
   if (s.ok()) return;
-  if (s.status == driver::ExecutionStatus::kRefused && s.samples == 0) {
+  if (s.termination == driver::ExecutionTermination::kRefused && s.samples == 0) {
     switch (s.refusal) {
       case driver::Refusal::kInvalidInput:
       case driver::Refusal::kOutsideLimits:
@@ -153,7 +154,7 @@ void CheckExecution(const driver::ExecutionSummary& s, const std::string& comman
     }
   }
   // A link that never answered is an I/O failure.
-  if (s.status == driver::ExecutionStatus::kFaulted && s.samples == 0 &&
+  if (s.termination == driver::ExecutionTermination::kFaulted && s.samples == 0 &&
       (s.fault.kind == driver::FaultKind::kWatchdog ||
        s.fault.kind == driver::FaultKind::kLinkError)) {
     throw Error(fmt::format("{}: {}", command, s.message));

@@ -136,13 +136,13 @@ struct LinkOutcome {
   bool ok() const { return result == LinkResult::kOk; }
 };
 
-enum class ExecutionStatus {
+enum class ExecutionTermination {
   kSucceeded,  // followed within the tolerances, settled at the goal
   kRefused,    // a safety check failed before anything was sent (refusal says which)
   kFaulted,    // monitoring stopped it (fault says why); the arm holds its position
   kStopped,    // RequestStop() stopped it; the arm holds its position
 };
-const char* ToString(ExecutionStatus status);
+const char* ToString(ExecutionTermination termination);
 
 enum class Refusal {
   kNone,
@@ -191,7 +191,7 @@ struct ExecutionLog {
 };
 
 struct ExecutionSummary {
-  ExecutionStatus status = ExecutionStatus::kSucceeded;
+  ExecutionTermination termination = ExecutionTermination::kSucceeded;
   std::string message;  // the refusal's or the fault's, empty on success
   Refusal refusal = Refusal::kNone;
   Fault fault;
@@ -209,7 +209,7 @@ struct ExecutionSummary {
   int samples = 0;                                   // position replies monitored
   double max_cycle_late_s = 0.0;  // largest delay of a cycle past its scheduled start [s]
 
-  bool ok() const { return status == ExecutionStatus::kSucceeded; }
+  bool ok() const { return termination == ExecutionTermination::kSucceeded; }
   // "succeeded in 2.113 s (2.000 s nominal), RMS error 0.12 0.20 0.08 deg, max 0.31 ..."
   std::string BriefReport() const;
 };
