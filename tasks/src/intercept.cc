@@ -23,6 +23,9 @@ constexpr double kScanStepS = 0.01;
 constexpr double kArrivalSpeedFraction = 0.8;
 // Rounding slack on the limits when checking a candidate (relative).
 constexpr double kLimitSlack = 1e-9;
+// Below this turn angle over the prediction the arc is a straight line (its series would lose
+// precision dividing by the turn rate) [rad].
+constexpr double kStraightTurnRad = 1e-9;
 
 // Whether one joint's cubic stays within the limits.
 bool JointWithin(double q0, double v0, double q1, double v1, double vmax, double amax, double T) {
@@ -84,6 +87,25 @@ const char* ToString(InterceptTermination termination) {
       return "no timing";
   }
   return "?";
+}
+
+Eigen::Vector3d BallState::PositionAt(double t) const {
+  const double dt = t - t_s;
+  const double turn = turn_rate_rad_s * dt;
+  if (std::abs(turn) < kStraightTurnRad) return p_base + dt * velocity_base;
+  // The arc's chord in the frame of the velocity: sin(turn)/w along it, (1 - cos(turn))/w to its
+  // left.
+  const double along = std::sin(turn) / turn_rate_rad_s;
+  const double left = (1.0 - std::cos(turn)) / turn_rate_rad_s;
+  const Eigen::Vector3d v = velocity_base;
+  return p_base + Eigen::Vector3d(along * v.x() - left * v.y(), along * v.y() + left * v.x(), 0.0);
+}
+
+Eigen::Vector3d BallState::VelocityAt(double t) const {
+  const double turn = turn_rate_rad_s * (t - t_s);
+  const double c = std::cos(turn), s = std::sin(turn);
+  const Eigen::Vector3d v = velocity_base;
+  return Eigen::Vector3d(c * v.x() - s * v.y(), s * v.x() + c * v.y(), 0.0);
 }
 
 motion::TrajectorySegment HermiteSegment(const JointVector& q0, const JointVector& v0,
@@ -165,7 +187,7 @@ InterceptPlan PlanIntercept(const motion::RobotModel& model, const ArmMotionStat
   const auto fits = [&](const JointVector& q0, const JointVector& v0, double t0, double duration_s,
                         Reach* reach) -> bool {
     const double arrive = t0 + duration_s;
-    const Eigen::Vector3d p_ball = ball.p_base + (arrive - ball.t_s) * ball.velocity_base;
+    const Eigen::Vector3d p_ball = ball.PositionAt(arrive);
     const Eigen::Vector3d target = p_ball + Eigen::Vector3d(0.0, 0.0, options.hover_height_mm);
     const motion::IkSummary ik = motion::SolveIk(model, target, q0);
     const motion::IkSolution* best = ik.Best();
@@ -178,7 +200,7 @@ InterceptPlan PlanIntercept(const motion::RobotModel& model, const ArmMotionStat
       return false;
     }
     reachable = true;
-    const motion::IvkResult ivk = motion::InverseVelocity(model, best->q, ball.velocity_base);
+    const motion::IvkResult ivk = motion::InverseVelocity(model, best->q, ball.VelocityAt(arrive));
     // Arriving at a joint's full speed leaves the cubic no room: its velocity peaks past the end
     // value. Scaled as a whole, the arrival velocity keeps its direction.
     JointVector v = ivk.q_dot;

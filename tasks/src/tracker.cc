@@ -52,7 +52,44 @@ constexpr double kTrackingAccelerationPsd = 5000.0;
 constexpr motion::ArmBody kMovingBodies[] = {motion::ArmBody::kUpperArm, motion::ArmBody::kForearm,
                                              motion::ArmBody::kGripper};
 
+// The ball's turn rate comes from the filter's heading between frames: only while it rolls at
+// least this fast (a slow ball's heading is noise) [mm/s] ...
+constexpr double kTurnMinSpeedMmS = 20.0;
+// ... smoothed over this time [s] ...
+constexpr double kTurnSmoothingS = 0.1;
+// ... and no faster than this (the twin's tightest circle turns at 2 rad/s) [rad/s].
+constexpr double kMaxTurnRateRadS = 4.0;
+
 double Ms(double s) { return s * 1e3; }
+
+// The rate the filtered velocity's heading turns at, low-passed; zero while the ball is slow.
+class TurnRate {
+ public:
+  void Update(double t_s, const Vector2d& velocity) {
+    const double speed = velocity.norm();
+    if (has_ && speed >= kTurnMinSpeedMmS && last_speed_ >= kTurnMinSpeedMmS && t_s > t_s_) {
+      const double dt = t_s - t_s_;
+      const double turn =
+          std::atan2(last_.x() * velocity.y() - last_.y() * velocity.x(), last_.dot(velocity));
+      const double raw = std::clamp(turn / dt, -kMaxTurnRateRadS, kMaxTurnRateRadS);
+      rate_ += dt / (kTurnSmoothingS + dt) * (raw - rate_);
+    } else if (speed < kTurnMinSpeedMmS) {
+      rate_ = 0.0;
+    }
+    has_ = true;
+    t_s_ = t_s;
+    last_ = velocity;
+    last_speed_ = speed;
+  }
+  double rate_rad_s() const { return rate_; }
+
+ private:
+  bool has_ = false;
+  double t_s_ = 0.0;
+  Vector2d last_ = Vector2d::Zero();
+  double last_speed_ = 0.0;
+  double rate_ = 0.0;
+};
 
 // A frame exposed at t_e (session time) with its image.
 struct Exposed {
@@ -321,6 +358,7 @@ TrackSummary Tracker::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
   const vision::BoardRegion region = vision::BoardRegion::FromWorkCell(cell_);
   const calib::BallLocalizer localizer(cell_);
   BallFilter filter(o.filter);
+  TurnRate turn_rate;
   JointVector vmax, amax;
   for (int j = 0; j < motion::kNumJoints; ++j) {
     vmax[j] = o.intercept.limit_scale * model_.joint(j).max_velocity;
@@ -419,6 +457,7 @@ TrackSummary Tracker::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
       row.note = "no detection";
     }
     row.filtered = filter.initialised();
+    if (row.filtered && have) turn_rate.Update(filter.time_s(), filter.velocity());
     if (row.filtered) {
       row.filtered_base = Vector3d(filter.position().x(), filter.position().y(), ball_z);
     }
@@ -431,6 +470,7 @@ TrackSummary Tracker::Run(vision::FrameSource& camera, driver::ArmDriver& arm,
     ball.t_s = filter.time_s() + clock_offset;
     ball.p_base = row.filtered_base;
     ball.velocity_base = Vector3d(filter.velocity().x(), filter.velocity().y(), 0.0);
+    ball.turn_rate_rad_s = turn_rate.rate_rad_s();
     if (o.strategy == TrackStrategy::kIntercept && filter.initialised()) {
       const InterceptPlan p =
           PlanIntercept(model_, ArmMotionState{start_s, from.q, from.qd}, ball, o.intercept);

@@ -112,6 +112,36 @@ TEST(InterceptTest, ArrivesAboveTheMovingBallWithItsVelocityWithinTheLimits) {
   EXPECT_GT(planned, 150);
 }
 
+// A ball turning at a constant rate at constant speed runs round a circle: known answers over
+// random circles, either way round, and its velocity is its position's derivative.
+TEST(InterceptTest, ATurningBallIsPredictedOnItsCircle) {
+  std::mt19937_64 rng(testing::TestSeed());
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 100; ++i) {
+    const Eigen::Vector3d centre(150.0 + 50.0 * u(rng), 50.0 * u(rng), 10.0);
+    const double r = 40.0 + 20.0 * u(rng), w = 3.0 * u(rng), phase = M_PI * u(rng);
+    const auto on_circle = [&](double t) {
+      return Eigen::Vector3d(centre.x() + r * std::cos(phase + w * t),
+                             centre.y() + r * std::sin(phase + w * t), centre.z());
+    };
+    BallState ball;
+    ball.t_s = 0.3;
+    ball.p_base = on_circle(ball.t_s);
+    ball.velocity_base = Eigen::Vector3d(-r * w * std::sin(phase + w * ball.t_s),
+                                         r * w * std::cos(phase + w * ball.t_s), 0);
+    ball.turn_rate_rad_s = w;
+    for (double t : {0.3, 0.35, 0.6, 1.3, 2.9}) {
+      EXPECT_LT((ball.PositionAt(t) - on_circle(t)).norm(), 1e-9 * r + 1e-9) << i << " t " << t;
+      const double h = 1e-6;
+      const Eigen::Vector3d slope = (ball.PositionAt(t + h) - ball.PositionAt(t - h)) / (2 * h);
+      EXPECT_LT((slope - ball.VelocityAt(t)).norm(), 1e-4) << i << " t " << t;
+    }
+    // A straight ball keeps its velocity.
+    ball.turn_rate_rad_s = 0.0;
+    EXPECT_LT((ball.PositionAt(1.3) - (ball.p_base + 1.0 * ball.velocity_base)).norm(), 1e-9) << i;
+  }
+}
+
 TEST(InterceptTest, ABallOutOfReachIsReported) {
   ArmMotionState arm;
   BallState ball;

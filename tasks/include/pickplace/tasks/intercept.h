@@ -37,11 +37,18 @@ struct InterceptOptions {
   bool IsValid(std::string* why) const;
 };
 
-// The ball as the filter predicts it: position and velocity at time t_s, on the board plane.
+// The ball as the filter predicts it: position and velocity at time t_s, on the board plane, and
+// the rate its heading turns at (a ball rolling round a curve keeps its speed and turns).
 struct BallState {
   double t_s = 0.0;                                         // [s]
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();         // centre [mm]
   Eigen::Vector3d velocity_base = Eigen::Vector3d::Zero();  // [mm/s], z = 0 on the board
+  double turn_rate_rad_s = 0.0;  // counter-clockwise about the base's z [rad/s]
+
+  // Where the ball is at `t` [s] under constant speed and turn rate [mm].
+  Eigen::Vector3d PositionAt(double t) const;
+  // Its velocity at `t` [mm/s].
+  Eigen::Vector3d VelocityAt(double t) const;
 };
 
 // The arm's commanded state at the time the new trajectory starts.
