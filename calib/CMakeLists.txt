@@ -24,6 +24,8 @@ pickplace_add_library(NAME calib
     src/localization.cc
     src/registration.cc
     src/joint_refinement.cc
+    # whether a result is fit to use
+    src/quality_gate.cc
   DEPS pickplace::cell pickplace::camera pickplace::core Ceres::ceres ${OpenCV_LIBS}
   PRIVATE_DEPS fmt::fmt)
 target_include_directories(pickplace_calib SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

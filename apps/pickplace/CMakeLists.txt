@@ -1,6 +1,7 @@
 # The `pickplace` program. Each subcommand is one file in commands/.
 add_executable(pickplace
   main.cc
+  cli_checks.cc
   commands/version_command.cc
   commands/fk_command.cc
   commands/ik_command.cc
@@ -31,5 +32,5 @@ target_link_libraries(pickplace PRIVATE
   pickplace::tasks
   pickplace::report
   # one line per library the commands use
-  CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog
+  CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog glog::glog
   pickplace::warnings pickplace::sanitize)

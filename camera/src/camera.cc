@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 
@@ -9,6 +11,16 @@
 
 namespace pickplace::camera {
 namespace {
+
+// CoversImage samples the lines from the principal point this far apart [px] (and at least
+// kMinLineSamples times), accepts a round trip this far off [px] (the models' inverses converge
+// to far less; the Scaramuzza model's fitted inverse polynomial is good to a few thousandths), and
+// wants at least this angle between the axis and the farthest pixel [rad].
+constexpr double kCoverageStepPx = 2.0;
+constexpr int kMinLineSamples = 8;
+constexpr double kRoundTripTolerancePx = 0.05;
+constexpr double kMinFieldAngleRad = 1.0 * M_PI / 180.0;
+constexpr double kRadToDeg = 180.0 / M_PI;
 
 // Checks the image size and the parameters against the model; throws pickplace::Error.
 Eigen::VectorXd ValidatedParams(CameraModelType type, int width_px, int height_px,
@@ -88,6 +100,66 @@ std::string Camera::ToString() const {
   for (int i = 0; i < num_params(); ++i)
     text += fmt::format(" {}={:.10g}", ParamName(i), params_[i]);
   return text;
+}
+
+bool CoversImage(const Camera& camera, std::string* why) {
+  const auto fail = [&](std::string message) {
+    if (why != nullptr) *why = std::move(message);
+    return false;
+  };
+  const int w = camera.width(), h = camera.height();
+  if (w > kMaxImageSidePx || h > kMaxImageSidePx) {
+    return fail(fmt::format("image {}x{} px is larger than {} px on a side", w, h,
+                            kMaxImageSidePx));
+  }
+  Eigen::Vector2d centre;
+  if (!camera.Project(Eigen::Vector3d::UnitZ(), &centre) || !centre.allFinite() ||
+      !camera.IsInImage(centre)) {
+    return fail(fmt::format("the optical axis meets the image at ({:.6g}, {:.6g}) px, outside "
+                            "the {}x{} image (check the principal point)",
+                            centre.x(), centre.y(), w, h));
+  }
+  const double x0 = -0.5, y0 = -0.5, x1 = w - 0.5, y1 = h - 0.5;
+  const std::array<Eigen::Vector2d, 8> targets = {
+      Eigen::Vector2d(x0, y0), Eigen::Vector2d(x1, y0), Eigen::Vector2d(x0, y1),
+      Eigen::Vector2d(x1, y1), Eigen::Vector2d(centre.x(), y0), Eigen::Vector2d(centre.x(), y1),
+      Eigen::Vector2d(x0, centre.y()), Eigen::Vector2d(x1, centre.y())};
+  double max_angle = 0.0;
+  for (const Eigen::Vector2d& target : targets) {
+    const double length = (target - centre).norm();
+    const int n = std::max(kMinLineSamples, static_cast<int>(std::ceil(length / kCoverageStepPx)));
+    double previous = 0.0;
+    for (int k = 1; k <= n; ++k) {
+      const Eigen::Vector2d p = centre + (target - centre) * (static_cast<double>(k) / n);
+      Eigen::Vector3d ray;
+      if (!camera.Unproject(p, &ray) || !ray.allFinite()) {
+        return fail(fmt::format("pixel ({:.1f}, {:.1f}) has no ray: the lens parameters do not "
+                                "cover the image",
+                                p.x(), p.y()));
+      }
+      const double angle = std::atan2(ray.head<2>().norm(), ray.z());
+      if (!(angle > previous)) {
+        return fail(fmt::format(
+            "the projection folds back: pixel ({:.1f}, {:.1f}) sees {:.4g} deg from the axis, "
+            "nearer the centre {:.4g} deg (check the distortion parameters)",
+            p.x(), p.y(), angle * kRadToDeg, previous * kRadToDeg));
+      }
+      Eigen::Vector2d back;
+      if (!camera.Project(ray, &back) || !((back - p).norm() <= kRoundTripTolerancePx)) {
+        return fail(fmt::format("pixel ({:.1f}, {:.1f}) does not project back onto itself "
+                                "(got ({:.6g}, {:.6g})): the lens parameters are inconsistent",
+                                p.x(), p.y(), back.x(), back.y()));
+      }
+      previous = angle;
+    }
+    max_angle = std::max(max_angle, previous);
+  }
+  if (max_angle < kMinFieldAngleRad) {
+    return fail(fmt::format("the image spans only {:.3g} deg from the axis (check the focal "
+                            "length and distortion)",
+                            max_angle * kRadToDeg));
+  }
+  return true;
 }
 
 }  // namespace pickplace::camera

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "pickplace/core/atomic_file.h"
@@ -81,7 +82,16 @@ Camera ReadCamera(const YamlNode& node) {
     }
     params[static_cast<int>(i)] = params_node[names[i]].AsDouble();
   }
-  return MakeCamera(params_node, type, width_px, height_px, params);
+  if (width_px > kMaxImageSidePx) {
+    width_node.Fail(fmt::format("must be at most {} px, got {}", kMaxImageSidePx, width_px));
+  }
+  if (height_px > kMaxImageSidePx) {
+    height_node.Fail(fmt::format("must be at most {} px, got {}", kMaxImageSidePx, height_px));
+  }
+  Camera camera = MakeCamera(params_node, type, width_px, height_px, params);
+  std::string why;
+  if (!CoversImage(camera, &why)) params_node.Fail(why);
+  return camera;
 }
 
 Camera ReadCameraFile(const std::filesystem::path& path) {
@@ -295,11 +305,19 @@ Camera ReadOpenCvCamera(const std::string& text, const std::string& source) {
                                                 fmt::join(kOpenCvPinholeNames, ", "),
                                                 fmt::join(kOpenCvFisheyeNames, ", ")));
   }
+  if (width_px > kMaxImageSidePx || height_px > kMaxImageSidePx) {
+    throw Error(fmt::format("{}: image {}x{} px is larger than {} px on a side", source, width_px,
+                            height_px, kMaxImageSidePx));
+  }
+  std::optional<Camera> camera;
   try {
-    return Camera(type, width_px, height_px, params);
+    camera.emplace(type, width_px, height_px, params);
   } catch (const Error& e) {
     throw Error(fmt::format("{}: {}", source, e.what()));
   }
+  std::string why;
+  if (!CoversImage(*camera, &why)) throw Error(fmt::format("{}: {}", source, why));
+  return *camera;
 }
 
 Camera ReadOpenCvCameraFile(const std::filesystem::path& path) {

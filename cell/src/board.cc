@@ -26,15 +26,21 @@ Eigen::Vector2d Board::MaxCorner() const {
 }
 
 void Board::Validate(std::string_view source) const {
-  if (squares_rows < 3 || squares_cols < 3) {
-    throw Error(fmt::format("{}: board must have at least 3x3 squares, got {}x{}", source,
-                            squares_rows, squares_cols));
+  if (squares_rows < kMinSquares || squares_cols < kMinSquares) {
+    throw Error(fmt::format("{}: board must have at least {}x{} squares, got {}x{}", source,
+                            kMinSquares, kMinSquares, squares_rows, squares_cols));
   }
-  if (!(square_mm > 0.0) || !std::isfinite(square_mm)) {
-    throw Error(fmt::format("{}: board square size must be positive, got {}", source, square_mm));
+  if (squares_rows > kMaxSquares || squares_cols > kMaxSquares) {
+    throw Error(fmt::format("{}: board {}x{} has more than {} squares on a side", source,
+                            squares_rows, squares_cols, kMaxSquares));
   }
-  if (!(margin_mm >= 0.0) || !std::isfinite(margin_mm)) {
-    throw Error(fmt::format("{}: board margin must be >= 0, got {}", source, margin_mm));
+  if (!(square_mm > 0.0 && square_mm <= kMaxSquareMm)) {
+    throw Error(fmt::format("{}: board square size must be in (0, {}] mm, got {}", source,
+                            kMaxSquareMm, square_mm));
+  }
+  if (!(margin_mm >= 0.0 && margin_mm <= kMaxMarginMm)) {
+    throw Error(fmt::format("{}: board margin must be in [0, {}] mm, got {}", source,
+                            kMaxMarginMm, margin_mm));
   }
 }
 

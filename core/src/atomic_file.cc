@@ -1,6 +1,7 @@
 #include "pickplace/core/atomic_file.h"
 
 #include <fcntl.h>
+#include <limits.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -27,7 +28,126 @@ fs::path TemporaryName(const fs::path& dir) {
   return dir / fmt::format(".pickplace-{}-{}-{:08x}.tmp", getpid(), counter++, rd());
 }
 
+// A hidden name for a temporary folder in `dir`.
+fs::path TemporaryFolderName(const fs::path& dir) {
+  static std::atomic<unsigned> counter{0};
+  std::random_device rd;
+  return dir / fmt::format(".pickplace-{}-{}-{:08x}.tmp.d", getpid(), counter++, rd());
+}
+
+// The nearest existing ancestor folder of `path` (its parent, or "." for a bare name).
+fs::path ExistingAncestor(const fs::path& path) {
+  std::error_code ec;
+  fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  while (!dir.empty() && !fs::is_directory(dir, ec)) {
+    if (!dir.has_parent_path() || dir.parent_path() == dir) return fs::path(".");
+    dir = dir.parent_path();
+  }
+  return dir.empty() ? fs::path(".") : dir;
+}
+
 }  // namespace
+
+void OutputTransaction::CheckTarget(const fs::path& path, std::string_view what) {
+  if (path.empty()) throw Error(fmt::format("{}: the file name is empty", what));
+  const std::string name = path.filename().string();
+  if (name.empty() || name == "." || name == "..") {
+    throw Error(fmt::format("{} '{}': names a folder, expected a file name", what, path.string()));
+  }
+  if (name.size() > NAME_MAX) {
+    throw Error(fmt::format("{}: the file name is {} characters, more than the {} the file "
+                            "system allows",
+                            what, name.size(), NAME_MAX));
+  }
+  const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    throw Error(fmt::format("{} '{}': folder '{}' does not exist", what, path.string(),
+                            dir.string()));
+  }
+  if (fs::is_directory(path, ec)) {
+    throw Error(fmt::format("{} '{}': is a folder, expected a file name", what, path.string()));
+  }
+  if (::access(dir.c_str(), W_OK | X_OK) != 0) {
+    throw Error(fmt::format("{} '{}': cannot write in folder '{}': {}", what, path.string(),
+                            dir.string(), std::strerror(errno)));
+  }
+}
+
+OutputFolder::OutputFolder(const fs::path& target, std::string_view what, bool allow_non_empty)
+    : target_(target) {
+  if (target.empty()) throw Error(fmt::format("{}: the folder name is empty", what));
+  std::error_code ec;
+  const fs::file_status status = fs::status(target, ec);
+  if (fs::exists(status)) {
+    if (!fs::is_directory(status)) {
+      throw Error(fmt::format("{} '{}': is a file, expected a folder", what, target.string()));
+    }
+    if (!allow_non_empty && !fs::is_empty(target, ec)) {
+      throw Error(fmt::format("{} '{}': the folder is not empty (choose a new folder, or "
+                              "--overwrite to replace a dataset written there before)",
+                              what, target.string()));
+    }
+  }
+  const fs::path ancestor = ExistingAncestor(target);
+  staging_ = TemporaryFolderName(ancestor);
+  if (!fs::create_directory(staging_, ec) || ec) {
+    throw Error(fmt::format("{} '{}': cannot write in '{}': {}", what, target.string(),
+                            ancestor.string(), ec ? ec.message() : "exists"));
+  }
+}
+
+OutputFolder::~OutputFolder() {
+  if (committed_) return;
+  std::error_code ec;
+  fs::remove_all(staging_, ec);
+}
+
+void OutputFolder::Commit(const std::vector<fs::path>& stale) {
+  std::error_code ec;
+  const auto fail = [&](const fs::path& p, const std::error_code& e) {
+    throw Error(fmt::format("{}: cannot write: {}", p.string(), e.message()));
+  };
+  if (!fs::exists(target_, ec)) {
+    if (target_.has_parent_path()) {
+      fs::create_directories(target_.parent_path(), ec);
+      if (ec) fail(target_.parent_path(), ec);
+    }
+    fs::rename(staging_, target_, ec);
+    if (ec) fail(target_, ec);
+    committed_ = true;
+    return;
+  }
+  if (fs::is_empty(target_, ec)) {
+    fs::rename(staging_, target_, ec);  // rename(2) replaces an empty folder
+    if (!ec) {
+      committed_ = true;
+      return;
+    }
+  }
+  for (const fs::path& s : stale) {
+    const fs::path p = target_ / s;
+    if (fs::exists(staging_ / s, ec)) continue;  // replaced by a new file below
+    fs::remove(p, ec);
+  }
+  // Listed first (parents before children), then moved: renaming while iterating is unspecified.
+  std::vector<std::pair<fs::path, bool>> entries;  // relative path, is a folder
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(staging_, ec)) {
+    entries.emplace_back(fs::relative(e.path(), staging_), e.is_directory());
+  }
+  if (ec) fail(staging_, ec);
+  for (const auto& [relative, is_folder] : entries) {
+    const fs::path to = target_ / relative;
+    if (is_folder) {
+      fs::create_directories(to, ec);
+    } else {
+      fs::rename(staging_ / relative, to, ec);
+    }
+    if (ec) fail(to, ec);
+  }
+  fs::remove_all(staging_, ec);
+  committed_ = true;
+}
 
 OutputTransaction::~OutputTransaction() {
   for (const Staged& s : staged_) ::unlink(s.temporary.c_str());

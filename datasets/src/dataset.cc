@@ -1,6 +1,5 @@
 #include "pickplace/datasets/dataset.h"
 
-#include <opencv2/imgcodecs.hpp>
 
 #include <fmt/format.h>
 #include <algorithm>
@@ -12,6 +11,7 @@
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/image_file.h"
 #include "pickplace/core/units.h"
 #include "pickplace/core/yaml.h"
 
@@ -361,22 +361,9 @@ Dataset OpenDataset(const fs::path& dir, const std::optional<cell::Board>& board
 
 std::optional<cv::Mat> LoadImage(const Dataset& dataset, int index, std::string* why) {
   const fs::path path = dataset.dir / dataset.images.at(index).file;
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
-    *why = "file not found";
-    return std::nullopt;
-  }
-  cv::Mat image;
-  try {
-    image = cv::imread(path.string(), cv::IMREAD_COLOR);
-  } catch (const cv::Exception& e) {
-    *why = fmt::format("cannot decode: {}", e.what());
-    return std::nullopt;
-  }
-  if (image.empty()) {
-    *why = "cannot decode as an image";
-    return std::nullopt;
-  }
+  std::optional<cv::Mat> read = TryReadImage(path, ImageUse::kGeometry, why);
+  if (!read) return std::nullopt;
+  cv::Mat image = std::move(*read);
   if (dataset.image_size &&
       (image.cols != dataset.image_size->x() || image.rows != dataset.image_size->y())) {
     *why = fmt::format("is {}x{}, the dataset's images are {}x{}", image.cols, image.rows,
@@ -388,15 +375,40 @@ std::optional<cv::Mat> LoadImage(const Dataset& dataset, int index, std::string*
 
 LoadedImages LoadImages(const Dataset& dataset) {
   LoadedImages result;
-  // A plain folder has no stated size: the first readable image sets it.
-  Dataset sized = dataset;
+  // A plain folder has no stated size: the size most readable images have is its size, so that
+  // one odd file cannot decide for the others.
+  std::vector<LoadedImage> loaded;
+  std::vector<std::pair<Eigen::Vector2i, int>> counts;
   for (int i = 0; i < static_cast<int>(dataset.images.size()); ++i) {
     std::string why;
-    if (std::optional<cv::Mat> image = LoadImage(sized, i, &why)) {
-      if (!sized.image_size) sized.image_size = Eigen::Vector2i(image->cols, image->rows);
-      result.images.push_back({i, std::move(*image)});
+    if (std::optional<cv::Mat> image = LoadImage(dataset, i, &why)) {
+      const Eigen::Vector2i size(image->cols, image->rows);
+      auto it = std::find_if(counts.begin(), counts.end(),
+                             [&](const auto& c) { return c.first == size; });
+      if (it == counts.end()) {
+        counts.push_back({size, 1});
+      } else {
+        ++it->second;
+      }
+      loaded.push_back({i, std::move(*image)});
     } else {
       result.problems.push_back({dataset.images[i].file, why});
+    }
+  }
+  if (!counts.empty()) {
+    const Eigen::Vector2i size =
+        std::max_element(counts.begin(), counts.end(), [](const auto& a, const auto& b) {
+          return a.second < b.second;
+        })->first;
+    for (LoadedImage& im : loaded) {
+      if (im.image.cols == size.x() && im.image.rows == size.y()) {
+        result.images.push_back(std::move(im));
+      } else {
+        result.problems.push_back(
+            {dataset.images[im.index].file,
+             fmt::format("is {}x{}, most of the dataset's images are {}x{}", im.image.cols,
+                         im.image.rows, size.x(), size.y())});
+      }
     }
   }
   if (result.images.empty()) {

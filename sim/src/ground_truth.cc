@@ -14,6 +14,8 @@ using internal::SurfaceHit;
 
 // Farther than anything in the cell [mm].
 constexpr double kFarMm = 1e9;
+// Grid samples per ball for its visible fraction at most (a ball of 600 px radius at 0.5 px).
+constexpr int64_t kMaxCoverageSamples = 4'000'000;
 
 // True when nothing lies between the camera centre and p_camera.
 bool Unobstructed(const SceneGeometry& geometry, const Eigen::Vector3d& p_camera,
@@ -128,7 +130,11 @@ datasets::BallTruth BallAt(const Scene& scene, const SceneGeometry& geometry,
   // The visible part's centroid is the mean of the seen samples (midpoint rule on the grid).
   int inside = 0, seen = 0;
   Eigen::Vector2d seen_sum = Eigen::Vector2d::Zero();
-  const double step = options.coverage_step_px;
+  // A silhouette larger than the image (a ball at the lens, an extreme lens) is sampled more
+  // coarsely rather than without bound.
+  const double area_px2 = std::max(0.0, (hi - lo).x()) * std::max(0.0, (hi - lo).y());
+  const double step = std::max(options.coverage_step_px,
+                               std::sqrt(area_px2 / static_cast<double>(kMaxCoverageSamples)));
   for (double y = lo.y() + 0.5 * step; y < hi.y(); y += step) {
     for (double x = lo.x() + 0.5 * step; x < hi.x(); x += step) {
       Eigen::Vector3d ray;

@@ -40,8 +40,18 @@ class DatasetTest : public ::testing::Test {
 
   // A dataset with full truth for a 64x48 camera.
   Dataset MakeTruthDataset() {
+    // The lab lens scaled to 64x48 (pixels by s: a0 by s, a_i by s^(1-i), the centre by s), so
+    // that it still covers its image.
     const camera::Camera camera = camera::LoadCamera("", "lab_camera.yaml");
-    const camera::Camera small(camera.type(), 64, 48, camera.params());
+    constexpr double s = 64.0 / 800.0;
+    Eigen::VectorXd params = camera.params();
+    params[0] *= s;
+    params[1] /= s;
+    params[2] /= s * s;
+    params[3] /= s * s * s;
+    params[4] *= s;
+    params[5] *= s;
+    const camera::Camera small(camera.type(), 64, 48, params);
     Dataset d;
     d.dir = dir_;
     d.board = cell::Board::Parse("4x5@20mm");
@@ -193,9 +203,9 @@ TEST_F(DatasetTest, UnreadableImagesAreReportedByNameAndNoneUsableIsAnError) {
   ASSERT_EQ(loaded.problems.size(), 3u);
   std::string all;
   for (const ImageProblem& p : loaded.problems) all += p.file + ": " + p.reason + "\n";
-  EXPECT_THAT(all, HasSubstr("broken.png: cannot decode"));
+  EXPECT_THAT(all, HasSubstr("broken.png: not an image"));
   EXPECT_THAT(all, HasSubstr("small.png: is 32x24"));
-  // Without a known size, the first readable image sets it.
+  // Without a known size, the size most readable images have sets it (a tie: the first).
   const LoadedImages plain = LoadImages(OpenDataset(dir_, cell::Board()));
   ASSERT_EQ(plain.images.size(), 1u);
   ASSERT_EQ(plain.problems.size(), 2u);

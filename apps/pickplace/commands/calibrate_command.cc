@@ -10,11 +10,13 @@
 #include <set>
 #include <thread>
 
+#include "../cli_checks.h"
 #include "../commands.h"
 #include "corner_detector_args.h"
 #include "pickplace/calib/calibration.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/calib/cross_validation.h"
+#include "pickplace/calib/quality_gate.h"
 #include "pickplace/camera/camera_io.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
@@ -50,8 +52,31 @@ struct CalibrateArgs {
   bool board_warp = false;
   bool no_reject = false;
   double max_image_error_px = 1.0;
+  calib::CalibrationGate gate;
   int threads = 1;
 };
+
+// Largest --max-image-error and --max-rms accepted [px]: beyond this nothing is rejected anyway.
+constexpr double kMaxErrorThresholdPx = 100.0;
+
+// The image size most images have (ties: the one seen first), so that one odd file cannot decide
+// for the others.
+std::optional<cv::Size> MajoritySize(const std::vector<std::optional<cv::Size>>& sizes) {
+  std::vector<std::pair<cv::Size, int>> counts;
+  for (const std::optional<cv::Size>& s : sizes) {
+    if (!s) continue;
+    auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& c) { return c.first == *s; });
+    if (it == counts.end()) {
+      counts.push_back({*s, 1});
+    } else {
+      ++it->second;
+    }
+  }
+  if (counts.empty()) return std::nullopt;
+  return std::max_element(counts.begin(), counts.end(),
+                          [](const auto& a, const auto& b) { return a.second < b.second; })
+      ->first;
+}
 
 nlohmann::json ParamsJson(const std::vector<std::string>& names, const Eigen::VectorXd& values) {
   nlohmann::json j = nlohmann::json::object();
@@ -206,6 +231,11 @@ std::string QuoteReasons(const std::vector<std::pair<std::string, std::string>>&
 }
 
 void Run(const CalibrateArgs& a, const CommandContext& ctx) {
+  // The outputs first: a name that cannot be written is refused before any work.
+  OutputTransaction::CheckTarget(a.out, "--out");
+  if (!a.report.empty()) OutputTransaction::CheckTarget(a.report, "--report");
+  if (!a.html.empty()) OutputTransaction::CheckTarget(a.html, "--html");
+  if (!a.opencv_yaml.empty()) OutputTransaction::CheckTarget(a.opencv_yaml, "--opencv-yaml");
   calib::CalibrationOptions options;
   options.model = camera::ParseCameraModelType(a.model);
   if (!a.opencv_yaml.empty() && options.model == camera::CameraModelType::kScaramuzza) {
@@ -213,7 +243,6 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
         "--opencv-yaml: OpenCV has no Scaramuzza model; calibrate with --model kb4 or "
         "--model pinhole to export to OpenCV");
   }
-  if (a.threads < 1) throw Error(fmt::format("--threads must be >= 1, got {}", a.threads));
   options.fix_principal_point = a.fix_principal_point;
   options.estimate_board_warp = a.board_warp;
   options.reject_outliers = !a.no_reject;
@@ -224,6 +253,7 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   if (!a.split.empty()) split = calib::ParseCrossValidationSplit(a.split);
   std::string why;
   if (!options.IsValid(&why)) throw Error("calibration options: " + why);
+  if (!a.gate.IsValid(&why)) throw Error("calibration gate: " + why);
 
   std::optional<cell::Board> board;
   if (!a.board.empty()) board = cell::Board::Parse(a.board);
@@ -234,7 +264,7 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   const int n = static_cast<int>(dataset.images.size());
   spdlog::info("calibrate: detecting {} corners in {} images of {} on {} thread(s)",
                dataset.board.ToString(), n, a.dataset, a.threads);
-  std::vector<cv::Size> sizes(n);
+  std::vector<std::optional<cv::Size>> sizes(n);
   int done = 0;
   const calib::BatchDetection batch = calib::DetectImages(
       detector, n,
@@ -255,8 +285,8 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
         }
       });
 
-  // The image size: the dataset's, else the first image read; others must match.
-  std::optional<cv::Size> size;
+  // The image size: the dataset's, else the one most images have; others are not used.
+  std::optional<cv::Size> size = MajoritySize(sizes);
   if (dataset.image_size) size = cv::Size(dataset.image_size->x(), dataset.image_size->y());
   std::vector<std::pair<std::string, std::string>> load_failures, detect_failures;
   std::vector<calib::CalibrationView> views;
@@ -270,10 +300,9 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
       image_reason[i] = batch.load_errors[i];
       continue;
     }
-    if (!size) size = sizes[i];
-    if (sizes[i] != *size) {
-      image_reason[i] = fmt::format("image is {}x{}, the others {}x{}", sizes[i].width,
-                                    sizes[i].height, size->width, size->height);
+    if (sizes[i] != size) {
+      image_reason[i] = fmt::format("image is {}x{}, most others {}x{}", sizes[i]->width,
+                                    sizes[i]->height, size->width, size->height);
       load_failures.emplace_back(file, image_reason[i]);
       continue;
     }
@@ -288,7 +317,7 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
     view_image.push_back(i);
   }
   for (const auto& [file, reason] : load_failures) spdlog::warn("calibrate: {}: {}", file, reason);
-  if (load_failures.size() == static_cast<size_t>(n)) {
+  if (!size || load_failures.size() == static_cast<size_t>(n)) {
     throw Error(fmt::format("{}: no usable image ({})", a.dataset, QuoteReasons(load_failures)));
   }
   if (views.empty()) {
@@ -296,10 +325,12 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
         batch.detections.begin(), batch.detections.end(), [](const calib::CornerDetection& d) {
           return d.status == calib::DetectionStatus::kDoesNotFitBoard;
         });
-    throw Error(fmt::format(
-        "{}: no {} checkerboard found in any image{} ({})", a.dataset, dataset.board.ToString(),
-        board_mismatch ? "; the grids seen do not fit this board: check --board" : "",
-        QuoteReasons(detect_failures)));
+    NoResult(ctx, fmt::format("{}: no {} checkerboard found in any image{} ({})", a.dataset,
+                              dataset.board.ToString(),
+                              board_mismatch ? "; the grids seen do not fit this board: check --board"
+                                             : "",
+                              QuoteReasons(detect_failures)));
+    return;
   }
   spdlog::info("calibrate: board found in {} of {} images; solving for {} ...", views.size(), n,
                a.model);
@@ -308,11 +339,17 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   const std::optional<camera::Camera> camera =
       calib::Calibrate(dataset.board, size->width, size->height, views, options, &summary);
   if (!camera) {
-    throw Error(fmt::format("calibration failed ({}): {}",
-                            calib::CalibrationTerminationName(summary.termination),
-                            summary.message));
+    NoResult(ctx, fmt::format("calibration failed ({}): {}",
+                              calib::CalibrationTerminationName(summary.termination),
+                              summary.message));
+    return;
   }
   spdlog::info("calibrate: {}", summary.BriefReport());
+  // The quality gate: a result that fails it is reported (--report, --html) but not written.
+  std::optional<std::string> unusable = calib::CheckCalibration(summary, *camera, a.gate);
+  if (!unusable && summary.termination == calib::CalibrationTermination::kNoConvergence) {
+    unusable = "the solver stopped at its iteration limit without converging";
+  }
 
   std::optional<calib::CrossValidationResult> xval;
   if (split) {
@@ -324,14 +361,20 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   const std::string header =
       fmt::format("pickplace calibrate {}: {} images used, RMS {:.4f} px, mean error {:.4f} px",
                   a.dataset, summary.images_used, summary.rms_px, summary.mean_error_px);
-  camera::WriteCameraFile(a.out, *camera, header);
-  if (!a.opencv_yaml.empty()) camera::WriteOpenCvCameraFile(a.opencv_yaml, *camera);
+  OutputTransaction out;
+  if (!unusable) {
+    out.Stage(a.out, camera::CameraToYaml(*camera, header));
+    if (!a.opencv_yaml.empty()) out.Stage(a.opencv_yaml, camera::CameraToOpenCvYaml(*camera));
+  }
 
   nlohmann::json report = SummaryJson(summary);
   report["format"] = kReportFormat;
   report["version"] = kReportVersion;
   report["pickplace_version"] = kVersion;
-  report["camera_file"] = a.out;
+  report["camera_file"] = unusable ? nlohmann::json() : nlohmann::json(a.out);
+  report["quality_gate"] = {{"max_rms_px", a.gate.max_rms_px},
+                            {"usable", !unusable},
+                            {"reason", unusable ? *unusable : ""}};
   report["dataset"] = a.dataset;
   report["dataset_description"] = dataset.description;
   report["board"] = dataset.board.ToString();
@@ -407,11 +450,17 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
     }
     report["cross_validation"] = x;
   }
-  if (!a.report.empty()) WriteFileAtomically(a.report, report.dump(2) + "\n");
+  if (!a.report.empty()) out.Stage(a.report, report.dump(2) + "\n");
   if (!a.html.empty()) {
     const report::ReportDocument document{a.report.empty() ? "pickplace calibrate" : a.report,
                                           std::filesystem::current_path(), report};
-    WriteFileAtomically(a.html, report::BuildHtmlReport({document}, {}));
+    out.Stage(a.html, report::BuildHtmlReport({document}, {}));
+  }
+  out.Commit();
+  if (unusable) {
+    if (ctx.global->json) PrintJson(report);
+    NoResult(ctx, fmt::format("calibration not usable: {} (camera not written)", *unusable));
+    return;
   }
 
   if (ctx.global->json) {
@@ -441,10 +490,6 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
     fmt::print("wrote {}{}{}{}\n", a.out, a.report.empty() ? "" : ", " + a.report,
                a.opencv_yaml.empty() ? "" : ", " + a.opencv_yaml,
                a.html.empty() ? "" : ", " + a.html);
-  }
-  if (summary.termination == calib::CalibrationTermination::kNoConvergence) {
-    spdlog::warn("calibrate: the solver stopped at its iteration limit; check the result");
-    *ctx.exit_code = kExitNoResult;
   }
 }
 
@@ -476,11 +521,18 @@ void RegisterCalibrateCommand(CLI::App& app, const CommandContext& ctx) {
       ->check(CLI::IsMember({"odd-even"}));
   cmd->add_option("--max-image-error", args->max_image_error_px,
                   "Drop images whose mean corner error exceeds this [px]")
+      ->check(PositiveUpTo(kMaxErrorThresholdPx, "px"))
+      ->capture_default_str();
+  cmd->add_option("--max-rms", args->gate.max_rms_px,
+                  "Quality gate: a calibration with a larger RMS reprojection error is not "
+                  "usable (exit 3, the camera is not written, the report says why) [px]")
+      ->check(PositiveUpTo(kMaxErrorThresholdPx, "px"))
       ->capture_default_str();
   cmd->add_flag("--no-reject", args->no_reject,
                 "Keep every corner and image (no outlier rejection)");
   AddCornerDetectorOptions(cmd, &args->detector);
   cmd->add_option("--threads", args->threads, "Threads for detection and the solver")
+      ->check(InRange(1, kMaxThreads))
       ->capture_default_str();
   cmd->callback([args, ctx]() { Run(*args, ctx); });
 }

@@ -4,14 +4,15 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "../cli_checks.h"
 #include "../commands.h"
 #include "corner_detector_args.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/image_file.h"
 #include "pickplace/datasets/dataset.h"
 
 namespace pickplace::app {
@@ -31,7 +32,9 @@ struct CornersArgs {
   int threads = 1;
 };
 
-void Draw(const cv::Mat& image, const calib::CornerDetection& d, const std::filesystem::path& out) {
+// The overlay of one image's detection, as PNG bytes.
+std::vector<unsigned char> Draw(const cv::Mat& image, const calib::CornerDetection& d,
+                                const std::filesystem::path& out) {
   cv::Mat canvas = image.clone();
   const cv::Scalar colour = d.labels_absolute ? kAbsoluteColour : kRelativeColour;
   for (const calib::CornerObservation& c : d.corners) {
@@ -45,10 +48,7 @@ void Draw(const cv::Mat& image, const calib::CornerDetection& d, const std::file
     cv::putText(canvas, d.reason, cv::Point(10, 20), cv::FONT_HERSHEY_PLAIN, 1.0,
                 cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
   }
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", canvas, png))
-    throw Error(fmt::format("{}: cannot encode PNG", out.string()));
-  WriteFileAtomically(out, png);
+  return EncodePng(canvas, out);
 }
 
 void Run(const CornersArgs& a, const CommandContext& ctx) {
@@ -66,8 +66,14 @@ void Run(const CornersArgs& a, const CommandContext& ctx) {
   } else {
     if (!board) throw Error("corners: image files need --board (e.g. --board 7x10@25mm)");
     files = a.inputs;
+    // Named files must exist: a missing one is bad input, not a board that was not found.
+    for (const std::string& f : files) {
+      if (!fs::is_regular_file(f, ec)) {
+        throw Error(fmt::format("{}: {}", f, fs::exists(f, ec) ? "not a regular file"
+                                                               : "file not found"));
+      }
+    }
   }
-  if (a.threads < 1) throw Error(fmt::format("--threads must be >= 1, got {}", a.threads));
   if (!a.draw.empty() && !fs::is_directory(a.draw, ec)) {
     throw Error(fmt::format("--draw: '{}' is not a folder", a.draw));
   }
@@ -76,23 +82,33 @@ void Run(const CornersArgs& a, const CommandContext& ctx) {
   const int n = static_cast<int>(files.size());
   auto load = [&](int i, std::string* why) -> std::optional<cv::Mat> {
     if (dataset) return datasets::LoadImage(*dataset, i, why);
-    cv::Mat image = cv::imread(files[i], cv::IMREAD_COLOR);
-    if (image.empty()) {
-      *why = fs::exists(files[i], ec) ? "not a readable image" : "file not found";
-      return std::nullopt;
-    }
-    return image;
+    return TryReadImage(files[i], ImageUse::kGeometry, why);
   };
+  // The overlays are written together at the end, or not at all (DetectImages calls the
+  // progress function one call at a time).
+  OutputTransaction overlays;
   const calib::BatchDetection batch = calib::DetectImages(
       detector, n, load, a.threads, [&](int i, const calib::CornerDetection& d) {
-        if (!a.draw.empty()) {
-          std::string why;
-          if (std::optional<cv::Mat> image = load(i, &why)) {
-            Draw(*image, d,
-                 fs::path(a.draw) / (fs::path(files[i]).stem().string() + "_corners.png"));
-          }
+        if (a.draw.empty()) return;
+        std::string why;
+        if (std::optional<cv::Mat> image = load(i, &why)) {
+          const fs::path path =
+              fs::path(a.draw) / (fs::path(files[i]).stem().string() + "_corners.png");
+          overlays.Stage(path, Draw(*image, d, path));
         }
       });
+  // Unreadable images: each named file must read; in a dataset folder at least one must.
+  int unreadable = 0;
+  for (int i = 0; i < n; ++i) {
+    if (batch.load_errors[i].empty()) continue;
+    if (!dataset) throw Error(fmt::format("{}: {}", files[i], batch.load_errors[i]));
+    spdlog::warn("corners: {}: {}", files[i], batch.load_errors[i]);
+    ++unreadable;
+  }
+  if (unreadable == n) {
+    throw Error(fmt::format("{}: no readable image ({}: {})", a.inputs[0], files[0],
+                            batch.load_errors[0]));
+  }
   nlohmann::json out = nlohmann::json::array();
   int found = 0;
   for (int i = 0; i < n; ++i) {
@@ -128,7 +144,11 @@ void Run(const CornersArgs& a, const CommandContext& ctx) {
   } else {
     fmt::print("board found in {} of {} images ({:.2f} s)\n", found, n, batch.wall_time_s);
   }
-  if (found == 0) *ctx.exit_code = kExitNoResult;
+  overlays.Commit();
+  if (found == 0) {
+    NoResult(ctx, fmt::format("no {} board found in {} image{}", board->ToString(), n,
+                              n == 1 ? "" : "s"));
+  }
 }
 
 }  // namespace
@@ -141,7 +161,9 @@ void RegisterCornersCommand(CLI::App& app, const CommandContext& ctx) {
   cmd->add_option("--board", args->board, "Board as ROWSxCOLS@SIZEmm in squares, e.g. 7x10@25mm");
   cmd->add_option("--draw", args->draw, "Folder for overlay images (<name>_corners.png)");
   AddCornerDetectorOptions(cmd, &args->detector);
-  cmd->add_option("--threads", args->threads, "Detection threads")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Detection threads")
+      ->check(InRange(1, kMaxThreads))
+      ->capture_default_str();
   cmd->callback([args, ctx]() { Run(*args, ctx); });
 }
 

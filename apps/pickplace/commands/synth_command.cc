@@ -2,20 +2,39 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
+
+#include "../cli_checks.h"
 #include "../commands.h"
 #include "pickplace/calib/camera_fit.h"
 #include "pickplace/camera/camera_io.h"
 #include "pickplace/camera/camera_model_type.h"
 #include "pickplace/cell/work_cell.h"
+#include "pickplace/core/atomic_file.h"
 #include "pickplace/core/embedded_files.h"
 #include "pickplace/core/error.h"
 #include "pickplace/core/random.h"
+#include "pickplace/datasets/dataset.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/synthetic_dataset.h"
 #include "pickplace/sim/twin.h"
 
 namespace pickplace::app {
 namespace {
+
+namespace fs = std::filesystem;
+
+// Bounds on what one synth run makes: images (each a few hundred ms and about a megabyte), blur
+// (a sigma of 20 px already erases a 25 mm square at the lab distance; the kernel grows with it),
+// rays per pixel (the renderer's own limit), and the lens residual.
+constexpr int kMaxImages = 1000;
+constexpr double kMaxBlurPx = 20.0;
+constexpr int kMaxSupersampling = 16;
+constexpr double kMaxResidualPx = 20.0;
+constexpr double kMinResidualPeriodPx = 10.0;
+constexpr double kMaxResidualPeriodPx = 100000.0;
+// The cell's own file in a synthetic dataset (sim/synthetic_dataset.cc writes it).
+constexpr const char* kCellFileName = "cell.yaml";
 
 // The built-in camera file of the lab lens for each model.
 std::string BuiltinCameraFor(camera::CameraModelType type) {
@@ -32,6 +51,7 @@ std::string BuiltinCameraFor(camera::CameraModelType type) {
 
 struct SynthArgs {
   std::string out;
+  bool overwrite = false;
   int images = 30;
   uint64_t seed = 1;
   std::string model;        // empty: the cell's camera
@@ -55,7 +75,12 @@ struct SynthArgs {
 };
 
 void AddCommon(CLI::App* cmd, SynthArgs* a) {
-  cmd->add_option("--out", a->out, "Output folder (created if needed)")->required();
+  cmd->add_option("--out", a->out,
+                  "Output folder: new or empty (created if needed; written all or nothing)")
+      ->required();
+  cmd->add_flag("--overwrite", a->overwrite,
+                "Replace a dataset written there before (its images, manifest and cell file; "
+                "other files stay)");
   cmd->add_option("--seed", a->seed, "Seed: same seed, same bytes")->capture_default_str();
   cmd->add_option("--cell", a->cell_file, "Work-cell file (default: built-in lab_cell.yaml)");
   cmd->add_option("--robot", a->robot_file, "Robot file (default: built-in rbe3001.yaml)");
@@ -66,13 +91,17 @@ void AddCommon(CLI::App* cmd, SynthArgs* a) {
                   "Camera file for the twin's lens (overrides --model)");
   cmd->add_option("--residual-px", a->residual_px,
                   "Amplitude of the lens's radial residual no model expresses [px] (0 = off)")
+      ->check(InRange(-kMaxResidualPx, kMaxResidualPx, "px"))
       ->capture_default_str();
   cmd->add_option("--residual-period-px", a->residual_period_px,
                   "Radial period of the residual [px]")
+      ->check(InRange(kMinResidualPeriodPx, kMaxResidualPeriodPx, "px"))
       ->capture_default_str();
-  cmd->add_option("--blur-px", a->blur_px, "Gaussian defocus blur sigma [px]")
+  cmd->add_option("--blur-px", a->blur_px, "Gaussian defocus blur sigma [px] (0: the default)")
+      ->check(InRange(0.0, kMaxBlurPx, "px"))
       ->capture_default_str();
   cmd->add_option("--supersampling", a->supersampling, "N: N x N rays at edges and corners")
+      ->check(InRange(1, kMaxSupersampling))
       ->capture_default_str();
   cmd->add_flag("--sharp", a->sharp, "No noise, blur or vignetting (for accuracy tests)");
 }
@@ -94,8 +123,51 @@ std::string CommandLine(const char* kind, const SynthArgs& a) {
   return s;
 }
 
+// The files a dataset written before in `dir` owns (its manifest, the images it lists, its cell
+// file), for --overwrite. Throws pickplace::Error when `dir` holds no readable manifest:
+// --overwrite never removes files pickplace did not write.
+std::vector<fs::path> OwnedFiles(const fs::path& dir) {
+  const fs::path manifest = dir / datasets::kManifestName;
+  std::error_code ec;
+  if (!fs::is_regular_file(manifest, ec)) {
+    throw Error(fmt::format("--overwrite '{}': the folder holds no {}, so it is not a dataset "
+                            "pickplace wrote; choose another --out",
+                            dir.string(), datasets::kManifestName));
+  }
+  datasets::Dataset old;
+  try {
+    old = datasets::ReadManifest(manifest);
+  } catch (const Error& e) {
+    throw Error(fmt::format("--overwrite '{}': the old manifest does not read ({}); remove the "
+                            "folder by hand",
+                            dir.string(), e.what()));
+  }
+  std::vector<fs::path> owned = {datasets::kManifestName, kCellFileName};
+  for (const datasets::DatasetImage& image : old.images) owned.push_back(image.file);
+  if (old.truth && !old.truth->cell_file.empty()) owned.push_back(old.truth->cell_file);
+  return owned;
+}
+
 void Run(sim::SyntheticKind kind, const SynthArgs& a, const CommandContext& ctx) {
+  // The folder first: a refusal costs nothing.
+  std::error_code ec;
+  const bool non_empty = fs::is_directory(a.out, ec) && !fs::is_empty(a.out, ec);
+  if (non_empty && !a.overwrite) {
+    throw Error(fmt::format("--out '{}': the folder is not empty (choose a new folder, or "
+                            "--overwrite to replace a dataset written there before)",
+                            a.out));
+  }
+  const std::vector<fs::path> stale = non_empty ? OwnedFiles(a.out) : std::vector<fs::path>{};
+  if (a.images < 1 || a.images > kMaxImages) {
+    throw Error(fmt::format("--images {}: must be 1 to {}", a.images, kMaxImages));
+  }
   cell::WorkCell cell = cell::LoadWorkCell(a.cell_file);
+  const int max_balls = cell.board.NumInnerCorners();
+  if (kind == sim::SyntheticKind::kBallScene && !a.grid && (a.balls < 0 || a.balls > max_balls)) {
+    throw Error(fmt::format("--balls {}: a scene holds 0 to {} balls (one per inner corner of "
+                            "the {} board)",
+                            a.balls, max_balls, cell.board.ToString()));
+  }
   std::optional<camera::Camera> camera;
   if (!a.camera_file.empty()) {
     camera = camera::ReadCameraFile(a.camera_file);
@@ -135,8 +207,13 @@ void Run(sim::SyntheticKind kind, const SynthArgs& a, const CommandContext& ctx)
   options.balls.grid = a.grid;
   options.gripper.color = a.color;
   options.gripper.min_visible_fraction = a.min_visible;
+  std::string why;
+  if (!options.IsValid(&why)) throw Error("synth: " + why);
   spdlog::info("synth {}: {} images into {}", sim::ToString(kind), a.images, a.out);
-  const sim::SyntheticDatasetSummary summary = sim::WriteSyntheticDataset(twin, options, a.out);
+  OutputFolder folder(a.out, "--out", a.overwrite);
+  const sim::SyntheticDatasetSummary summary =
+      sim::WriteSyntheticDataset(twin, options, folder.staging());
+  folder.Commit(stale);
   if (ctx.global->json) {
     PrintJson({{"out", a.out},
                {"kind", sim::ToString(kind)},
@@ -164,21 +241,29 @@ void RegisterSynthCommand(CLI::App& app, const CommandContext& ctx) {
       "A hand-held board in front of the fixed camera: near and far, tilted, "
       "in the image corners, sometimes hidden by the arm or cut by the border");
   AddCommon(calibration, args.get());
-  calibration->add_option("--images", args->images, "Number of images")->capture_default_str();
+  calibration->add_option("--images", args->images, "Number of images")
+      ->check(InRange(1, kMaxImages))
+      ->capture_default_str();
   calibration->callback([args, ctx]() { Run(sim::SyntheticKind::kCalibration, *args, ctx); });
 
   CLI::App* scene = synth->add_subcommand(
       "scene", "Balls on and off the board seen by the fixed overhead camera, varied light");
   AddCommon(scene, args.get());
-  scene->add_option("--images", args->images, "Number of images")->capture_default_str();
-  scene->add_option("--balls", args->balls, "Balls per scene")->capture_default_str();
+  scene->add_option("--images", args->images, "Number of images")
+      ->check(InRange(1, kMaxImages))
+      ->capture_default_str();
+  scene->add_option("--balls", args->balls,
+                    "Balls per scene (at most one per inner corner of the board)")
+      ->capture_default_str();
   scene->add_flag("--grid", args->grid, "A ball on every inner corner of the board");
   scene->callback([args, ctx]() { Run(sim::SyntheticKind::kBallScene, *args, ctx); });
 
   CLI::App* gripper = synth->add_subcommand(
       "gripper", "A ball held by the gripper at random arm poses (position from the kinematics)");
   AddCommon(gripper, args.get());
-  gripper->add_option("--images", args->images, "Number of poses")->capture_default_str();
+  gripper->add_option("--images", args->images, "Number of poses")
+      ->check(InRange(1, kMaxImages))
+      ->capture_default_str();
   gripper->add_option("--color", args->color, "Colour of the held ball")->capture_default_str();
   gripper
       ->add_option("--min-visible", args->min_visible,

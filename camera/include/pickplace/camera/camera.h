@@ -64,4 +64,15 @@ class Camera {
   CameraModels::Variant<double> model_;
 };
 
+// Largest image side a camera may have [px] (16K video is 15360 wide).
+inline constexpr int kMaxImageSidePx = 20000;
+
+// Whether the camera can stand for a lens over its whole image, the check a camera read from a
+// file must pass: an image side of at most kMaxImageSidePx, the optical axis (principal point)
+// inside the image, and along lines from it to the image's corners and edge midpoints every
+// pixel has a ray, the angle from the axis grows strictly outwards (the projection does not fold
+// back), projecting the ray returns the pixel, and the image spans at least a degree from the
+// axis. False with the first problem (naming the pixel and the angle) in *why.
+bool CoversImage(const Camera& camera, std::string* why);
+
 }  // namespace pickplace::camera

@@ -19,6 +19,14 @@
 namespace pickplace::cell {
 
 struct Board {
+  // Bounds on a board: a grid needs 2x2 inner corners; past 100 squares on a side no camera of
+  // the project's resolution sees a square (and detection time grows with the count); squares
+  // and margins beyond a metre are a unit mistake.
+  static constexpr int kMinSquares = 3;
+  static constexpr int kMaxSquares = 100;
+  static constexpr double kMaxSquareMm = 1000.0;
+  static constexpr double kMaxMarginMm = 1000.0;
+
   int squares_rows = 7;     // squares along board y
   int squares_cols = 10;    // squares along board x
   double square_mm = 25.0;  // side of one square [mm]
@@ -45,8 +53,8 @@ struct Board {
   Eigen::Vector2d MinCorner() const;
   Eigen::Vector2d MaxCorner() const;
 
-  // Throws pickplace::Error (prefixed by `source`) unless the board has at least 3x3 squares, a
-  // positive square size and a non-negative margin.
+  // Throws pickplace::Error (prefixed by `source`) unless the board has 3 to 100 squares on each
+  // side, a square size in (0, 1000] mm and a margin in [0, 1000] mm.
   void Validate(std::string_view source) const;
   // "7x10@25mm" (rows x cols @ square size); an optional "+20mm" margin suffix.
   std::string ToString() const;

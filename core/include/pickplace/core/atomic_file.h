@@ -35,6 +35,10 @@ class OutputTransaction {
   void Commit();
 
   bool empty() const { return staged_.empty(); }
+  // Checks before any work that `path` can be staged: a non-empty name, no longer than the file
+  // system allows, in an existing writable directory, not itself a directory. Throws
+  // pickplace::Error naming `what` (e.g. "--report") and the path otherwise.
+  static void CheckTarget(const std::filesystem::path& path, std::string_view what);
   // The staged targets, in order.
   std::vector<std::filesystem::path> targets() const;
 
@@ -44,6 +48,33 @@ class OutputTransaction {
     std::filesystem::path temporary;
   };
   std::vector<Staged> staged_;
+};
+
+// A folder of outputs written all or none: the files go into a hidden temporary folder beside
+// the target, and Commit() moves them in. The target must not exist, or be an empty folder, or be
+// the caller's own earlier output (`replace_owned`): Commit() then removes the stale files named
+// and moves the new ones in (files it does not own stay). Missing parent folders are made at
+// Commit(). A folder that is not committed is removed with everything in it.
+class OutputFolder {
+ public:
+  // Throws pickplace::Error naming `what` and the target when the target is a file, a non-empty
+  // folder while `allow_non_empty` is false, or the temporary folder cannot be made.
+  OutputFolder(const std::filesystem::path& target, std::string_view what, bool allow_non_empty);
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  ~OutputFolder();
+
+  // Where to write the files (the temporary folder).
+  const std::filesystem::path& staging() const { return staging_; }
+  const std::filesystem::path& target() const { return target_; }
+  // Moves the staged files in, after removing `stale` (paths relative to the target) that the
+  // new set does not replace. Throws pickplace::Error naming the path on a file system fault.
+  void Commit(const std::vector<std::filesystem::path>& stale = {});
+
+ private:
+  std::filesystem::path target_;
+  std::filesystem::path staging_;
+  bool committed_ = false;
 };
 
 // Writes `contents` to `path` atomically (a transaction of one file). Throws pickplace::Error
