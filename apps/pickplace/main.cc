@@ -111,6 +111,8 @@ int Run(int argc, char** argv) {
   RegisterArmsimCommand(app, ctx);
   RegisterSortCommand(app, ctx);
   RegisterReportCommand(app, ctx);
+  RegisterColorsCommand(app, ctx);
+  RegisterTicTacToeCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
   AddNumberChecks(&app);
 
