@@ -13,6 +13,13 @@ namespace pickplace::app {
 // Most threads a command runs (--threads): more than any workstation has cores; each thread holds
 // an image and its detector's buffers.
 inline constexpr int kMaxThreads = 64;
+// Control rates of the arm [Hz]: a position read at least every 10 s and at most every 0.1 ms
+// (the arm's own loop runs at 1 kHz).
+inline constexpr double kMinControlRateHz = 0.1;
+inline constexpr double kMaxControlRateHz = 10000.0;
+// Most balls in a random twin scene (sort, armsim): more than the lab's 7x10 board holds on its
+// inner corners.
+inline constexpr int kMaxSceneBalls = 100;
 
 // Adds to every numeric option of `app` and of its subcommands, whoever added them: the value
 // must be a whole number for integer options (an empty string is not 0), finite for real ones

@@ -21,6 +21,9 @@ void PrintJson(const nlohmann::json& value) { fmt::print("{}\n", value.dump(2));
 
 namespace {
 
+// -v was given (read before parsing).
+bool g_verbose = false;
+
 // The one line a failure prints, with the number of held warnings it leaves unprinted.
 void PrintFailure(const std::string& kind, const std::string& message) {
   const int held = DiscardHeldLogs();
@@ -34,6 +37,21 @@ void PrintFailure(const std::string& kind, const std::string& message) {
   }
   while (!line.empty() && line.back() == ' ') line.pop_back();
   fmt::print(stderr, "pickplace: {}: {}{}\n", kind, line, note);
+}
+
+// What an unexpected exception says to the user: a library's own diagnostic (OpenCV's assertion
+// text with its source path) only with -v; otherwise the function it failed in.
+std::string InternalErrorMessage(const std::string& what) {
+  constexpr std::string_view kOpenCvPrefix = "OpenCV(";
+  if (what.rfind(kOpenCvPrefix, 0) != 0 || g_verbose) return what;
+  std::string function;
+  if (const size_t at = what.find("in function '"); at != std::string::npos) {
+    const size_t start = at + std::string_view("in function '").size();
+    function = what.substr(start, what.find('\'', start) - start);
+  }
+  return fmt::format("an image operation failed inside OpenCV{}; please report the command line "
+                     "(-v shows OpenCV's message)",
+                     function.empty() ? "" : " (" + function + ")");
 }
 
 // The parser's message as one line, with where to look next.
@@ -83,6 +101,7 @@ int Run(int argc, char** argv) {
   for (const std::string& a : args) {
     if (a == "-v" || a == "--verbose") global.verbose = true;
   }
+  g_verbose = global.verbose;
   ConfigureCommandLogging(global.verbose);
   FLAGS_minloglevel = global.verbose ? google::GLOG_WARNING : google::GLOG_ERROR;
 
@@ -133,8 +152,10 @@ int Run(int argc, char** argv) {
     PrintFailure("usage", UsageMessage(app, e, args));
     return kExitUsage;
   }
-  if (exit_code == kExitNoResult) {
-    PrintFailure("no result", no_result.empty() ? "the request has no result" : no_result);
+  if (exit_code == kExitNoResult && !no_result.empty()) {
+    PrintFailure("no result", no_result);
+  } else if (exit_code == kExitNoResult) {
+    DiscardHeldLogs();  // the command printed why as its result (ik, plan)
   } else {
     WriteHeldLogs();
   }
@@ -154,7 +175,7 @@ int main(int argc, char** argv) {
     pickplace::app::PrintFailure("error", e.what());
     return pickplace::app::kExitError;
   } catch (const std::exception& e) {
-    pickplace::app::PrintFailure("internal error", e.what());
+    pickplace::app::PrintFailure("internal error", pickplace::app::InternalErrorMessage(e.what()));
     return pickplace::app::kExitError;
   }
 }

@@ -486,13 +486,17 @@ void EmitWorkCell(YAML::Emitter& out, const WorkCell& cell) {
   out << YAML::EndMap;
 }
 
-void WriteWorkCellFile(const std::filesystem::path& path, const WorkCell& cell) {
-  cell.Validate(path.string());
+std::string WorkCellToYaml(const WorkCell& cell, std::string_view source) {
+  cell.Validate(source);
   YAML::Emitter out;
   EmitWorkCell(out, cell);
   if (!out.good())
-    throw Error(fmt::format("{}: cannot emit work cell: {}", path.string(), out.GetLastError()));
-  WriteFileAtomically(path, std::string(out.c_str()) + "\n");
+    throw Error(fmt::format("{}: cannot emit work cell: {}", source, out.GetLastError()));
+  return std::string(out.c_str()) + "\n";
+}
+
+void WriteWorkCellFile(const std::filesystem::path& path, const WorkCell& cell) {
+  WriteFileAtomically(path, WorkCellToYaml(cell, path.string()));
 }
 
 Eigen::Vector3d BinDropPoint(const WorkCell& cell, const Bin& bin, double ball_radius_mm,

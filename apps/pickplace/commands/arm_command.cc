@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "../cli_checks.h"
 #include "../commands.h"
 #include "arm_connection.h"
 #include "pickplace/cell/work_cell.h"
@@ -140,6 +141,7 @@ void RegisterArmCommand(CLI::App& app, const CommandContext& ctx) {
   cmd->add_option("--robot", o->robot_file, "Robot file (default: the built-in rbe3001.yaml)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--rate", o->rate_hz, "Control rate: position reads per second while moving [Hz]")
+      ->check(InRange(kMinControlRateHz, kMaxControlRateHz, "Hz"))
       ->capture_default_str();
   cmd->add_option("--timeout-ms", o->timeout_ms, "Reply timeout of one exchange [ms]")
       ->capture_default_str();

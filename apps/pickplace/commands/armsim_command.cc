@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "../cli_checks.h"
 #include "../commands.h"
 #include "arm_connection.h"
 #include "pickplace/cell/work_cell.h"
@@ -187,6 +188,7 @@ void RegisterArmsimCommand(CLI::App& app, const CommandContext& ctx) {
       ->capture_default_str();
   cmd->add_option("--scene", o->scene_file, "Balls from a scene file (as pickplace sort --scene)");
   cmd->add_option("--balls", o->balls, "Balls of a random scene (as pickplace sort --balls)")
+      ->check(InRange(0, kMaxSceneBalls))
       ->capture_default_str();
   cmd->add_option("--scene-seed", o->scene_seed,
                   "Seed of the random scene (as pickplace sort --seed)")

@@ -13,6 +13,7 @@
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/image_file.h"
 #include "pickplace/core/stopwatch.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/board_region.h"
@@ -41,8 +42,7 @@ void RunLearn(const LearnArgs& a, const CommandContext& ctx) {
     if (frame == nullptr) {
       throw Error(fmt::format("{}: no frame in {} names this image", path, a.labels));
     }
-    cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-    if (image.empty()) throw Error(fmt::format("{}: not a readable image", path));
+    cv::Mat image = ReadImage(path, ImageUse::kColour);
     for (const vision::BallLabel& b : frame->balls) {
       if (b.center_px.x() > image.cols - 1 || b.center_px.y() > image.rows - 1) {
         throw Error(fmt::format(

@@ -7,7 +7,6 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "../commands.h"
@@ -15,6 +14,7 @@
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/atomic_file.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/image_file.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/board_region.h"
 #include "pickplace/vision/color_classes.h"
@@ -31,31 +31,6 @@ struct DetectArgs {
   std::string mask;
   bool no_white_balance = false;
 };
-
-cv::Mat ReadColourImage(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw Error(fmt::format("{}: file not found", path));
-  cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw Error(fmt::format("{}: not a readable image", path));
-  if (image.depth() != CV_8U) {
-    throw Error(fmt::format("{}: {}-bit image; detection needs 8 bits per channel", path,
-                            8 * static_cast<int>(image.elemSize1())));
-  }
-  if (image.channels() == 1 || image.channels() == 2) {
-    throw Error(
-        fmt::format("{}: grayscale image; colour classification needs a colour image", path));
-  }
-  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
-  return image;
-}
-
-void WritePng(const std::filesystem::path& path, const cv::Mat& image) {
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", image, png)) {
-    throw Error(fmt::format("{}: cannot encode PNG", path.string()));
-  }
-  WriteFileAtomically(path, png);
-}
 
 std::optional<vision::BoardRegion> FindRegion(const DetectArgs& a, const cv::Mat& image) {
   if (!a.cell.empty()) {
@@ -86,8 +61,14 @@ std::optional<vision::BoardRegion> FindRegion(const DetectArgs& a, const cv::Mat
 }
 
 void Run(const DetectArgs& a, const CommandContext& ctx) {
+  // The outputs first: a name that cannot be written is refused before any work.
+  if (!a.overlay.empty()) OutputTransaction::CheckTarget(a.overlay, "--overlay");
+  if (!a.mask.empty()) OutputTransaction::CheckTarget(a.mask, "--mask");
+  if (!a.overlay.empty() && a.overlay == a.mask) {
+    throw Error(fmt::format("--overlay and --mask name the same file '{}'", a.overlay));
+  }
   const vision::ColorClasses classes = vision::LoadColorClasses(a.colors);
-  const cv::Mat image = ReadColourImage(a.image);
+  const cv::Mat image = ReadImage(a.image, ImageUse::kColour);
   const std::optional<vision::BoardRegion> region = FindRegion(a, image);
   vision::BallDetectorOptions options;
   options.white_balance = !a.no_white_balance;
@@ -95,12 +76,16 @@ void Run(const DetectArgs& a, const CommandContext& ctx) {
   const vision::BallDetectionResult result = detector.Detect(image, region ? &*region : nullptr);
   spdlog::info("detect: {}", result.summary.BriefReport());
 
-  if (!a.overlay.empty()) WritePng(a.overlay, vision::DrawBallOverlay(image, result, classes));
+  OutputTransaction out;
+  if (!a.overlay.empty()) {
+    out.Stage(a.overlay, EncodePng(vision::DrawBallOverlay(image, result, classes), a.overlay));
+  }
   if (!a.mask.empty()) {
     cv::Mat mask;
     cv::compare(detector.ClassifyPixels(image), cv::Scalar(0), mask, cv::CMP_GT);
-    WritePng(a.mask, mask);
+    out.Stage(a.mask, EncodePng(mask, a.mask));
   }
+  out.Commit();
   if (ctx.global->json) {
     nlohmann::json out = nlohmann::json::array();
     for (const vision::DetectedBall& b : result.balls) {
@@ -132,7 +117,9 @@ void Run(const DetectArgs& a, const CommandContext& ctx) {
                  b.confidence, vision::BallRegionName(b.region));
     }
   }
-  if (result.balls.empty()) *ctx.exit_code = kExitNoResult;
+  if (result.balls.empty()) {
+    NoResult(ctx, fmt::format("{}: no ball found ({})", a.image, result.summary.BriefReport()));
+  }
 }
 
 }  // namespace

@@ -5,12 +5,11 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "../commands.h"
 #include "pickplace/calib/localization.h"
 #include "pickplace/cell/work_cell.h"
 #include "pickplace/core/error.h"
+#include "pickplace/core/image_file.h"
 #include "pickplace/vision/ball_detector.h"
 #include "pickplace/vision/board_region.h"
 #include "pickplace/vision/color_classes.h"
@@ -28,8 +27,7 @@ struct LocateArgs {
 
 void Run(const LocateArgs& a, const CommandContext& ctx) {
   const cell::WorkCell cell = cell::LoadWorkCell(a.cell);
-  const cv::Mat image = cv::imread(a.image, cv::IMREAD_COLOR);
-  if (image.empty()) throw Error(fmt::format("{}: cannot read the image", a.image));
+  const cv::Mat image = ReadImage(a.image, ImageUse::kColour);
   if (image.cols != cell.camera.width() || image.rows != cell.camera.height()) {
     throw Error(fmt::format("{}: image is {}x{} but the cell's camera ({}) is for {}x{} images",
                             a.image, image.cols, image.rows,
@@ -88,7 +86,14 @@ void Run(const LocateArgs& a, const CommandContext& ctx) {
   spdlog::info("locate: {}; {} of {} balls located", detected.summary.BriefReport(), located,
                balls.size());
   if (ctx.global->json) PrintJson({{"image", a.image}, {"balls", balls}});
-  if (located == 0) *ctx.exit_code = kExitNoResult;
+  if (located == 0) {
+    NoResult(ctx, detected.balls.empty()
+                      ? fmt::format("{}: no ball found ({})", a.image,
+                                    detected.summary.BriefReport())
+                      : fmt::format("{}: none of the {} balls found could be located{}", a.image,
+                                    detected.balls.size(),
+                                    a.all ? "" : " on the board (--all includes the others)"));
+  }
 }
 
 }  // namespace

@@ -14,10 +14,12 @@
 #include <limits>
 #include <optional>
 
+#include "../cli_checks.h"
 #include "../commands.h"
 #include "pickplace/calib/checkerboard_detector.h"
 #include "pickplace/calib/joint_refinement.h"
 #include "pickplace/calib/localization.h"
+#include "pickplace/calib/quality_gate.h"
 #include "pickplace/calib/registration.h"
 #include "pickplace/camera/camera_io.h"
 #include "pickplace/cell/work_cell.h"
@@ -50,6 +52,10 @@ constexpr int kReportVersion = 1;
 constexpr double kErrorPercentile = 0.95;
 // Samples of the radial correction's displacement curve in the report.
 constexpr int kCorrectionCurveSamples = 64;
+// Largest RMS thresholds accepted [px], and the farthest camera distance [mm]: beyond these
+// nothing would be refused anyway.
+constexpr double kMaxRmsThresholdPx = 100.0;
+constexpr double kMaxCameraDistanceBoundMm = 100000.0;
 
 struct RegisterArgs {
   std::string camera;
@@ -63,8 +69,25 @@ struct RegisterArgs {
   bool no_correction = false;
   std::string out;
   std::string report;
+  calib::RefinementGate gate;
   int threads = 1;
 };
+
+// Writes the report alone (a run without a cell to write): all or nothing like every output.
+void WriteReportOnly(const RegisterArgs& a, const nlohmann::json& report) {
+  if (a.report.empty()) return;
+  OutputTransaction out;
+  out.Stage(a.report, report.dump(2) + "\n");
+  out.Commit();
+}
+
+nlohmann::json GateJson(const calib::RefinementGate& gate, const std::optional<std::string>& why) {
+  return {{"max_rms_px", gate.registration.max_rms_px},
+          {"max_camera_distance_mm", gate.registration.max_camera_distance_mm},
+          {"max_ball_rms_px", gate.max_ball_rms_px},
+          {"usable", !why},
+          {"reason", why ? *why : ""}};
+}
 
 nlohmann::json PoseJson(const Eigen::Isometry3d& pose) {
   nlohmann::json rows = nlohmann::json::array();
@@ -408,7 +431,11 @@ nlohmann::json LocalizationJson(const std::vector<LocalizationStep>& steps,
 }
 
 void Run(const RegisterArgs& a, const CommandContext& ctx) {
-  if (a.threads < 1) throw Error(fmt::format("--threads must be >= 1, got {}", a.threads));
+  // The outputs first: a name that cannot be written is refused before any work.
+  OutputTransaction::CheckTarget(a.out, "--out");
+  if (!a.report.empty()) OutputTransaction::CheckTarget(a.report, "--report");
+  std::string why;
+  if (!a.gate.IsValid(&why)) throw Error("registration gate: " + why);
   if (a.refine && a.balls.empty())
     throw Error("--refine needs --balls: board corners alone do not determine the intrinsics");
   if (!a.calibration_report.empty() && !a.refine)
@@ -436,9 +463,8 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
   report["images"] = images;
   if (views.empty()) {  // an expected failure: exit 3 with the reason
     report["registration"] = {{"termination", "no board"}, {"message", no_board}};
-    if (!a.report.empty()) WriteFileAtomically(a.report, report.dump(2) + "\n");
-    fmt::print("{}\n", no_board);
-    *ctx.exit_code = kExitNoResult;
+    WriteReportOnly(a, report);
+    NoResult(ctx, no_board);
     return;
   }
 
@@ -455,13 +481,22 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
       {"corners_rejected", reg.corners_rejected},
       {"time_s", reg.time_s}};
   if (!base_T_camera) {
-    if (!a.report.empty()) WriteFileAtomically(a.report, report.dump(2) + "\n");
-    fmt::print("{}\n", reg.BriefReport());
-    *ctx.exit_code = kExitNoResult;
+    WriteReportOnly(a, report);
+    NoResult(ctx, reg.BriefReport());
     return;
   }
   cell.base_T_camera = *base_T_camera;
   report["registration"]["base_T_camera"] = PoseJson(reg.base_T_camera);
+  // The quality gate: a registration that fails it is reported but neither written nor refined.
+  if (const std::optional<std::string> unusable =
+          calib::CheckRegistration(reg, cell, a.gate.registration)) {
+    report["quality_gate"] = GateJson(a.gate, unusable);
+    report["cell_file"] = nullptr;
+    WriteReportOnly(a, report);
+    if (ctx.global->json) PrintJson(report);
+    NoResult(ctx, fmt::format("registration not usable: {} (cell not written)", *unusable));
+    return;
+  }
   report["registration"]["covariance"] = {
       {"definition", "[log(R_est R_true^T) rad; t_est - t_true mm], base frame"},
       {"matrix", MatrixJson(reg.covariance)}};
@@ -511,9 +546,17 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
         {"corner_rms_px", js.corner_rms_px},
         {"time_s", js.time_s}};
     if (!refined) {
-      if (!a.report.empty()) WriteFileAtomically(a.report, report.dump(2) + "\n");
-      fmt::print("{}\n", js.BriefReport());
-      *ctx.exit_code = kExitNoResult;
+      WriteReportOnly(a, report);
+      NoResult(ctx, js.BriefReport());
+      return;
+    }
+    if (const std::optional<std::string> unusable =
+            calib::CheckRefinement(js, *refined, a.gate)) {
+      report["quality_gate"] = GateJson(a.gate, unusable);
+      report["cell_file"] = nullptr;
+      WriteReportOnly(a, report);
+      if (ctx.global->json) PrintJson(report);
+      NoResult(ctx, fmt::format("refinement not usable: {} (cell not written)", *unusable));
       return;
     }
     if (options.estimate_radial_correction) {
@@ -586,8 +629,11 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
     }
     report["localization"] = LocalizationJson(steps, known_balls, known_sources);
   }
-  cell::WriteWorkCellFile(a.out, cell);
-  if (!a.report.empty()) WriteFileAtomically(a.report, report.dump(2) + "\n");
+  report["quality_gate"] = GateJson(a.gate, std::nullopt);
+  OutputTransaction out;
+  out.Stage(a.out, cell::WorkCellToYaml(cell, a.out));
+  if (!a.report.empty()) out.Stage(a.report, report.dump(2) + "\n");
+  out.Commit();
   if (ctx.global->json) {
     PrintJson(report);
   } else {
@@ -620,7 +666,24 @@ void RegisterRegisterCommand(CLI::App& app, const CommandContext& ctx) {
   cmd->add_flag("--no-correction", args->no_correction, "Refine without the radial correction");
   cmd->add_option("--out", args->out, "Work cell to write (YAML)")->required();
   cmd->add_option("--report", args->report, "Report to write (JSON)");
-  cmd->add_option("--threads", args->threads, "Detection threads")->capture_default_str();
+  cmd->add_option("--max-rms", args->gate.registration.max_rms_px,
+                  "Quality gate: largest RMS reprojection error of the board's corners of a "
+                  "usable registration or refinement (exit 3 above it, the cell is not written, "
+                  "the report says why) [px]")
+      ->check(PositiveUpTo(kMaxRmsThresholdPx, "px"))
+      ->capture_default_str();
+  cmd->add_option("--max-camera-distance", args->gate.registration.max_camera_distance_mm,
+                  "Quality gate: farthest a usable camera may be from the board's centre [mm]")
+      ->check(PositiveUpTo(kMaxCameraDistanceBoundMm, "mm"))
+      ->capture_default_str();
+  cmd->add_option("--max-ball-rms", args->gate.max_ball_rms_px,
+                  "Quality gate: largest RMS error of the known balls' centroids after --refine "
+                  "[px]")
+      ->check(PositiveUpTo(kMaxRmsThresholdPx, "px"))
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Detection threads")
+      ->check(InRange(1, kMaxThreads))
+      ->capture_default_str();
   cmd->callback([args, ctx] { Run(*args, ctx); });
 }
 

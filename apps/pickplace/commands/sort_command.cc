@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "../cli_checks.h"
 #include "../commands.h"
 #include "arm_connection.h"
 #include "pickplace/camera/camera_io.h"
@@ -223,7 +224,7 @@ void Run(const SortArgs& a, const CommandContext& ctx) {
       }
     }
   }
-  if (!summary.ok() || summary.failed > 0) *ctx.exit_code = kExitNoResult;
+  if (!summary.ok() || summary.failed > 0) NoResult(ctx, summary.BriefReport());
 }
 
 }  // namespace
@@ -243,6 +244,7 @@ void RegisterSortCommand(CLI::App& app, const CommandContext& ctx) {
   cmd->add_option("--scene", args->scene_file, "The twin's balls from a scene file");
   cmd->add_option("--seed", args->seed, "The twin's random scene")->capture_default_str();
   cmd->add_option("--balls", args->balls, "Balls in the twin's random scene")
+      ->check(InRange(0, kMaxSceneBalls))
       ->capture_default_str();
   cmd->add_option("--summary", args->summary, "Write the run's summary (JSON) here");
   cmd->add_option("--frames", args->frames, "Save every photo with its overlay in this folder");

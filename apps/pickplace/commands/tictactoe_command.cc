@@ -268,7 +268,7 @@ void Run(const TicTacToeArgs& a, const CommandContext& ctx, bool opponent_given)
       fmt::print("  noticed at photo {}: {}\n", n.photo, n.message);
     }
   }
-  if (!summary.ok()) *ctx.exit_code = kExitNoResult;
+  if (!summary.ok()) NoResult(ctx, summary.BriefReport());
 }
 
 }  // namespace

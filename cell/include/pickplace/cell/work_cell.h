@@ -140,6 +140,8 @@ WorkCell ReadWorkCellFile(const std::filesystem::path& path);
 WorkCell LoadWorkCell(const std::string& path);
 // Emits the cell as a map with the camera inline (the result needs no other file).
 void EmitWorkCell(YAML::Emitter& out, const WorkCell& cell);
+// The cell file's text (EmitWorkCell), after Validate(source); for an OutputTransaction.
+std::string WorkCellToYaml(const WorkCell& cell, std::string_view source);
 // Writes the cell atomically.
 void WriteWorkCellFile(const std::filesystem::path& path, const WorkCell& cell);
 
