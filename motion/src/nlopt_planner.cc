@@ -31,7 +31,7 @@ struct SplineMaps {
   MatrixXd S, W, H;
 };
 
-SplineMaps MakeMaps(int n, int samples_per_interval, SmoothnessCost cost) {
+SplineMaps MakeMaps(int n, int samples_per_interval) {
   SplineMaps m;
   m.n = n;
   const int knots = n + 1;
@@ -79,14 +79,9 @@ SplineMaps MakeMaps(int n, int samples_per_interval, SmoothnessCost cost) {
          4.0 * m.S.row(n).transpose();
   m.H = MatrixXd::Zero(knots, knots);
   for (int k = 0; k < n; ++k) {
-    if (cost == SmoothnessCost::kAcceleration) {
-      // q'' is linear over the segment: integral = (a0^2 + a0 a1 + a1^2) / 3.
-      m.H += (A[k] * A[k].transpose() + A[k + 1] * A[k + 1].transpose()) / 3.0 +
-             (A[k] * A[k + 1].transpose() + A[k + 1] * A[k].transpose()) / 6.0;
-    } else {
-      const VectorXd jerk = A[k + 1] - A[k];  // constant over the segment
-      m.H += jerk * jerk.transpose();
-    }
+    // q'' is linear over the segment: integral = (a0^2 + a0 a1 + a1^2) / 3.
+    m.H += (A[k] * A[k].transpose() + A[k + 1] * A[k + 1].transpose()) / 3.0 +
+           (A[k] * A[k + 1].transpose() + A[k + 1] * A[k].transpose()) / 6.0;
   }
   return m;
 }
@@ -96,7 +91,7 @@ struct Problem {
   const CollisionChecker* checker;
   double target;
   MatrixXd Q;  // knots x joints; rows 0 and n fixed
-  const Termination* termination;
+  const Deadline* deadline;
   nlopt_opt opt;
   JointVector lo, hi;
 };
@@ -109,7 +104,7 @@ void SetKnots(Problem* p, const double* x) {
 
 double Objective(unsigned n, const double* x, double* grad, void* data) {
   auto* p = static_cast<Problem*>(data);
-  if ((*p->termination)()) nlopt_force_stop(p->opt);
+  if ((*p->deadline)()) nlopt_force_stop(p->opt);
   SetKnots(p, x);
   const MatrixXd HQ = p->maps->H * p->Q;
   if (grad != nullptr) {
@@ -162,18 +157,6 @@ void LimitConstraints(unsigned m, double* result, unsigned n, const double* x, d
   }
 }
 
-nlopt_algorithm ToNlopt(NloptAlgorithm a) {
-  switch (a) {
-    case NloptAlgorithm::kSlsqp:
-      return NLOPT_LD_SLSQP;
-    case NloptAlgorithm::kMma:
-      return NLOPT_LD_MMA;
-    case NloptAlgorithm::kCcsaq:
-      return NLOPT_LD_CCSAQ;
-  }
-  return NLOPT_LD_SLSQP;
-}
-
 // The spline through `knots` checked continuously, and within the joint limits.
 bool SplineValid(const CollisionChecker& checker, const std::vector<JointVector>& knots) {
   const JointTrajectory curve = UniformSplineCurve(knots);
@@ -190,22 +173,6 @@ bool SplineValid(const CollisionChecker& checker, const std::vector<JointVector>
 }
 
 }  // namespace
-
-const char* ToString(SmoothnessCost cost) {
-  return cost == SmoothnessCost::kAcceleration ? "acceleration" : "jerk";
-}
-
-const char* ToString(NloptAlgorithm algorithm) {
-  switch (algorithm) {
-    case NloptAlgorithm::kSlsqp:
-      return "SLSQP";
-    case NloptAlgorithm::kMma:
-      return "MMA";
-    case NloptAlgorithm::kCcsaq:
-      return "CCSAQ";
-  }
-  return "?";
-}
 
 bool NloptPlannerOptions::IsValid(std::string* why) const {
   if (interior_knots < 1 || interior_knots > kMaxInteriorKnots) {
@@ -257,49 +224,21 @@ NloptPlanner::NloptPlanner(const NloptPlannerOptions& options) : options_(option
 
 NloptPlanner::~NloptPlanner() = default;
 
-std::string NloptPlanner::name() const {
-  return fmt::format("nlopt {}", ToString(options_.algorithm));
-}
+std::string NloptPlanner::name() const { return "nlopt SLSQP"; }
 
 void NloptPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
   if (checker == nullptr) throw Error("NloptPlanner::Setup: no collision checker");
   checker_ = std::move(checker);
 }
 
-std::vector<PlannerParameter> NloptPlanner::Parameters() {
-  std::vector<PlannerParameter> params;
-  params.push_back({"interior_knots", "free spline knots", 1.0, kMaxInteriorKnots,
-                    [this] { return double(options_.interior_knots); },
-                    [this](double v) { options_.interior_knots = static_cast<int>(v); }});
-  params.push_back({"samples_per_interval", "constraint samples per knot interval", 1.0,
-                    kMaxSamplesPerInterval,
-                    [this] { return double(options_.samples_per_interval); },
-                    [this](double v) { options_.samples_per_interval = static_cast<int>(v); }});
-  params.push_back({"clearance_target_mm", "clearance asked at the samples [mm]", 0.0, 50.0,
-                    [this] { return options_.clearance_target_mm; },
-                    [this](double v) { options_.clearance_target_mm = v; }});
-  params.push_back({"cost", "0 acceleration, 1 jerk", 0.0, 1.0,
-                    [this] { return double(options_.cost); },
-                    [this](double v) { options_.cost = static_cast<SmoothnessCost>(v); }});
-  return params;
-}
-
-PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination& termination) {
+PlanSummary NloptPlanner::Solve(const PlanningRequest& request, const Deadline& deadline) {
   if (checker_ == nullptr) throw Error("NloptPlanner::Solve: Setup() was not called");
   const Stopwatch total;
   std::vector<int> valid_goals;
-  if (std::optional<PlanResult> failure = ValidateRequest(*checker_, request, &valid_goals)) {
-    failure->planner = name();
-    failure->total_time_s = total.ElapsedSeconds();
-    return *failure;
-  }
-  std::sort(valid_goals.begin(), valid_goals.end(), [&](int a, int b) {
-    return (request.goals[a] - request.start).squaredNorm() <
-           (request.goals[b] - request.start).squaredNorm();
-  });
-  PlanResult result;
+  if (auto failure = ValidateRequest(*checker_, request, name(), &valid_goals)) return *failure;
+  PlanSummary result;
   result.planner = name();
-  result.interpolation = PathInterpolation::kUniformCubicSpline;
+  result.curve = PathCurve::kUniformCubicSpline;
   const RobotModel& model = checker_->robot();
   const int n = options_.interior_knots + 1;
   std::mt19937_64 rng(options_.seed);
@@ -317,14 +256,14 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
       guess = ResamplePath({request.start, goal}, n);
     }
     int samples_per_interval = options_.samples_per_interval;
-    for (int attempt = 0; attempt < options_.max_attempts && !termination(); ++attempt) {
+    for (int attempt = 0; attempt < options_.max_attempts && !deadline(); ++attempt) {
       ++attempts;
-      const SplineMaps maps = MakeMaps(n, samples_per_interval, options_.cost);
+      const SplineMaps maps = MakeMaps(n, samples_per_interval);
       Problem problem{&maps,
                       checker_.get(),
                       options_.clearance_target_mm,
                       MatrixXd::Zero(n + 1, kNumJoints),
-                      &termination,
+                      &deadline,
                       nullptr,
                       model.LowerLimits(),
                       model.UpperLimits()};
@@ -336,7 +275,7 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
           x[(i - 1) * kNumJoints + j] = std::clamp(v, problem.lo[j], problem.hi[j]);
         }
       }
-      nlopt_opt opt = nlopt_create(ToNlopt(options_.algorithm), static_cast<unsigned>(x.size()));
+      nlopt_opt opt = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(x.size()));
       problem.opt = opt;
       std::vector<double> lower, upper;
       for (int i = 1; i < n; ++i) {
@@ -356,7 +295,7 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
                                        tol_l.data());
       nlopt_set_xtol_rel(opt, options_.relative_tolerance);
       nlopt_set_maxeval(opt, options_.max_evaluations);
-      nlopt_set_maxtime(opt, termination.RemainingSeconds());
+      nlopt_set_maxtime(opt, deadline.RemainingSeconds());
       double cost = 0.0;
       const nlopt_result code = nlopt_optimize(opt, x.data(), &cost);
       nlopt_destroy(opt);
@@ -370,11 +309,10 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
         continue;
       }
       if (SplineValid(*checker_, knots)) {
-        result.status = PlanStatus::kSuccess;
+        result.termination = PlanTermination::kSuccess;
+        result.stage = PlanStage::kOptimization;
         result.path = std::move(knots);
         result.goal_index = g;
-        result.message = fmt::format("{} attempt(s), cost {:.4g} ({})", attempts, cost,
-                                     nlopt_result_to_string(code));
         result.solve_time_s = total.ElapsedSeconds();
         result.length = PathLength(result.path);
         result.total_time_s = total.ElapsedSeconds();
@@ -386,7 +324,7 @@ PlanResult NloptPlanner::Solve(const PlanningRequest& request, const Termination
       samples_per_interval = std::min(2 * samples_per_interval, kMaxSamplesPerInterval);
     }
   }
-  result.status = PlanStatus::kNoPathWithinBudget;
+  result.termination = PlanTermination::kNoPathWithinBudget;
   result.message = fmt::format("no valid spline after {} attempt(s) in {:.1f} ms: {}", attempts,
                                total.ElapsedSeconds() * 1e3, last_reason);
   result.total_time_s = total.ElapsedSeconds();

@@ -1,7 +1,6 @@
 #include "pickplace/motion/ompl_planner.h"
 
 #include <fmt/format.h>
-#include <ompl/base/DiscreteMotionValidator.h>
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
@@ -12,22 +11,15 @@
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/est/BiEST.h>
-#include <ompl/geometric/planners/est/EST.h>
-#include <ompl/geometric/planners/kpiece/BKPIECE1.h>
 #include <ompl/geometric/planners/kpiece/KPIECE1.h>
-#include <ompl/geometric/planners/kpiece/LBKPIECE1.h>
 #include <ompl/geometric/planners/prm/PRM.h>
-#include <ompl/geometric/planners/rrt/InformedRRTstar.h>
-#include <ompl/geometric/planners/rrt/RRT.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/geometric/planners/rrt/RRTstar.h>
-#include <ompl/geometric/planners/sbl/SBL.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
 #include <algorithm>
 #include <array>
-#include <cctype>
 #include <limits>
 #include <mutex>
 
@@ -41,18 +33,12 @@ namespace og = ompl::geometric;
 namespace pickplace::motion {
 namespace {
 
-constexpr std::array<std::pair<OmplAlgorithm, const char*>, 11> kAlgorithmNames = {{
+constexpr std::array<std::pair<OmplAlgorithm, const char*>, 5> kAlgorithmNames = {{
     {OmplAlgorithm::kRRTConnect, "RRTConnect"},
-    {OmplAlgorithm::kRRT, "RRT"},
     {OmplAlgorithm::kRRTstar, "RRTstar"},
-    {OmplAlgorithm::kInformedRRTstar, "InformedRRTstar"},
     {OmplAlgorithm::kPRM, "PRM"},
     {OmplAlgorithm::kKPIECE1, "KPIECE1"},
-    {OmplAlgorithm::kBKPIECE1, "BKPIECE1"},
-    {OmplAlgorithm::kLBKPIECE1, "LBKPIECE1"},
-    {OmplAlgorithm::kEST, "EST"},
     {OmplAlgorithm::kBiEST, "BiEST"},
-    {OmplAlgorithm::kSBL, "SBL"},
 }};
 
 // Largest range a user may set [rad]: the diagonal of any joint box within [-pi, pi]^3.
@@ -118,38 +104,17 @@ void SilenceAndSeedOmpl(unsigned long seed) {
   });
 }
 
-// Whether every segment of `path` is valid; each distinct segment is checked once per query
-// (detours share their first and last segments).
-class SegmentCache {
- public:
-  explicit SegmentCache(const CollisionChecker& checker) : checker_(checker) {}
-  bool Valid(const JointVector& a, const JointVector& b) {
-    for (const Entry& e : entries_) {
-      if (e.a == a && e.b == b) return e.valid;
-    }
-    const bool valid = checker_.IsMotionValid(a, b);
-    entries_.push_back({a, b, valid});
-    return valid;
+// Whether every waypoint and segment of `path` is valid, the waypoints first (a configuration
+// check is far cheaper than a motion check).
+bool PathValid(const CollisionChecker& checker, const std::vector<JointVector>& path) {
+  for (size_t k = 1; k + 1 < path.size(); ++k) {
+    if (!checker.IsValid(path[k])) return false;
   }
-  bool PathValid(const std::vector<JointVector>& path) {
-    // The waypoints first: a configuration check is far cheaper than a motion check.
-    for (size_t k = 1; k + 1 < path.size(); ++k) {
-      if (!checker_.IsValid(path[k])) return false;
-    }
-    for (size_t k = 1; k < path.size(); ++k) {
-      if (!Valid(path[k - 1], path[k])) return false;
-    }
-    return true;
+  for (size_t k = 1; k < path.size(); ++k) {
+    if (!checker.IsMotionValid(path[k - 1], path[k])) return false;
   }
-
- private:
-  struct Entry {
-    JointVector a, b;
-    bool valid;
-  };
-  const CollisionChecker& checker_;
-  std::vector<Entry> entries_;
-};
+  return true;
+}
 
 }  // namespace
 
@@ -165,11 +130,11 @@ std::vector<Detour> DetourPaths(const RobotModel& model, const JointVector& star
   const Eigen::Vector2d start_pitch = start.tail<2>();
   const Eigen::Vector2d goal_pitch = goal.tail<2>();
   std::vector<Detour> detours = {
-      {"yaw first", {start, with(goal[0], start_pitch), goal}},
-      {"yaw last", {start, with(start[0], goal_pitch), goal}},
-      {"lift, then turn and descend", {start, with(start[0], lift), goal}},
-      {"turn and lift, then descend", {start, with(goal[0], lift), goal}},
-      {"lift, turn, descend", {start, with(start[0], lift), with(goal[0], lift), goal}},
+      {DetourKind::kYawFirst, {start, with(goal[0], start_pitch), goal}},
+      {DetourKind::kYawLast, {start, with(start[0], goal_pitch), goal}},
+      {DetourKind::kLiftThenTurn, {start, with(start[0], lift), goal}},
+      {DetourKind::kTurnAndLift, {start, with(goal[0], lift), goal}},
+      {DetourKind::kLiftTurnDescend, {start, with(start[0], lift), with(goal[0], lift), goal}},
   };
   std::stable_sort(detours.begin(), detours.end(), [](const Detour& a, const Detour& b) {
     return PathLength(a.path) < PathLength(b.path);
@@ -184,18 +149,6 @@ const char* ToString(OmplAlgorithm algorithm) {
   return "?";
 }
 
-std::optional<OmplAlgorithm> OmplAlgorithmFromString(std::string_view name) {
-  const auto lower = [](std::string_view s) {
-    std::string out(s);
-    for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    return out;
-  };
-  for (const auto& [a, n] : kAlgorithmNames) {
-    if (lower(n) == lower(name)) return a;
-  }
-  return std::nullopt;
-}
-
 bool OmplPlannerOptions::IsValid(std::string* why) const {
   if (!(range >= 0.0 && range <= kMaxRange)) {
     *why = fmt::format("range must be in [0, {}] rad, got {}", kMaxRange, range);
@@ -203,10 +156,6 @@ bool OmplPlannerOptions::IsValid(std::string* why) const {
   }
   if (!lift_pitch.allFinite()) {
     *why = fmt::format("lift_pitch must be finite, got ({}, {}) rad", lift_pitch[0], lift_pitch[1]);
-    return false;
-  }
-  if (!(discrete_resolution > 0.0 && discrete_resolution <= 1.0)) {
-    *why = fmt::format("discrete_resolution must be in (0, 1], got {}", discrete_resolution);
     return false;
   }
   return true;
@@ -242,18 +191,11 @@ void OmplPlanner::Setup(std::shared_ptr<const CollisionChecker> checker) {
     if (roadmaps_[k] == nullptr) continue;
     if (roadmaps_[k]->Covers(*checker_, &why)) {
       search = std::make_unique<RoadmapSearch>(roadmaps_[k], checker_);
-      // The first roadmap a query reaches: its per-world state belongs to the set-up. The
-      // fallbacks (far larger, seldom reached) are prepared when first searched.
-      if (k == 0) search->Prepare();
     } else if (roadmap_unused_reason_.empty()) {
       roadmap_unused_reason_ =
           roadmaps_.size() == 1 ? why : fmt::format("roadmap {}: {}", k + 1, why);
     }
   }
-}
-
-void OmplPlanner::set_roadmap(std::shared_ptr<const Roadmap> roadmap) {
-  set_roadmaps({std::move(roadmap)});
 }
 
 void OmplPlanner::set_roadmaps(std::vector<std::shared_ptr<const Roadmap>> roadmaps) {
@@ -274,25 +216,15 @@ void OmplPlanner::Rebuild() {
   space->setBounds(bounds);
   impl->si = std::make_shared<ob::SpaceInformation>(space);
   impl->si->setStateValidityChecker(std::make_shared<Validity>(impl->si, checker_.get()));
-  if (options_.motion_check == MotionCheck::kContinuous) {
-    impl->si->setMotionValidator(std::make_shared<ContinuousMotion>(impl->si, checker_.get()));
-  } else {
-    impl->si->setStateValidityCheckingResolution(options_.discrete_resolution);
-  }
+  impl->si->setMotionValidator(std::make_shared<ContinuousMotion>(impl->si, checker_.get()));
   impl->si->setup();
 
   switch (options_.algorithm) {
     case OmplAlgorithm::kRRTConnect:
       impl->planner = std::make_shared<og::RRTConnect>(impl->si);
       break;
-    case OmplAlgorithm::kRRT:
-      impl->planner = std::make_shared<og::RRT>(impl->si);
-      break;
     case OmplAlgorithm::kRRTstar:
       impl->planner = std::make_shared<og::RRTstar>(impl->si);
-      break;
-    case OmplAlgorithm::kInformedRRTstar:
-      impl->planner = std::make_shared<og::InformedRRTstar>(impl->si);
       break;
     case OmplAlgorithm::kPRM:
       impl->planner = std::make_shared<og::PRM>(impl->si);
@@ -300,20 +232,8 @@ void OmplPlanner::Rebuild() {
     case OmplAlgorithm::kKPIECE1:
       impl->planner = std::make_shared<og::KPIECE1>(impl->si);
       break;
-    case OmplAlgorithm::kBKPIECE1:
-      impl->planner = std::make_shared<og::BKPIECE1>(impl->si);
-      break;
-    case OmplAlgorithm::kLBKPIECE1:
-      impl->planner = std::make_shared<og::LBKPIECE1>(impl->si);
-      break;
-    case OmplAlgorithm::kEST:
-      impl->planner = std::make_shared<og::EST>(impl->si);
-      break;
     case OmplAlgorithm::kBiEST:
       impl->planner = std::make_shared<og::BiEST>(impl->si);
-      break;
-    case OmplAlgorithm::kSBL:
-      impl->planner = std::make_shared<og::SBL>(impl->si);
       break;
   }
   if (options_.range > 0.0 && impl->planner->params().hasParam("range")) {
@@ -323,128 +243,84 @@ void OmplPlanner::Rebuild() {
   impl_ = std::move(impl);
 }
 
-void OmplPlanner::Simplify(og::PathGeometric& path) const {
-  switch (options_.simplification) {
-    case Simplification::kNone:
-      break;
-    case Simplification::kShortcut:
-      impl_->simplifier->reduceVertices(path);
-      impl_->simplifier->shortcutPath(path);
-      break;
-    case Simplification::kFull:
-      impl_->simplifier->simplifyMax(path);
-      break;
+void OmplPlanner::Simplify(std::vector<JointVector>* waypoints) const {
+  if (!options_.simplify) return;
+  og::PathGeometric path(impl_->si);
+  ob::ScopedState<> state(impl_->si->getStateSpace());
+  for (const JointVector& q : *waypoints) {
+    FromJoints(q, state.get());
+    path.append(state.get());
   }
+  impl_->simplifier->reduceVertices(path);
+  impl_->simplifier->shortcutPath(path);
+  waypoints->clear();
+  for (size_t i = 0; i < path.getStateCount(); ++i)
+    waypoints->push_back(ToJoints(path.getState(i)));
 }
 
 void OmplPlanner::Clear() {
   if (impl_ != nullptr) impl_->planner->clear();
 }
 
-std::vector<PlannerParameter> OmplPlanner::Parameters() {
-  std::vector<PlannerParameter> params;
-  params.push_back({"range", "longest tree edge [rad]; 0: OMPL's default", 0.0, kMaxRange,
-                    [this] { return options_.range; },
-                    [this](double v) {
-                      options_.range = v;
-                      Rebuild();
-                    }});
-  params.push_back({"try_direct", "try the straight segment first (0 or 1)", 0.0, 1.0,
-                    [this] { return options_.try_direct ? 1.0 : 0.0; },
-                    [this](double v) { options_.try_direct = v != 0.0; }});
-  params.push_back({"try_detours", "try the fixed detours next (0 or 1)", 0.0, 1.0,
-                    [this] { return options_.try_detours ? 1.0 : 0.0; },
-                    [this](double v) { options_.try_detours = v != 0.0; }});
-  params.push_back({"try_roadmap", "search the roadmap, when one is set (0 or 1)", 0.0, 1.0,
-                    [this] { return options_.try_roadmap ? 1.0 : 0.0; },
-                    [this](double v) { options_.try_roadmap = v != 0.0; }});
-  params.push_back(
-      {"simplification", "0 none, 1 shortcut, 2 full (simplifyMax)", 0.0, 2.0,
-       [this] { return static_cast<double>(options_.simplification); },
-       [this](double v) { options_.simplification = static_cast<Simplification>(v); }});
-  params.push_back({"discrete_resolution",
-                    "state spacing of the discrete motion check [fraction of the extent]", 1e-4,
-                    1.0, [this] { return options_.discrete_resolution; },
-                    [this](double v) {
-                      options_.discrete_resolution = v;
-                      Rebuild();
-                    }});
-  return params;
-}
-
-PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination& termination) {
+PlanSummary OmplPlanner::Solve(const PlanningRequest& request, const Deadline& deadline) {
   if (impl_ == nullptr) throw Error("OmplPlanner::Solve: Setup() was not called");
   const Stopwatch total;
   std::vector<int> valid_goals;
-  if (std::optional<PlanResult> failure = ValidateRequest(*checker_, request, &valid_goals)) {
-    failure->planner = name();
-    failure->total_time_s = total.ElapsedSeconds();
-    return *failure;
-  }
-  PlanResult result;
+  if (auto failure = ValidateRequest(*checker_, request, name(), &valid_goals)) return *failure;
+  PlanSummary result;
   result.planner = name();
-  const auto finish = [&](PlanResult& r) {
+  const auto finish = [&](PlanSummary& r) {
     r.length = PathLength(r.path);
     r.total_time_s = total.ElapsedSeconds();
     return r;
   };
 
-  // Nearest goal first (joint-space distance).
-  std::sort(valid_goals.begin(), valid_goals.end(), [&](int a, int b) {
-    return (request.goals[a] - request.start).squaredNorm() <
-           (request.goals[b] - request.start).squaredNorm();
-  });
-  const auto succeed = [&](std::vector<JointVector> path, int g, const char* how) {
-    result.status = PlanStatus::kSuccess;
+  const auto succeed = [&](PlanStage stage, std::vector<JointVector> path, int g) {
+    result.termination = PlanTermination::kSuccess;
+    result.stage = stage;
     result.path = std::move(path);
     result.goal_index = g;
-    result.message = how;
-    result.solve_time_s = total.ElapsedSeconds();
+    if (result.solve_time_s == 0.0) result.solve_time_s = total.ElapsedSeconds();
     return finish(result);
   };
   if (options_.try_direct) {
     for (int g : valid_goals) {
       if (checker_->IsMotionValid(request.start, request.goals[g])) {
-        return succeed({request.start, request.goals[g]}, g, "direct");
+        return succeed(PlanStage::kDirect, {request.start, request.goals[g]}, g);
       }
     }
   }
-  // With a roadmap, before the detours: its shortcut paths come closer to the shortest paths
-  // (within 10 % of RRT*'s for 87-94 % of the queries it solves, the detours' for 9-19 %).
+  // With a roadmap, before the detours: its simplified paths come closer to the shortest paths.
   // Several: the next where the ones before hold no path or no longer cover the checker (it
   // picked a ball up since Setup(): a roadmap built holding one may), not when time ran out.
   std::vector<JointVector> roadmap_goals;  // the valid goals, nearest first
   for (size_t k = 0; options_.try_roadmap && k < roadmap_searches_.size(); ++k) {
     RoadmapSearch* search = roadmap_searches_[k].get();
     if (search == nullptr) continue;
-    if (termination()) break;
+    if (deadline()) break;
     if (roadmap_goals.empty()) {
       for (int g : valid_goals) roadmap_goals.push_back(request.goals[g]);
     }
-    RoadmapSearchResult found = search->FindPath(request.start, roadmap_goals, termination);
+    RoadmapSearchSummary found = search->FindPath(request.start, roadmap_goals, deadline);
     if (found.ok()) {
       result.solve_time_s = total.ElapsedSeconds();
       const Stopwatch simplify;
-      // The roadmap's own shortcutting (halving, then farthest-visible: a roadmap path's many
-      // short edges go in a few checks); the start-goal segment is known to collide when the
-      // direct check ran.
-      search->Shortcut(&found.path, termination, /*ends_known_invalid=*/options_.try_direct);
+      Simplify(&found.path);
       result.simplify_time_s = simplify.ElapsedSeconds();
-      result.status = PlanStatus::kSuccess;
-      result.path = std::move(found.path);
-      result.goal_index = valid_goals[found.goal_index];
-      result.message = k == 0 ? "roadmap" : fmt::format("roadmap {}", k + 1);
-      return finish(result);
+      result.roadmap = static_cast<int>(k);
+      return succeed(PlanStage::kRoadmap, std::move(found.path), valid_goals[found.goal_index]);
     }
-    if (found.status == RoadmapSearchStatus::kTerminated) break;
+    if (found.termination == RoadmapSearchTermination::kTerminated) break;
   }
   if (options_.try_detours) {
     for (int g : valid_goals) {
-      SegmentCache segments(*checker_);
       for (Detour& detour :
            DetourPaths(checker_->robot(), request.start, request.goals[g], options_.lift_pitch)) {
-        if (termination()) break;
-        if (segments.PathValid(detour.path)) return succeed(std::move(detour.path), g, detour.name);
+        if (deadline()) break;
+        if (PathValid(*checker_, detour.path)) {
+          result.detour = detour.kind;
+          return succeed(PlanStage::kDetour, std::move(detour.path), g);
+        }
       }
     }
   }
@@ -472,48 +348,33 @@ PlanResult OmplPlanner::Solve(const PlanningRequest& request, const Termination&
   planner.clear();
   planner.setProblemDefinition(pdef);
   planner.setup();
-  const ob::PlannerTerminationCondition ptc([&termination] { return termination(); });
+  const ob::PlannerTerminationCondition ptc([&deadline] { return deadline(); });
   const Stopwatch solve;
   const ob::PlannerStatus status = planner.solve(ptc);
   result.solve_time_s = solve.ElapsedSeconds();
   if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
-    result.status = PlanStatus::kNoPathWithinBudget;
+    result.termination = PlanTermination::kNoPathWithinBudget;
     result.message = fmt::format("{} found no path in {:.1f} ms ({})", ToString(options_.algorithm),
                                  result.solve_time_s * 1e3, status.asString());
     return finish(result);
   }
-  og::PathGeometric& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
-
+  const og::PathGeometric& solution = *pdef->getSolutionPath()->as<og::PathGeometric>();
+  std::vector<JointVector> path;
+  for (size_t i = 0; i < solution.getStateCount(); ++i) {
+    path.push_back(ToJoints(solution.getState(i)));
+  }
   const Stopwatch simplify;
-  Simplify(path);
+  Simplify(&path);
   result.simplify_time_s = simplify.ElapsedSeconds();
-
-  for (size_t i = 0; i < path.getStateCount(); ++i)
-    result.path.push_back(ToJoints(path.getState(i)));
-  if (options_.motion_check == MotionCheck::kDiscrete) {
-    // Discrete checks can step over a thin obstacle: every path leaves here certified.
-    for (size_t i = 1; i < result.path.size(); ++i) {
-      if (!checker_->IsMotionValid(result.path[i - 1], result.path[i])) {
-        result.status = PlanStatus::kNoPathWithinBudget;
-        result.message = fmt::format(
-            "{} found a path whose segment {} collides between its discretely checked states",
-            ToString(options_.algorithm), i - 1);
-        result.path.clear();
-        return finish(result);
-      }
-    }
-  }
-  result.status = PlanStatus::kSuccess;
   // Which goal the path ends at: the nearest one.
-  double best = std::numeric_limits<double>::infinity();
+  int reached = valid_goals.front();
   for (int g : valid_goals) {
-    const double d = (request.goals[g] - result.path.back()).squaredNorm();
-    if (d < best) {
-      best = d;
-      result.goal_index = g;
+    if ((request.goals[g] - path.back()).squaredNorm() <
+        (request.goals[reached] - path.back()).squaredNorm()) {
+      reached = g;
     }
   }
-  return finish(result);
+  return succeed(PlanStage::kSampling, std::move(path), reached);
 }
 
 }  // namespace pickplace::motion

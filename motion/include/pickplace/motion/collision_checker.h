@@ -8,24 +8,19 @@
 //   if (r.clearance < 0) spdlog::info("{}", checker.Describe(r));   // "gripper vs bin red wall"
 //   checker.IsMotionValid(q_a, q_b);          // the straight joint-space segment, exactly
 //
-// Valid means: within the joint limits, every moving arm body (upper arm, forearm, gripper, held
-// ball) at least `clearance` from every world object, and non-adjacent arm bodies at least
-// `self_clearance` apart (ArmCollisionSpec). The column stands on the table and is only checked
-// against the moving bodies. Clearance is the smallest of those distances minus its margin: > 0
-// valid, <= 0 in collision.
+// Valid: within the joint limits, every moving arm body (upper arm, forearm, gripper, held ball)
+// at least `clearance` from every world object, non-adjacent arm bodies at least
+// `self_clearance` apart (ArmCollisionSpec; the column is checked against the moving bodies
+// only). Clearance is the smallest distance minus its margin: > 0 valid, <= 0 in collision.
 //
-// Motions are checked by conservative advancement: if a configuration has clearance c for a body
-// and a motion moves no point of that body farther than c, the motion is free for it. How far a
-// body moves is bounded per piece from its lever arms about J1 and J2 at the piece's ends (plus
-// what the later joints can add), capped by ArmCollisionModel::SweepRate, with the yaw's and the
-// pitches' parts added nearly at right angles (ArmCollisionModel::SweepLength); world objects are
-// rejected through a bounding-box hierarchy, then by box and sphere, before any exact distance,
-// and the objects that decided a piece's end are tried first at its midpoint (so the others fall
-// to their bounds). A segment is bisected until every piece is certified from its two ends, or a
-// configuration in collision is found (a piece's halves skip the bodies and pairs it certified
-// already); pieces are visited breadth-first (coarse to fine, so a collision shows up early)
-// unless the certified prefix is asked for. No resolution parameter can let a thin obstacle
-// through; the cost grows only where the arm passes close to something.
+// Motions are checked by conservative advancement: a motion that moves no point of a body farther
+// than the body's clearance is free for it. How far a body moves over a piece is bounded from its
+// lever arms about J1 and J2 at the piece's ends, capped by ArmCollisionModel::SweepRate
+// (ArmCollisionModel::SweepLength). Pieces are bisected until each is certified from its two ends
+// or a configuration in collision is found, breadth-first (a collision shows up early) unless the
+// certified prefix is asked for. No resolution can let a thin obstacle through; the cost grows
+// only where the arm passes close to something. World objects are rejected through a
+// bounding-box hierarchy, then by box and sphere, before any exact distance.
 #pragma once
 
 #include <Eigen/Core>
@@ -42,14 +37,7 @@
 
 namespace pickplace::motion {
 
-// Who computes the exact distance of a pair of shapes: this library's closed forms and GJK, or
-// FCL (libfcl, the library MoveIt uses; half-spaces, which FCL's distance query lacks, use the
-// closed form in both). benchmarks/motion/collision_benchmark.cc compares them.
-enum class DistanceBackend { kPrimitives, kFcl };
-const char* ToString(DistanceBackend backend);  // "primitives", "fcl"
-
 struct CollisionOptions {
-  DistanceBackend backend = DistanceBackend::kPrimitives;
   // Deepest bisection of a motion check: a piece 2^-depth of the motion that still cannot be
   // certified counts as in collision (it then passes within ~1e-10 mm of an obstacle).
   int max_bisection_depth = 40;
@@ -67,11 +55,6 @@ struct GraspState {
   int exempt_object = -1;    // index of a world object to ignore (the ball being picked), or -1
   double held_radius = 0.0;  // [mm] > 0: a ball of this radius is held at the tool point
 };
-
-// A set of arm bodies: bit b for ArmBody(b).
-using BodySet = uint32_t;
-inline constexpr BodySet kAllBodies = (BodySet{1} << kNumArmBodies) - 1;
-constexpr BodySet BodyBit(ArmBody body) { return BodySet{1} << static_cast<int>(body); }
 
 // Which pair decides the clearance.
 struct ClearanceReport {
@@ -92,8 +75,7 @@ class CollisionChecker {
  public:
   CollisionChecker(const RobotModel& model, CollisionWorld world,
                    const CollisionOptions& options = CollisionOptions());
-  ~CollisionChecker();
-  CollisionChecker(const CollisionChecker&);
+  CollisionChecker(const CollisionChecker&) = default;
   CollisionChecker& operator=(const CollisionChecker&) = delete;
 
   const RobotModel& robot() const { return arm_.robot(); }
@@ -108,9 +90,6 @@ class CollisionChecker {
 
   // Within the joint limits and every margin.
   bool IsValid(const JointVector& q) const;
-  // The same for the pairs that involve one of `bodies` alone (a caller that has shown the other
-  // bodies clear by cheaper means: the roadmap search's bounding boxes).
-  bool IsValid(const JointVector& q, BodySet bodies) const;
   // The pair that decides the clearance at q; exact over all pairs.
   ClearanceReport Clearance(const JointVector& q) const;
   // Clearance at q and, when `gradient` is non-null, its gradient with respect to q [mm/rad]
@@ -124,8 +103,6 @@ class CollisionChecker {
   // The same, and the largest fraction s in [0, 1] such that q_a + s' (q_b - q_a) is certified
   // valid for every s' <= s (s = 1 when the whole segment is valid).
   bool IsMotionValid(const JointVector& q_a, const JointVector& q_b, double* last_valid) const;
-  // The same for the pairs that involve one of `bodies` alone (as IsValid(q, bodies)).
-  bool IsMotionValid(const JointVector& q_a, const JointVector& q_b, BodySet bodies) const;
 
   // Any continuous motion q(t), t in [t0, t1], given by its position and, for any sub-interval,
   // a bound on each joint's speed |dq_j/dt| over it [rad per unit of t]. Returns whether it is
@@ -135,14 +112,7 @@ class CollisionChecker {
   bool IsCurveValid(const CurvePosition& position, const CurveSpeedBound& speed_bound, double t0,
                     double t1, double* last_valid = nullptr) const;
 
-  // World object `object`'s axis-aligned bounding box [mm] (infinite for a half-space).
-  const Eigen::AlignedBox3d& object_box(int object) const { return object_boxes_[object]; }
-
-  // Exact distance between one posed arm body and world object `object`, by the backend [mm].
-  double PairDistance(ArmBody body, const Shape& body_shape, int object) const;
-
  private:
-  class FclBackend;
   // A body against the world, or a pair of arm bodies: the unit the motion check certifies.
   struct Group {
     ArmBody body = ArmBody::kGripper;
@@ -162,15 +132,6 @@ class CollisionChecker {
   using Levers = std::array<std::array<double, 2>, kNumArmBodies>;
 
   void BuildGroups();
-  // Whether the group's body, or a self pair's other body, is in `bodies`.
-  static bool Involves(const Group& g, BodySet bodies) {
-    return (bodies & (BodyBit(g.body) | (g.self ? BodyBit(g.other) : 0))) != 0;
-  }
-  // The groups that involve one of `bodies`.
-  GroupMask GroupsOf(BodySet bodies) const;
-  // IsCurveValid for the groups in `groups` alone.
-  bool IsCurveValid(const CurvePosition& position, const CurveSpeedBound& speed_bound, double t0,
-                    double t1, GroupMask groups, double* last_valid) const;
   bool Ignored(int object) const { return object == grasp_.exempt_object || !active_[object]; }
   // A posed arm body's bounding sphere and axis-aligned box (the box is the tighter one for the
   // long links, the sphere for the tilted gripper).
@@ -195,22 +156,18 @@ class CollisionChecker {
     int left = -1, right = -1;  // children of an inner node
   };
   int BuildBvh(int first, int count);
-  // Per group, the world object that decided its clearance (-1: none, or a self pair).
-  using GroupObjects = std::array<int, kMaxGroups>;
   // A configuration the motion check evaluated, at curve parameter t: per group a lower bound on
-  // its clearance, per body the lever arms, per group the deciding object.
+  // its clearance, per body the lever arms.
   struct CurvePoint {
     double t = 0.0;
     GroupValues clearance{};  // [mm]
     Levers levers{};
-    GroupObjects deciding{};
   };
   // Evaluates the groups in `groups` at q: lower bounds on their clearances (+infinity for the
-  // others), exact where below cap[g] (then min(cap, exact)), the lever arms of those groups'
-  // bodies (+infinity for the others) and the deciding objects. `hint` (may be null) names objects
-  // to try first: a nearby configuration's deciding objects, so the rest is rejected by its bounds.
-  void GroupClearances(const JointVector& q, const GroupValues& cap, const GroupObjects* hint,
-                       GroupMask groups, CurvePoint* point) const;
+  // others), exact where below cap[g] (then min(cap, exact)), and the lever arms of those groups'
+  // bodies (+infinity for the others).
+  void GroupClearances(const JointVector& q, const GroupValues& cap, GroupMask groups,
+                       CurvePoint* point) const;
   // How far each group's bodies can move over a motion whose joints travel at most `travel`
   // [rad], given the lever arms at one or both ends (`b` may be null) [mm].
   void SweepLengths(const JointVector& travel, const Levers& a, const Levers* b,
@@ -230,7 +187,6 @@ class CollisionChecker {
   std::vector<Group> groups_;
   std::array<JointVector, kNumArmBodies> body_rate_{};  // ArmCollisionModel::SweepRate per body
   std::array<double, kNumArmBodies> body_offset_{};     // ArmCollisionModel::PlaneOffset [mm]
-  std::unique_ptr<FclBackend> fcl_;
 };
 
 }  // namespace pickplace::motion
