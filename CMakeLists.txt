@@ -6,6 +6,7 @@ option(PICKPLACE_BUILD_TESTS "Build the unit and regression tests" ON)
 option(PICKPLACE_BUILD_BENCHMARKS "Build the Google Benchmark kernels and benchmark commands" ON)
 option(PICKPLACE_BUILD_APPS "Build the pickplace command-line program" ON)
 option(PICKPLACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PICKPLACE_FUZZ "Instrument the project's code for libFuzzer's coverage (clang only; the fuzz targets in tests/fuzz are built with clang either way)" OFF)
 option(PICKPLACE_WERROR "Treat warnings in the project's own code as errors" ON)
 set(PICKPLACE_TEST_OPTIMIZATION "-O1" CACHE STRING
     "Optimisation flag for the test executables' own code (empty: the build type's)")

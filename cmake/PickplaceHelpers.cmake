@@ -19,6 +19,14 @@ if(PICKPLACE_SANITIZE)
                          -fno-sanitize-recover=undefined)
   target_link_options(pickplace_sanitize INTERFACE -fsanitize=address,undefined)
 endif()
+# Coverage for libFuzzer in every library, so that the fuzz targets (tests/fuzz) learn from the
+# readers' branches and not only from their own.
+if(PICKPLACE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PICKPLACE_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  target_compile_options(pickplace_sanitize INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 add_library(pickplace::sanitize ALIAS pickplace_sanitize)
 
 # pickplace_add_library(NAME <name> SOURCES ... [DEPS ...] [PRIVATE_DEPS ...])

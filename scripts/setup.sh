@@ -12,6 +12,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev libspdlog-dev
   libhidapi-dev
+  # The libFuzzer targets (scripts/test.sh --fuzz) build with clang only.
+  clang
   # Only the KDL comparison benchmark uses KDL.
   liborocos-kdl-dev
   # The HTML reports embed Chart.js's browser build at build time; their tests render the page

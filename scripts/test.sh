@@ -2,6 +2,8 @@
 # Installs what is missing, configures, builds and runs every test.
 #   scripts/test.sh             Release build in build/, all tests
 #   scripts/test.sh --sanitize  ASan + UBSan build in build-sanitize/: libraries and unit tests
+#   scripts/test.sh --fuzz      clang build in build-fuzz/: the libFuzzer targets, a few seconds
+#                               each from the seed corpus (PICKPLACE_FUZZ_SECONDS, default 5)
 # Environment: PICKPLACE_REAL_DATA (folder with the real datasets, default ../shared/datasets
 # next to the repository; tests that need it skip when it is absent), PICKPLACE_SEED (seed for the
 # randomised tests), JOBS (parallel jobs, default: number of cores).
@@ -10,10 +12,12 @@ cd "$(dirname "$0")/.."
 root=$(pwd)
 
 sanitize=0
+fuzz=0
 for arg in "$@"; do
   case "$arg" in
     --sanitize) sanitize=1 ;;
-    *) echo "usage: scripts/test.sh [--sanitize]" >&2; exit 2 ;;
+    --fuzz) fuzz=1 ;;
+    *) echo "usage: scripts/test.sh [--sanitize | --fuzz]" >&2; exit 2 ;;
   esac
 done
 
@@ -24,7 +28,9 @@ if [ -z "${PICKPLACE_REAL_DATA:-}" ] && [ -d "$root/../shared/datasets" ]; then
   export PICKPLACE_REAL_DATA="$root/../shared/datasets"
 fi
 
-if [ "$sanitize" -eq 1 ]; then
+if [ "$fuzz" -eq 1 ]; then
+  build=build-fuzz
+elif [ "$sanitize" -eq 1 ]; then
   build=build-sanitize
 else
   build=build
@@ -35,7 +41,16 @@ if [ ! -f "$build/CMakeCache.txt" ] && command -v ninja >/dev/null 2>&1; then
   generator=(-G Ninja)
 fi
 
-if [ "$sanitize" -eq 1 ]; then
+if [ "$fuzz" -eq 1 ]; then
+  # The fuzz targets and the libraries they read with, instrumented for coverage; nothing else.
+  cmake -S . -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DPICKPLACE_FUZZ=ON \
+    -DPICKPLACE_BUILD_BENCHMARKS=OFF -DPICKPLACE_BUILD_APPS=OFF \
+    -DPICKPLACE_FUZZ_SECONDS="${PICKPLACE_FUZZ_SECONDS:-5}"
+  cmake --build "$build" -j "$jobs" --target fuzzers
+  ctest --test-dir "$build" --output-on-failure -j "$jobs" -L fuzz
+  exit 0
+elif [ "$sanitize" -eq 1 ]; then
   # -O1 with minimal debug info: fast enough to run, much cheaper to compile than -O2 -g. The
   # libraries and their tests only: the command-line tests run in the Release build.
   cmake -S . -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \

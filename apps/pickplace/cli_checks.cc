@@ -117,8 +117,8 @@ std::string NonFiniteNegativeToken(const std::vector<std::string>& args) {
         std::isfinite(value)) {
       continue;
     }
-    const bool after_flag = i > 0 && args[i - 1].rfind("--", 0) == 0 &&
-                            args[i - 1].find('=') == std::string::npos;
+    const bool after_flag =
+        i > 0 && args[i - 1].rfind("--", 0) == 0 && args[i - 1].find('=') == std::string::npos;
     return after_flag ? fmt::format("{}: {} is not a finite number", args[i - 1], Quote(token))
                       : fmt::format("{} is not a finite number", Quote(token));
   }

@@ -29,8 +29,8 @@ struct GlobalOptions {
 
 struct CommandContext {
   const GlobalOptions* global = nullptr;
-  int* exit_code = nullptr;              // the callback sets it; main returns it
-  std::string* no_result = nullptr;      // why there is no result (kExitNoResult)
+  int* exit_code = nullptr;          // the callback sets it; main returns it
+  std::string* no_result = nullptr;  // why there is no result (kExitNoResult)
 };
 
 // A valid request without a usable result: exit status 3, and `reason` as the one line main()

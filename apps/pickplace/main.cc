@@ -27,10 +27,9 @@ bool g_verbose = false;
 // The one line a failure prints, with the number of held warnings it leaves unprinted.
 void PrintFailure(const std::string& kind, const std::string& message) {
   const int held = DiscardHeldLogs();
-  const std::string note =
-      held == 0 ? ""
-                : fmt::format(" ({} warning{} before it: -v shows {})", held, held == 1 ? "" : "s",
-                              held == 1 ? "it" : "them");
+  const std::string note = held == 0 ? ""
+                                     : fmt::format(" ({} warning{} before it: -v shows {})", held,
+                                                   held == 1 ? "" : "s", held == 1 ? "it" : "them");
   std::string line = message;
   for (char& c : line) {
     if (c == '\n' || c == '\r') c = ' ';
@@ -49,9 +48,10 @@ std::string InternalErrorMessage(const std::string& what) {
     const size_t start = at + std::string_view("in function '").size();
     function = what.substr(start, what.find('\'', start) - start);
   }
-  return fmt::format("an image operation failed inside OpenCV{}; please report the command line "
-                     "(-v shows OpenCV's message)",
-                     function.empty() ? "" : " (" + function + ")");
+  return fmt::format(
+      "an image operation failed inside OpenCV{}; please report the command line "
+      "(-v shows OpenCV's message)",
+      function.empty() ? "" : " (" + function + ")");
 }
 
 // The parser's message as one line, with where to look next.

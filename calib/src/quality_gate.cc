@@ -56,8 +56,8 @@ bool RegistrationGate::IsValid(std::string* why) const {
 
 bool RefinementGate::IsValid(std::string* why) const {
   if (!(max_ball_rms_px > 0.0 && std::isfinite(max_ball_rms_px))) {
-    return Fail(why, fmt::format("max_ball_rms_px must be a finite number > 0, got {}",
-                                 max_ball_rms_px));
+    return Fail(
+        why, fmt::format("max_ball_rms_px must be a finite number > 0, got {}", max_ball_rms_px));
   }
   return registration.IsValid(why);
 }

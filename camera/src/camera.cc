@@ -109,20 +109,22 @@ bool CoversImage(const Camera& camera, std::string* why) {
   };
   const int w = camera.width(), h = camera.height();
   if (w > kMaxImageSidePx || h > kMaxImageSidePx) {
-    return fail(fmt::format("image {}x{} px is larger than {} px on a side", w, h,
-                            kMaxImageSidePx));
+    return fail(
+        fmt::format("image {}x{} px is larger than {} px on a side", w, h, kMaxImageSidePx));
   }
   Eigen::Vector2d centre;
   if (!camera.Project(Eigen::Vector3d::UnitZ(), &centre) || !centre.allFinite() ||
       !camera.IsInImage(centre)) {
-    return fail(fmt::format("the optical axis meets the image at ({:.6g}, {:.6g}) px, outside "
-                            "the {}x{} image (check the principal point)",
-                            centre.x(), centre.y(), w, h));
+    return fail(
+        fmt::format("the optical axis meets the image at ({:.6g}, {:.6g}) px, outside "
+                    "the {}x{} image (check the principal point)",
+                    centre.x(), centre.y(), w, h));
   }
   const double x0 = -0.5, y0 = -0.5, x1 = w - 0.5, y1 = h - 0.5;
   const std::array<Eigen::Vector2d, 8> targets = {
-      Eigen::Vector2d(x0, y0), Eigen::Vector2d(x1, y0), Eigen::Vector2d(x0, y1),
-      Eigen::Vector2d(x1, y1), Eigen::Vector2d(centre.x(), y0), Eigen::Vector2d(centre.x(), y1),
+      Eigen::Vector2d(x0, y0),         Eigen::Vector2d(x1, y0),
+      Eigen::Vector2d(x0, y1),         Eigen::Vector2d(x1, y1),
+      Eigen::Vector2d(centre.x(), y0), Eigen::Vector2d(centre.x(), y1),
       Eigen::Vector2d(x0, centre.y()), Eigen::Vector2d(x1, centre.y())};
   double max_angle = 0.0;
   for (const Eigen::Vector2d& target : targets) {
@@ -133,9 +135,10 @@ bool CoversImage(const Camera& camera, std::string* why) {
       const Eigen::Vector2d p = centre + (target - centre) * (static_cast<double>(k) / n);
       Eigen::Vector3d ray;
       if (!camera.Unproject(p, &ray) || !ray.allFinite()) {
-        return fail(fmt::format("pixel ({:.1f}, {:.1f}) has no ray: the lens parameters do not "
-                                "cover the image",
-                                p.x(), p.y()));
+        return fail(
+            fmt::format("pixel ({:.1f}, {:.1f}) has no ray: the lens parameters do not "
+                        "cover the image",
+                        p.x(), p.y()));
       }
       const double angle = std::atan2(ray.head<2>().norm(), ray.z());
       if (!(angle > previous)) {
@@ -146,18 +149,20 @@ bool CoversImage(const Camera& camera, std::string* why) {
       }
       Eigen::Vector2d back;
       if (!camera.Project(ray, &back) || !((back - p).norm() <= kRoundTripTolerancePx)) {
-        return fail(fmt::format("pixel ({:.1f}, {:.1f}) does not project back onto itself "
-                                "(got ({:.6g}, {:.6g})): the lens parameters are inconsistent",
-                                p.x(), p.y(), back.x(), back.y()));
+        return fail(
+            fmt::format("pixel ({:.1f}, {:.1f}) does not project back onto itself "
+                        "(got ({:.6g}, {:.6g})): the lens parameters are inconsistent",
+                        p.x(), p.y(), back.x(), back.y()));
       }
       previous = angle;
     }
     max_angle = std::max(max_angle, previous);
   }
   if (max_angle < kMinFieldAngleRad) {
-    return fail(fmt::format("the image spans only {:.3g} deg from the axis (check the focal "
-                            "length and distortion)",
-                            max_angle * kRadToDeg));
+    return fail(
+        fmt::format("the image spans only {:.3g} deg from the axis (check the focal "
+                    "length and distortion)",
+                    max_angle * kRadToDeg));
   }
   return true;
 }

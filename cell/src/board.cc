@@ -39,8 +39,8 @@ void Board::Validate(std::string_view source) const {
                             kMaxSquareMm, square_mm));
   }
   if (!(margin_mm >= 0.0 && margin_mm <= kMaxMarginMm)) {
-    throw Error(fmt::format("{}: board margin must be in [0, {}] mm, got {}", source,
-                            kMaxMarginMm, margin_mm));
+    throw Error(fmt::format("{}: board margin must be in [0, {}] mm, got {}", source, kMaxMarginMm,
+                            margin_mm));
   }
 }
 

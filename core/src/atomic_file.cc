@@ -55,15 +55,16 @@ void OutputTransaction::CheckTarget(const fs::path& path, std::string_view what)
     throw Error(fmt::format("{} '{}': names a folder, expected a file name", what, path.string()));
   }
   if (name.size() > NAME_MAX) {
-    throw Error(fmt::format("{}: the file name is {} characters, more than the {} the file "
-                            "system allows",
-                            what, name.size(), NAME_MAX));
+    throw Error(
+        fmt::format("{}: the file name is {} characters, more than the {} the file "
+                    "system allows",
+                    what, name.size(), NAME_MAX));
   }
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) {
-    throw Error(fmt::format("{} '{}': folder '{}' does not exist", what, path.string(),
-                            dir.string()));
+    throw Error(
+        fmt::format("{} '{}': folder '{}' does not exist", what, path.string(), dir.string()));
   }
   if (fs::is_directory(path, ec)) {
     throw Error(fmt::format("{} '{}': is a folder, expected a file name", what, path.string()));
@@ -84,9 +85,10 @@ OutputFolder::OutputFolder(const fs::path& target, std::string_view what, bool a
       throw Error(fmt::format("{} '{}': is a file, expected a folder", what, target.string()));
     }
     if (!allow_non_empty && !fs::is_empty(target, ec)) {
-      throw Error(fmt::format("{} '{}': the folder is not empty (choose a new folder, or "
-                              "--overwrite to replace a dataset written there before)",
-                              what, target.string()));
+      throw Error(
+          fmt::format("{} '{}': the folder is not empty (choose a new folder, or "
+                      "--overwrite to replace a dataset written there before)",
+                      what, target.string()));
     }
   }
   const fs::path ancestor = ExistingAncestor(target);

@@ -185,11 +185,19 @@ std::string FirstLine(const std::string& text) {
   return line;
 }
 
+// The decoder's words without its name ("libpng error: Read Error" -> "Read Error"): the reason
+// is ours, the library an implementation detail.
+std::string WithoutDecoderPrefix(std::string line) {
+  for (const std::string_view prefix : {"libpng error: ", "libpng warning: "}) {
+    if (line.rfind(prefix, 0) == 0) return line.substr(prefix.size());
+  }
+  return line;
+}
+
 void SilenceOpenCvLogging() {
   static std::once_flag once;
-  std::call_once(once, [] {
-    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-  });
+  std::call_once(once,
+                 [] { cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT); });
 }
 
 std::optional<cv::Mat> Normalise(cv::Mat image, ImageUse use, std::string* why) {
@@ -198,10 +206,10 @@ std::optional<cv::Mat> Normalise(cv::Mat image, ImageUse use, std::string* why) 
     image.convertTo(eight, CV_8U, kSixteenToEightBits);
     image = eight;
   } else if (image.depth() != CV_8U) {
-    *why = fmt::format("{}-bit {} samples; pickplace reads images of 8 or 16 bits per sample",
-                       8 * static_cast<int>(image.elemSize1()),
-                       image.depth() == CV_32F || image.depth() == CV_64F ? "floating-point"
-                                                                          : "signed");
+    *why = fmt::format(
+        "{}-bit {} samples; pickplace reads images of 8 or 16 bits per sample",
+        8 * static_cast<int>(image.elemSize1()),
+        image.depth() == CV_32F || image.depth() == CV_64F ? "floating-point" : "signed");
     return std::nullopt;
   }
   const int channels = image.channels();
@@ -287,7 +295,7 @@ std::optional<cv::Mat> TryDecodeImage(std::span<const unsigned char> bytes, Imag
     } catch (const std::exception& e) {
       exception = FirstLine(e.what());
     }
-    chatter = FirstLine(capture.Finish());
+    chatter = WithoutDecoderPrefix(FirstLine(capture.Finish()));
   }
   if (image.empty()) {
     const std::string detail = !chatter.empty() ? chatter : exception;
@@ -335,10 +343,9 @@ std::optional<cv::Mat> TryReadImage(const fs::path& path, ImageUse use, std::str
     *why = "cannot open for reading";
     return std::nullopt;
   }
-  return TryDecodeImage(
-      std::span<const unsigned char>(reinterpret_cast<const unsigned char*>(bytes.data()),
-                                     bytes.size()),
-      use, why);
+  return TryDecodeImage(std::span<const unsigned char>(
+                            reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size()),
+                        use, why);
 }
 
 cv::Mat ReadImage(const fs::path& path, ImageUse use) {
@@ -356,7 +363,8 @@ std::vector<unsigned char> EncodePng(const cv::Mat& image, const fs::path& path_
   } catch (const cv::Exception&) {
     ok = false;
   }
-  if (!ok) throw Error(fmt::format("{}: cannot encode the image as PNG", path_for_messages.string()));
+  if (!ok)
+    throw Error(fmt::format("{}: cannot encode the image as PNG", path_for_messages.string()));
   return png;
 }
 

@@ -1,6 +1,5 @@
 #include "pickplace/datasets/dataset.h"
 
-
 #include <fmt/format.h>
 #include <algorithm>
 #include <cctype>
@@ -404,10 +403,9 @@ LoadedImages LoadImages(const Dataset& dataset) {
       if (im.image.cols == size.x() && im.image.rows == size.y()) {
         result.images.push_back(std::move(im));
       } else {
-        result.problems.push_back(
-            {dataset.images[im.index].file,
-             fmt::format("is {}x{}, most of the dataset's images are {}x{}", im.image.cols,
-                         im.image.rows, size.x(), size.y())});
+        result.problems.push_back({dataset.images[im.index].file,
+                                   fmt::format("is {}x{}, most of the dataset's images are {}x{}",
+                                               im.image.cols, im.image.rows, size.x(), size.y())});
       }
     }
   }

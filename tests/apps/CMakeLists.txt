@@ -7,6 +7,14 @@ if(TARGET pickplace)
   set_tests_properties(CommandLine.EndToEnd PROPERTIES LABELS cli TIMEOUT 300)
 endif()
 
+# Bad input against every command, as a table (exit status, one line on stderr, files unchanged).
+if(TARGET pickplace)
+  add_test(NAME CommandLine.HostileInput
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile_input_test.sh $<TARGET_FILE:pickplace>
+                   ${CMAKE_CURRENT_BINARY_DIR}/hostile_work ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/image)
+  set_tests_properties(CommandLine.HostileInput PROPERTIES LABELS cli TIMEOUT 300)
+endif()
+
 # The driver against `pickplace armsim` over UDP on loopback (the test starts the server itself).
 if(TARGET pickplace)
   pickplace_add_test(NAME arm_udp_test SOURCES arm_udp_test.cc

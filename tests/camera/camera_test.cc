@@ -118,5 +118,26 @@ TEST(CameraTest, RejectsBadSizesAndParameters) {
                       {"scaramuzza", "c - d e", "> 0"});
 }
 
+// A lens file must stand for a lens over its whole image: the lab-like KB4 lens does; the same
+// lens with k1 = 1e6 folds back, a principal point far outside the image misses it.
+TEST(CoversImageTest, RefusesLensesThatDoNotCoverTheImage) {
+  std::string why;
+  EXPECT_TRUE(CoversImage(Camera(CameraModelType::kKannalaBrandt4, 800, 600, Kb4Params()), &why))
+      << why;
+  Eigen::VectorXd folded = Kb4Params();
+  folded[4] = 1e6;
+  EXPECT_FALSE(CoversImage(Camera(CameraModelType::kKannalaBrandt4, 800, 600, folded), &why));
+  EXPECT_FALSE(why.empty());
+  Eigen::VectorXd off_centre = Kb4Params();
+  off_centre[2] = 1e308;
+  why.clear();
+  EXPECT_FALSE(CoversImage(Camera(CameraModelType::kKannalaBrandt4, 800, 600, off_centre), &why));
+  EXPECT_THAT(why, HasSubstr("optical axis"));
+  why.clear();
+  EXPECT_FALSE(CoversImage(
+      Camera(CameraModelType::kKannalaBrandt4, kMaxImageSidePx + 1, 600, Kb4Params()), &why));
+  EXPECT_THAT(why, HasSubstr("larger than"));
+}
+
 }  // namespace
 }  // namespace pickplace::camera

@@ -65,7 +65,8 @@ std::optional<cv::Size> MajoritySize(const std::vector<std::optional<cv::Size>>&
   std::vector<std::pair<cv::Size, int>> counts;
   for (const std::optional<cv::Size>& s : sizes) {
     if (!s) continue;
-    auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& c) { return c.first == *s; });
+    auto it =
+        std::find_if(counts.begin(), counts.end(), [&](const auto& c) { return c.first == *s; });
     if (it == counts.end()) {
       counts.push_back({*s, 1});
     } else {
@@ -325,11 +326,11 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
         batch.detections.begin(), batch.detections.end(), [](const calib::CornerDetection& d) {
           return d.status == calib::DetectionStatus::kDoesNotFitBoard;
         });
-    NoResult(ctx, fmt::format("{}: no {} checkerboard found in any image{} ({})", a.dataset,
-                              dataset.board.ToString(),
-                              board_mismatch ? "; the grids seen do not fit this board: check --board"
-                                             : "",
-                              QuoteReasons(detect_failures)));
+    NoResult(ctx, fmt::format(
+                      "{}: no {} checkerboard found in any image{} ({})", a.dataset,
+                      dataset.board.ToString(),
+                      board_mismatch ? "; the grids seen do not fit this board: check --board" : "",
+                      QuoteReasons(detect_failures)));
     return;
   }
   spdlog::info("calibrate: board found in {} of {} images; solving for {} ...", views.size(), n,
@@ -339,9 +340,9 @@ void Run(const CalibrateArgs& a, const CommandContext& ctx) {
   const std::optional<camera::Camera> camera =
       calib::Calibrate(dataset.board, size->width, size->height, views, options, &summary);
   if (!camera) {
-    NoResult(ctx, fmt::format("calibration failed ({}): {}",
-                              calib::CalibrationTerminationName(summary.termination),
-                              summary.message));
+    NoResult(ctx,
+             fmt::format("calibration failed ({}): {}",
+                         calib::CalibrationTerminationName(summary.termination), summary.message));
     return;
   }
   spdlog::info("calibrate: {}", summary.BriefReport());

@@ -69,8 +69,8 @@ void Run(const CornersArgs& a, const CommandContext& ctx) {
     // Named files must exist: a missing one is bad input, not a board that was not found.
     for (const std::string& f : files) {
       if (!fs::is_regular_file(f, ec)) {
-        throw Error(fmt::format("{}: {}", f, fs::exists(f, ec) ? "not a regular file"
-                                                               : "file not found"));
+        throw Error(
+            fmt::format("{}: {}", f, fs::exists(f, ec) ? "not a regular file" : "file not found"));
       }
     }
   }
@@ -106,8 +106,8 @@ void Run(const CornersArgs& a, const CommandContext& ctx) {
     ++unreadable;
   }
   if (unreadable == n) {
-    throw Error(fmt::format("{}: no readable image ({}: {})", a.inputs[0], files[0],
-                            batch.load_errors[0]));
+    throw Error(
+        fmt::format("{}: no readable image ({}: {})", a.inputs[0], files[0], batch.load_errors[0]));
   }
   nlohmann::json out = nlohmann::json::array();
   int found = 0;

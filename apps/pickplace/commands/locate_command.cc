@@ -87,12 +87,12 @@ void Run(const LocateArgs& a, const CommandContext& ctx) {
                balls.size());
   if (ctx.global->json) PrintJson({{"image", a.image}, {"balls", balls}});
   if (located == 0) {
-    NoResult(ctx, detected.balls.empty()
-                      ? fmt::format("{}: no ball found ({})", a.image,
-                                    detected.summary.BriefReport())
-                      : fmt::format("{}: none of the {} balls found could be located{}", a.image,
-                                    detected.balls.size(),
-                                    a.all ? "" : " on the board (--all includes the others)"));
+    NoResult(ctx,
+             detected.balls.empty()
+                 ? fmt::format("{}: no ball found ({})", a.image, detected.summary.BriefReport())
+                 : fmt::format("{}: none of the {} balls found could be located{}", a.image,
+                               detected.balls.size(),
+                               a.all ? "" : " on the board (--all includes the others)"));
   }
 }
 

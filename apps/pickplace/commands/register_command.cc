@@ -550,8 +550,7 @@ void Run(const RegisterArgs& a, const CommandContext& ctx) {
       NoResult(ctx, js.BriefReport());
       return;
     }
-    if (const std::optional<std::string> unusable =
-            calib::CheckRefinement(js, *refined, a.gate)) {
+    if (const std::optional<std::string> unusable = calib::CheckRefinement(js, *refined, a.gate)) {
       report["quality_gate"] = GateJson(a.gate, unusable);
       report["cell_file"] = nullptr;
       WriteReportOnly(a, report);

@@ -130,17 +130,19 @@ std::vector<fs::path> OwnedFiles(const fs::path& dir) {
   const fs::path manifest = dir / datasets::kManifestName;
   std::error_code ec;
   if (!fs::is_regular_file(manifest, ec)) {
-    throw Error(fmt::format("--overwrite '{}': the folder holds no {}, so it is not a dataset "
-                            "pickplace wrote; choose another --out",
-                            dir.string(), datasets::kManifestName));
+    throw Error(
+        fmt::format("--overwrite '{}': the folder holds no {}, so it is not a dataset "
+                    "pickplace wrote; choose another --out",
+                    dir.string(), datasets::kManifestName));
   }
   datasets::Dataset old;
   try {
     old = datasets::ReadManifest(manifest);
   } catch (const Error& e) {
-    throw Error(fmt::format("--overwrite '{}': the old manifest does not read ({}); remove the "
-                            "folder by hand",
-                            dir.string(), e.what()));
+    throw Error(
+        fmt::format("--overwrite '{}': the old manifest does not read ({}); remove the "
+                    "folder by hand",
+                    dir.string(), e.what()));
   }
   std::vector<fs::path> owned = {datasets::kManifestName, kCellFileName};
   for (const datasets::DatasetImage& image : old.images) owned.push_back(image.file);
@@ -153,9 +155,10 @@ void Run(sim::SyntheticKind kind, const SynthArgs& a, const CommandContext& ctx)
   std::error_code ec;
   const bool non_empty = fs::is_directory(a.out, ec) && !fs::is_empty(a.out, ec);
   if (non_empty && !a.overwrite) {
-    throw Error(fmt::format("--out '{}': the folder is not empty (choose a new folder, or "
-                            "--overwrite to replace a dataset written there before)",
-                            a.out));
+    throw Error(
+        fmt::format("--out '{}': the folder is not empty (choose a new folder, or "
+                    "--overwrite to replace a dataset written there before)",
+                    a.out));
   }
   const std::vector<fs::path> stale = non_empty ? OwnedFiles(a.out) : std::vector<fs::path>{};
   if (a.images < 1 || a.images > kMaxImages) {
@@ -164,9 +167,10 @@ void Run(sim::SyntheticKind kind, const SynthArgs& a, const CommandContext& ctx)
   cell::WorkCell cell = cell::LoadWorkCell(a.cell_file);
   const int max_balls = cell.board.NumInnerCorners();
   if (kind == sim::SyntheticKind::kBallScene && !a.grid && (a.balls < 0 || a.balls > max_balls)) {
-    throw Error(fmt::format("--balls {}: a scene holds 0 to {} balls (one per inner corner of "
-                            "the {} board)",
-                            a.balls, max_balls, cell.board.ToString()));
+    throw Error(
+        fmt::format("--balls {}: a scene holds 0 to {} balls (one per inner corner of "
+                    "the {} board)",
+                    a.balls, max_balls, cell.board.ToString()));
   }
   std::optional<camera::Camera> camera;
   if (!a.camera_file.empty()) {
@@ -252,8 +256,9 @@ void RegisterSynthCommand(CLI::App& app, const CommandContext& ctx) {
   scene->add_option("--images", args->images, "Number of images")
       ->check(InRange(1, kMaxImages))
       ->capture_default_str();
-  scene->add_option("--balls", args->balls,
-                    "Balls per scene (at most one per inner corner of the board)")
+  scene
+      ->add_option("--balls", args->balls,
+                   "Balls per scene (at most one per inner corner of the board)")
       ->capture_default_str();
   scene->add_flag("--grid", args->grid, "A ball on every inner corner of the board");
   scene->callback([args, ctx]() { Run(sim::SyntheticKind::kBallScene, *args, ctx); });
