@@ -54,6 +54,8 @@ std::string UnsignedCheck(std::string& text) {
   return "";
 }
 
+std::string NonEmptyCheck(std::string& text) { return text.empty() ? "the value is empty" : ""; }
+
 std::string BaseTypeName(const CLI::Option* option) {
   const std::string name = option->get_type_name();
   return name.substr(0, name.find(':'));
@@ -63,7 +65,7 @@ std::string FormatBound(double value) { return fmt::format("{:g}", value); }
 
 }  // namespace
 
-void AddNumberChecks(CLI::App* app) {
+void AddValueChecks(CLI::App* app) {
   for (CLI::Option* option : app->get_options()) {
     if (option->get_expected_max() == 0) continue;  // a flag
     const std::string type = BaseTypeName(option);
@@ -74,9 +76,11 @@ void AddNumberChecks(CLI::App* app) {
       option->check(CLI::Validator(IntegerCheck, ""), "whole number");
     } else if (type == "UINT") {
       option->check(CLI::Validator(UnsignedCheck, ""), "whole number >= 0");
+    } else if (type == "TEXT") {
+      option->check(CLI::Validator(NonEmptyCheck, ""), "non-empty");
     }
   }
-  for (CLI::App* sub : app->get_subcommands({})) AddNumberChecks(sub);
+  for (CLI::App* sub : app->get_subcommands({})) AddValueChecks(sub);
 }
 
 CLI::Validator InRange(double lo, double hi, std::string_view unit) {

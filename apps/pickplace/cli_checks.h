@@ -1,6 +1,6 @@
 // Checks of command-line values made by the parser, so that a bad number is refused with the
 // flag's name before any work: every numeric option gets them (AddNumberChecks), and bounded
-// flags add a range (InRange) that names the bound.
+// flags add a range (InRange) that names the bound. Text values must not be empty.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -21,11 +21,11 @@ inline constexpr double kMaxControlRateHz = 10000.0;
 // inner corners.
 inline constexpr int kMaxSceneBalls = 100;
 
-// Adds to every numeric option of `app` and of its subcommands, whoever added them: the value
-// must be a whole number for integer options (an empty string is not 0), finite for real ones
-// (no nan, inf), and not negative for unsigned ones (the parser would wrap -1 to 2^64 - 1). Call
-// once every command is registered.
-void AddNumberChecks(CLI::App* app);
+// Adds to every option of `app` and of its subcommands, whoever added them: the value must be a
+// whole number for integer options (an empty string is not 0), finite for real ones (no nan,
+// inf), not negative for unsigned ones (the parser would wrap -1 to 2^64 - 1), and not empty for
+// text (a file name "" writes or reads nothing). Call once every command is registered.
+void AddValueChecks(CLI::App* app);
 
 // The value must lie in [lo, hi]; the message names both bounds and the unit (e.g. "px").
 CLI::Validator InRange(double lo, double hi, std::string_view unit = {});

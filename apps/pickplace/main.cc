@@ -133,7 +133,7 @@ int Run(int argc, char** argv) {
   RegisterColorsCommand(app, ctx);
   RegisterTicTacToeCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
-  AddNumberChecks(&app);
+  AddValueChecks(&app);
 
   if (const std::string bad = NonFiniteNegativeToken(args); !bad.empty()) {
     PrintFailure("usage", bad);

@@ -132,6 +132,9 @@ row 3 "no ball found" "" "$pp" locate rgb_800x600.png --cell scene/cell.yaml
 row 1 "dup_robot.yaml.*(duplicate|twice|more than once)" "" "$pp" fk 0 0 0 --robot dup_robot.yaml
 row 2 "'' is not a" "" "$pp" fk "" 0 0
 row 2 "--seed.*'-1' is negative" "s7" "$pp" synth scene --out s7 --seed -1
+row 2 "--out.*the value is empty" "" "$pp" plan --from 0,0,0 --to 120,40,20 --out ""
+row 1 "--rate must be in \[1, 10000\] Hz" "r.csv" "$pp" plan --from 0,0,0 --to 120,40,20 \
+  --rate 1e-300 --out r.csv
 
 # (9) One line on stderr for a failure: no libpng, no held warnings, no Ceres log lines.
 row 1 "header_only.png" "" "$pp" detect header_only.png
@@ -143,8 +146,8 @@ row 0 "" "" "$pp" plan --from 0,0,0 --to 120,40,20 --out "$long"
 [ -s "$long" ] || fail "plan did not write a file with a 235-character name"
 row 2 "'-inf' is not a finite number" "" "$pp" fk 0 -inf 0
 row 2 "'frobnicate' is not a subcommand" "" "$pp" frobnicate
-row 1 "--out: the folder name is empty|--out.*empty" "" "$pp" synth scene --out ""
-row 1 "--out: the file name is empty" "" "$pp" calibrate calib --out ""
+row 2 "--out.*the value is empty" "" "$pp" synth scene --out ""
+row 2 "--out.*the value is empty" "k.yaml" "$pp" calibrate calib --out ""
 
 ls -a | grep -q '\.pickplace-' && fail "temporary files left behind: $(ls -a)"
 if [ "$failures" -ne 0 ]; then

@@ -36,6 +36,9 @@ using motion::kNumJoints;
 // wait apart: 5 ms, 200 Hz.
 constexpr double kDefaultRateHz = 200.0;
 constexpr double kDefaultBudgetMs = 50.0;
+// Sampling rates accepted [Hz]: at least a row a second (the CSV starts at t = 0 and ends at the
+// goal), at most one every 0.1 ms.
+constexpr double kMinRateHz = 1.0;
 constexpr double kMaxRateHz = 10000.0;
 // Longest budget accepted [ms]: a plan that needs more than a minute is not what this is for.
 constexpr double kMaxBudgetMs = 60000.0;
@@ -139,8 +142,9 @@ void RunPlan(const PlanCommandOptions& o, const CommandContext& ctx) {
     throw Error(
         fmt::format("plan: --budget-ms must be in (0, {}], got {}", kMaxBudgetMs, o.budget_ms));
   }
-  if (!(o.rate_hz > 0.0 && o.rate_hz <= kMaxRateHz)) {
-    throw Error(fmt::format("plan: --rate must be in (0, {}] Hz, got {}", kMaxRateHz, o.rate_hz));
+  if (!(o.rate_hz >= kMinRateHz && o.rate_hz <= kMaxRateHz)) {
+    throw Error(fmt::format("plan: --rate must be in [{}, {}] Hz, got {}", kMinRateHz, kMaxRateHz,
+                            o.rate_hz));
   }
   motion::TrajectoryOptions trajectory_options;
   trajectory_options.profile = ParseInterpolation(o.interpolation);
