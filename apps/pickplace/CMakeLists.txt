@@ -19,6 +19,7 @@ add_executable(pickplace
   commands/report_command.cc
   commands/colors_command.cc
   commands/tictactoe_command.cc
+  commands/track_command.cc
   # one line per subcommand file
 )
 target_link_libraries(pickplace PRIVATE

@@ -21,6 +21,7 @@ void RegisterSortCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterReportCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterColorsCommand(CLI::App& app, const CommandContext& ctx);
 void RegisterTicTacToeCommand(CLI::App& app, const CommandContext& ctx);
+void RegisterTrackCommand(CLI::App& app, const CommandContext& ctx);
 // Subcommands added by later work register here.
 
 }  // namespace pickplace::app

@@ -132,6 +132,7 @@ int Run(int argc, char** argv) {
   RegisterReportCommand(app, ctx);
   RegisterColorsCommand(app, ctx);
   RegisterTicTacToeCommand(app, ctx);
+  RegisterTrackCommand(app, ctx);
   // Further Register<Name>Command(app, ctx) calls go above this line, one per subcommand.
   AddValueChecks(&app);
 

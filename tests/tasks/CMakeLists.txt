@@ -7,3 +7,4 @@ pickplace_add_test(NAME tictactoe_player_test SOURCES tictactoe_player_test.cc
   DEPS pickplace::tasks pickplace::sim)
 pickplace_add_test(NAME tictactoe_game_play_test SOURCES tictactoe_game_play_test.cc
   DEPS pickplace::tasks pickplace::sim)
+pickplace_add_test(NAME tracker_test SOURCES tracker_test.cc DEPS pickplace::tasks pickplace::sim fmt::fmt)
