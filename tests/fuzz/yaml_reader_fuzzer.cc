@@ -32,6 +32,7 @@ namespace fs = std::filesystem;
 #define PICKPLACE_READER_ID(name) PICKPLACE_CONCAT(PICKPLACE_READER_, name)
 #define PICKPLACE_THIS_READER PICKPLACE_READER_ID(PICKPLACE_FUZZ_READER)
 
+#if PICKPLACE_THIS_READER == PICKPLACE_READER_dataset
 // The dataset reader takes a file: each input is written to this process's own folder.
 const fs::path& ScratchFolder() {
   static const fs::path dir = [] {
@@ -41,6 +42,7 @@ const fs::path& ScratchFolder() {
   }();
   return dir;
 }
+#endif
 
 void Read(const std::string& text) {
 #if PICKPLACE_THIS_READER == PICKPLACE_READER_robot
