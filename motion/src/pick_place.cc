@@ -142,7 +142,8 @@ bool PickPlacePlanner::FindApproach(const JointVector& q, const Vector3d& p,
 
 bool PickPlacePlanner::FindApproachAt(const JointVector& q, const Vector3d& p, double height_mm,
                                       const GraspState& free_grasp, const GraspState& descent_grasp,
-                                      JointVector* q_above, LineSummary* descent, std::string* why) {
+                                      JointVector* q_above, LineSummary* descent,
+                                      std::string* why) {
   const RobotModel& model = checker_->robot();
   const Vector3d p_above = p + Vector3d(0.0, 0.0, height_mm);
   const PositionGoals above = GoalsForPosition(model, p_above, q);

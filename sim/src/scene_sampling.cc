@@ -608,8 +608,7 @@ Scene SampleBallScene(const Twin& twin, const BallSceneOptions& options, uint64_
                             p_board.y() >= -s + r && p_board.y() <= board.InnerRows() * s - r;
         // The board's top rows run under the arm's base: no ball stands inside its column.
         const bool in_column =
-            scene.arm &&
-            (p - scene.arm->column.a).head<2>().norm() < scene.arm->column.radius + r;
+            scene.arm && (p - scene.arm->column.a).head<2>().norm() < scene.arm->column.radius + r;
         if (inside && !in_column && !OverlapsAny(scene.balls, p, r)) {
           on_board.push_back(static_cast<int>(scene.balls.size()));
           scene.balls.push_back({color, r, p, false, shade});

@@ -1,6 +1,7 @@
 // The lens a synthetic dataset was rendered with: a camera model plus an optional smooth radial
-// residual that no fitted model of the same family can express exactly (the learned radial correction needs a residual
-// to exist). The residual displaces each pixel radially about `center_px`:
+// residual that no fitted model of the same family can express exactly (the learned radial
+// correction needs a residual to exist). The residual displaces each pixel radially about
+// `center_px`:
 //   r' = r + amplitude_px * sin(2 pi r / period_px),
 // where r is the distance of the model's pixel from the centre. It is zero at the centre and
 // invertible while 2 pi amplitude_px / period_px < 1.
