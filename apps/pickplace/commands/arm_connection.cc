@@ -49,6 +49,18 @@ JointVector ParseJointsDeg(const std::string& text, const std::string& what) {
   return q;
 }
 
+sim::TwinCamera::Poser TwinCameraPoser(const std::string& arm_spec, const ArmLink& arm,
+                                       const motion::RobotModel& model,
+                                       std::unique_ptr<sim::RemoteTwin>* remote) {
+  if (arm.sim) return sim::TwinCamera::Watching(arm.sim.get());
+  if (arm_spec.rfind("udp:", 0) == 0) {
+    const auto [host, port] = ParseUdpSpec(arm_spec);
+    *remote = std::make_unique<sim::RemoteTwin>(host, port, model);
+    return sim::TwinCamera::Asking(remote->get());
+  }
+  throw Error("--camera sim: the twin's camera watches a simulated arm (--arm sim or udp:)");
+}
+
 std::pair<std::string, int> ParseUdpSpec(const std::string& spec) {
   const std::string address = spec.rfind("udp:", 0) == 0 ? spec.substr(4) : spec;
   const size_t colon = address.rfind(':');

@@ -20,6 +20,8 @@
 #include "pickplace/driver/transport.h"
 #include "pickplace/motion/robot_model.h"
 #include "pickplace/sim/simulated_arm.h"
+#include "pickplace/sim/twin_camera.h"
+#include "pickplace/sim/twin_link.h"
 
 namespace pickplace::app {
 
@@ -41,6 +43,12 @@ ArmLink ConnectArm(const std::string& spec, const motion::RobotModel& model,
                    const cell::WorkCell& cell, const motion::JointVector& sim_start_q,
                    const driver::DriverOptions& options = {},
                    std::vector<sim::Ball> sim_balls = {});
+// How the twin's camera poses the arm it draws (--camera sim): watching the in-process simulated
+// arm, or asking the one behind udp:HOST:PORT, through `*remote` (made here, kept by the caller).
+// Throws pickplace::Error for any other arm.
+sim::TwinCamera::Poser TwinCameraPoser(const std::string& arm_spec, const ArmLink& arm,
+                                       const motion::RobotModel& model,
+                                       std::unique_ptr<sim::RemoteTwin>* remote);
 // The host and port of a udp:HOST:PORT spec; throws pickplace::Error naming it when malformed.
 std::pair<std::string, int> ParseUdpSpec(const std::string& spec);
 

@@ -138,16 +138,7 @@ void Run(const SortArgs& a, const CommandContext& ctx) {
   std::unique_ptr<sim::RemoteTwin> remote;
   sim::TwinCamera* twin_cam = nullptr;
   if (twin_camera) {
-    sim::TwinCamera::Poser poser;
-    if (arm.sim) {
-      poser = sim::TwinCamera::Watching(arm.sim.get());
-    } else if (a.arm.rfind("udp:", 0) == 0) {
-      const auto [host, port] = ParseUdpSpec(a.arm);
-      remote = std::make_unique<sim::RemoteTwin>(host, port, model);
-      poser = sim::TwinCamera::Asking(remote.get());
-    } else {
-      throw Error("--camera sim: the twin's camera watches a simulated arm (--arm sim or udp:)");
-    }
+    sim::TwinCamera::Poser poser = TwinCameraPoser(a.arm, arm, model, &remote);
     auto cam = std::make_unique<sim::TwinCamera>(*twin, *scene, std::move(poser));
     twin_cam = cam.get();
     camera = std::move(cam);
