@@ -18,6 +18,10 @@ if(PICKPLACE_SANITIZE)
                          -fno-sanitize=null,alignment -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
   target_link_options(pickplace_sanitize INTERFACE -fsanitize=address,undefined)
+  # Eigen turns off its "glibc malloc is already aligned" shortcut under ASan and pads its blocks
+  # instead, while the prebuilt Ceres frees them as plain malloc blocks: one Eigen matrix
+  # allocated in our code and freed in Ceres's is a bad free. Keep the shortcut, as Ceres has it.
+  target_compile_definitions(pickplace_sanitize INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 # Coverage for libFuzzer in every library, so that the fuzz targets (tests/fuzz) learn from the
 # readers' branches and not only from their own.
