@@ -24,6 +24,7 @@ done
 scripts/setup.sh
 
 jobs=${JOBS:-$(nproc)}
+ctest_args=()
 if [ -z "${PICKPLACE_REAL_DATA:-}" ] && [ -d "$root/../shared/datasets" ]; then
   export PICKPLACE_REAL_DATA="$root/../shared/datasets"
 fi
@@ -58,8 +59,11 @@ elif [ "$sanitize" -eq 1 ]; then
     -DPICKPLACE_BUILD_BENCHMARKS=OFF -DPICKPLACE_BUILD_APPS=OFF
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+  # The tracker's runs per motion render a hundred twin frames each (over 2 min apiece under
+  # ASan); one tracker case stays here and all of them run in the Release build.
+  ctest_args=(-E "TrackerMotionTest|TrackerTest.TheSeedsCubicTrailsTheIntercept")
 else
   cmake -S . -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release
 fi
 cmake --build "$build" -j "$jobs"
-ctest --test-dir "$build" --output-on-failure -j "$jobs"
+ctest --test-dir "$build" --output-on-failure -j "$jobs" "${ctest_args[@]}"
