@@ -713,30 +713,11 @@ ExecutionSummary ArmDriver::Run(const Reference& reference, ExecutionLog* log) {
               std::max(duration, std::abs(target_q[j] - from_q[j]) / model_.joint(j).max_velocity);
         }
       }
-      for (int j = 0; j < kNumJoints; ++j) {
-        const motion::JointSpec& spec = model_.joint(j);
-        const double jump = std::abs(target_q[j] - from_q[j]);
-        const double allowed =
-            spec.max_velocity * duration * (1.0 + options_.safety.limit_tolerance) + kJumpSlackRad;
-        const bool inside = target_q[j] >= spec.min - motion::kJointLimitTolerance &&
-                            target_q[j] <= spec.max + motion::kJointLimitTolerance;
-        if (!inside || jump > allowed) {
-          s.termination = ExecutionTermination::kRefused;
-          s.refusal = inside ? Refusal::kOverVelocity : Refusal::kOutsideLimits;
-          s.message =
-              inside ? fmt::format(
-                           "setpoint at t = {:.3f} s: {} would jump {:.3f} deg "
-                           "in {:.1f} ms (limit {:.1f} deg/s)",
-                           target_s, spec.name, Deg(jump), duration * 1e3, Deg(spec.max_velocity))
-                     : fmt::format(
-                           "setpoint at t = {:.3f} s: {} at {:.2f} deg is "
-                           "outside its limits",
-                           target_s, spec.name, Deg(target_q[j]));
-          done = true;
-          break;
-        }
+      if (!internal::CheckSetpoint(model_, options_.safety, from_q, target_q, duration, target_s,
+                                   &s)) {
+        done = true;
+        break;
       }
-      if (done) break;
       command = n;
       x[n++].request = SetpointPacket(target_q, duration, SetpointMode::kLinear);
     } else if (reference.kind == ReferenceKind::kFirmwareMove && !command_acked) {

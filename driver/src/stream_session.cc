@@ -199,28 +199,11 @@ bool StreamSession::Step() {
   const double target_s = reference_s_ + lead;
   const motion::JointVector target_q = PositionAt(target_s);
   const motion::JointVector from_q = PositionAt(reference_s_);
-  for (int j = 0; j < kNumJoints; ++j) {
-    const motion::JointSpec& spec = d.model().joint(j);
-    const double jump = std::abs(target_q[j] - from_q[j]);
-    const double allowed =
-        spec.max_velocity * duration * (1.0 + o.safety.limit_tolerance) + kJumpSlackRad;
-    const bool inside = target_q[j] >= spec.min - motion::kJointLimitTolerance &&
-                        target_q[j] <= spec.max + motion::kJointLimitTolerance;
-    if (!inside || jump > allowed) {
-      summary_.termination = ExecutionTermination::kRefused;
-      summary_.refusal = inside ? Refusal::kOverVelocity : Refusal::kOutsideLimits;
-      summary_.message =
-          inside ? fmt::format(
-                       "setpoint at t = {:.3f} s: {} would jump {:.3f} deg in {:.1f} ms "
-                       "(limit {:.1f} deg/s)",
-                       target_s, spec.name, RadToDeg(jump), duration * 1e3,
-                       RadToDeg(spec.max_velocity))
-                 : fmt::format("setpoint at t = {:.3f} s: {} at {:.2f} deg is outside its limits",
-                               target_s, spec.name, RadToDeg(target_q[j]));
-      state_ = SessionState::kFaulted;
-      d.Hold(&summary_);
-      return false;
-    }
+  if (!internal::CheckSetpoint(d.model(), o.safety, from_q, target_q, duration, target_s,
+                               &summary_)) {
+    state_ = SessionState::kFaulted;
+    d.Hold(&summary_);
+    return false;
   }
 
   std::array<Exchange, 2> x;

@@ -33,6 +33,35 @@ inline std::string DegTriple(const JointVector& q) {
                      RadToDeg(q[2]));
 }
 
+// The last check before a setpoint leaves: `target_q` within the joint limits, and no joint
+// jumping from `from_q` faster than its velocity limit allows over `duration_s`. False with the
+// refusal, naming the joint and the trajectory time `target_s`, in *s.
+inline bool CheckSetpoint(const motion::RobotModel& model, const SafetyOptions& safety,
+                          const JointVector& from_q, const JointVector& target_q, double duration_s,
+                          double target_s, ExecutionSummary* s) {
+  for (int j = 0; j < kNumJoints; ++j) {
+    const motion::JointSpec& spec = model.joint(j);
+    const double jump = std::abs(target_q[j] - from_q[j]);
+    const double allowed =
+        spec.max_velocity * duration_s * (1.0 + safety.limit_tolerance) + kJumpSlackRad;
+    const bool inside = target_q[j] >= spec.min - motion::kJointLimitTolerance &&
+                        target_q[j] <= spec.max + motion::kJointLimitTolerance;
+    if (inside && jump <= allowed) continue;
+    s->termination = ExecutionTermination::kRefused;
+    s->refusal = inside ? Refusal::kOverVelocity : Refusal::kOutsideLimits;
+    s->message =
+        inside ? fmt::format(
+                     "setpoint at t = {:.3f} s: {} would jump {:.3f} deg in {:.1f} ms "
+                     "(limit {:.1f} deg/s)",
+                     target_s, spec.name, RadToDeg(jump), duration_s * 1e3,
+                     RadToDeg(spec.max_velocity))
+               : fmt::format("setpoint at t = {:.3f} s: {} at {:.2f} deg is outside its limits",
+                             target_s, spec.name, RadToDeg(target_q[j]));
+    return false;
+  }
+  return true;
+}
+
 inline MotorFloats ToDeg(const JointVector& q) {
   MotorFloats v{};
   for (int j = 0; j < kNumJoints; ++j) v[j] = static_cast<float>(RadToDeg(q[j]));
